@@ -44,7 +44,7 @@ from .disturbance import Push, push_terms
 from .dynamics import FloatArray, accel_terms, bias_terms, mass_terms, param_vector, smooth_sign
 from .params import TwoLinkParams
 
-__all__ = ["BatchMetrics", "run_batch"]
+__all__ = ["BatchMetrics", "Imperfections", "run_batch"]
 
 import numba
 from numba.extending import register_jitable
@@ -80,6 +80,31 @@ def _cache_dir() -> str:
     return str(Path(bases[-1]) / name)
 
 
+# splitmix64 constants: a counter-based generator (no state, so no order dependence).
+_GOLDEN = np.uint64(0x9E3779B97F4A7C15)
+_MIX1 = np.uint64(0xBF58476D1CE4E5B9)
+_MIX2 = np.uint64(0x94D049BB133111EB)
+
+
+def _mix_source(z):  # type: ignore[no-untyped-def]
+    z = (z ^ (z >> np.uint64(30))) * _MIX1
+    z = (z ^ (z >> np.uint64(27))) * _MIX2
+    return z ^ (z >> np.uint64(31))
+
+
+def _normal_source(seed, member, tick, channel):  # type: ignore[no-untyped-def]
+    # Standard normal of the counter (seed, member, control tick, channel), Box-Muller.
+    h = _mix(np.uint64(seed) + _GOLDEN)
+    h = _mix(h ^ np.uint64(member))
+    h = _mix(h ^ np.uint64(tick))
+    h = _mix(h ^ np.uint64(2 * channel))
+    g = _mix(h + _GOLDEN)
+    # 53-bit uniforms in (0, 1) and [0, 1)
+    r1 = (np.float64(h >> np.uint64(11)) + 0.5) * 2.0**-53
+    r2 = np.float64(g >> np.uint64(11)) * 2.0**-53
+    return math.sqrt(-2.0 * math.log(r1)) * math.cos(2.0 * math.pi * r2)
+
+
 def _deriv_source(q1, q2, w1, w2, u1, u2, force, height, p):  # type: ignore[no-untyped-def]
     if force != 0.0:
         e1, e2 = push_terms(q1, q2, height, force, p)
@@ -87,7 +112,9 @@ def _deriv_source(q1, q2, w1, w2, u1, u2, force, height, p):  # type: ignore[no-
     return accel_terms(q1, q2, w1, w2, u1, u2, p)
 
 
-def _kernel_source(x0, P, K, U0, LIM, push, crit, dt, n_steps, hold, band, record, ev, evt, ret, peak, xs, us):  # type: ignore[no-untyped-def]
+def _kernel_source(
+    x0, P, K, U0, LIM, push, crit, dt, n_steps, hold, band, record, imp, delay, seed, first, ev, evt, ret, peak, xs, us
+):  # type: ignore[no-untyped-def]
     nb = x0.shape[0]
     for b in numba.prange(nb):
         p = P[b]
@@ -103,6 +130,12 @@ def _kernel_source(x0, P, K, U0, LIM, push, crit, dt, n_steps, hold, band, recor
         pk2 = 0.0
         u1 = 0.0
         u2 = 0.0
+        cmd1 = 0.0
+        cmd2 = 0.0
+        g = first + b
+        noisy = imp[0] != 0.0 or imp[1] != 0.0 or imp[2] != 0.0
+        lagged = imp[3] != 1.0
+        hist = np.empty((delay + 1, 4))
         for step in range(n_steps + 1):
             t = step * dt
             if is_force == 0.0 and mag != 0.0 and t - 0.5 * dt <= start < t + 0.5 * dt:
@@ -113,9 +146,35 @@ def _kernel_source(x0, P, K, U0, LIM, push, crit, dt, n_steps, hold, band, recor
                 w1 += (m22 * a1 - m12 * a2) / det
                 w2 += (m11 * a2 - m12 * a1) / det
             if step % hold == 0:
-                v1 = u0[0] - (k[0] * q1 + k[1] * q2 + k[2] * w1 + k[3] * w2)
-                v2 = u0[1] - (k[4] * q1 + k[5] * q2 + k[6] * w1 + k[7] * w2)
-                u1, u2 = limit_terms(v1, v2, w1, w2, lim)
+                y1, y2, y3, y4 = q1, q2, w1, w2
+                tick = step // hold
+                if delay > 0:
+                    # ring of the last delay + 1 updates; before that, the t = 0 state
+                    hist[tick % (delay + 1), 0], hist[tick % (delay + 1), 1] = q1, q2
+                    hist[tick % (delay + 1), 2], hist[tick % (delay + 1), 3] = w1, w2
+                    if tick >= delay:
+                        j = (tick - delay) % (delay + 1)
+                        y1, y2, y3, y4 = hist[j, 0], hist[j, 1], hist[j, 2], hist[j, 3]
+                    else:
+                        y1, y2, y3, y4 = x0[b, 0], x0[b, 1], x0[b, 2], x0[b, 3]
+                if noisy:
+                    y1 += imp[0] * _normal(seed, g, tick, 0)
+                    y2 += imp[0] * _normal(seed, g, tick, 1)
+                    y3 += imp[1] * _normal(seed, g, tick, 2)
+                    y4 += imp[1] * _normal(seed, g, tick, 3)
+                v1 = u0[0] - (k[0] * y1 + k[1] * y2 + k[2] * y3 + k[3] * y4)
+                v2 = u0[1] - (k[4] * y1 + k[5] * y2 + k[6] * y3 + k[7] * y4)
+                if noisy:
+                    v1 += imp[2] * _normal(seed, g, tick, 4)
+                    v2 += imp[2] * _normal(seed, g, tick, 5)
+                # the velocity limit models the motor: the true joint velocity
+                cmd1, cmd2 = limit_terms(v1, v2, w1, w2, lim)
+            if lagged and step > 0:
+                # first-order motor, exact per step for a command held over it
+                u1 += imp[3] * (cmd1 - u1)
+                u2 += imp[3] * (cmd2 - u2)
+            else:
+                u1, u2 = cmd1, cmd2
             f0 = mag if (is_force != 0.0 and start <= t < stop) else 0.0
             a1, a2 = _deriv(q1, q2, w1, w2, u1, u2, f0, height, p)
             code = failure_code(q1, q2, w1, w2, a1, a2, u1, f0, p, crit)
@@ -163,6 +222,62 @@ def _kernel_source(x0, P, K, U0, LIM, push, crit, dt, n_steps, hold, band, recor
         peak[b, 0], peak[b, 1] = pk1, pk2
 
 
+@dataclass(frozen=True)
+class Imperfections:
+    """Sensor and actuator imperfections of the closed loop in :func:`run_batch`.
+
+    At each control update (every ``period``) the controller sees the true
+    state of ``delay`` updates earlier (the ``t = 0`` state, before any push,
+    for the first ``delay`` updates) plus Gaussian noise, and commands
+    ``-K x_meas + u0 + torque_noise N(0, 1)``, then the saturation and ankle
+    bounds; the velocity limit uses the *true* joint velocity (it models the
+    motor).  The applied torque follows a first-order lag, exactly discretised
+    for a command held over each RK4 step,
+    ``u_app += (1 - exp(-dt / torque_lag)) (u_cmd - u_app)``, held within the
+    step and starting at the first command.
+
+    The noise is counter-based: a hash of (``seed``, global member index,
+    control tick, channel), so runs are bit-identical between runs and chunk
+    sizes, and all-zero imperfections give the nominal run bit for bit.
+
+    Attributes
+    ----------
+    angle_noise : float
+        Standard deviation of the noise on the measured q1, q2, rad (>= 0).
+    rate_noise : float
+        Standard deviation on the measured dq1, dq2, rad/s (>= 0).
+    torque_noise : float
+        Standard deviation added to each commanded torque before saturation, N·m (>= 0).
+    torque_lag : float
+        First-order motor time constant, s (0: none).
+    delay : int
+        Measurement delay in control periods (>= 0).
+    seed : int
+        Noise seed, 0 <= seed < 2**63.
+    """
+
+    angle_noise: float = 0.0
+    rate_noise: float = 0.0
+    torque_noise: float = 0.0
+    torque_lag: float = 0.0
+    delay: int = 0
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        from .simulate import SimulationError
+
+        for name in ("angle_noise", "rate_noise", "torque_noise", "torque_lag"):
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
+                raise SimulationError(f"{name} must be a finite number >= 0 (got {value!r})")
+            object.__setattr__(self, name, float(value))
+        for name, top in (("delay", 10**6), ("seed", 2**63 - 1)):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int | np.integer) or not 0 <= value <= top:
+                raise SimulationError(f"{name} must be an integer within 0 … {top} (got {value!r})")
+            object.__setattr__(self, name, int(value))
+
+
 @dataclass(frozen=True, eq=False)
 class BatchMetrics:
     """Per-member results of :func:`run_batch`.
@@ -201,6 +316,8 @@ _previous_cache_dir = numba.config.CACHE_DIR  # type: ignore[attr-defined]
 # CACHE_DIR is read when a cached dispatcher is created; restored right after.
 numba.config.CACHE_DIR = _cache_dir()  # type: ignore[attr-defined]
 try:
+    _mix = numba.njit(cache=True, inline="always")(_mix_source)
+    _normal = numba.njit(cache=True)(_normal_source)
     _deriv = numba.njit(cache=True, inline="always")(_deriv_source)
     _kernel = numba.njit(parallel=True, cache=True)(_kernel_source)
 finally:
@@ -226,6 +343,7 @@ def run_batch(
     period: float | None = None,
     record: bool = False,
     chunk: int | None = None,
+    imperfections: Imperfections | None = None,
 ) -> BatchMetrics:
     """Run the compiled closed loop over a batch.
 
@@ -249,6 +367,9 @@ def run_batch(
     chunk : int, optional
         Members per kernel call (memory bound for huge batches); results do
         not depend on it.
+    imperfections : Imperfections, optional
+        Sensor noise, measurement delay, torque noise and motor lag (see
+        :class:`Imperfections`); default: none.
     """
     from .simulate import SimulationError, _hold_steps, _time_grid
 
@@ -276,6 +397,9 @@ def run_batch(
                 push[i] = (float(pu.kind == "force"), pu.magnitude, pu.height, pu.start, pu.start + pu.duration)
     crit = (criteria or FailureCriteria(foot=None, joint_range=None)).vector()
     n = t.size
+    imp = imperfections or Imperfections()
+    lag = -math.expm1(-float(t[1]) / imp.torque_lag) if imp.torque_lag > 0 else 1.0
+    imp_vec = np.array([imp.angle_noise, imp.rate_noise, imp.torque_noise, lag])
     ev = np.zeros(nb, dtype=np.int64)
     evt = np.full(nb, np.nan)
     ret = np.full(nb, np.nan)
@@ -298,6 +422,10 @@ def run_batch(
             hold,
             band,
             record,
+            imp_vec,
+            imp.delay,
+            imp.seed,
+            lo,
             ev[sl],
             evt[sl],
             ret[sl],
