@@ -4,7 +4,17 @@ Import cost and the dependency stay out of the core: everything here loads
 ``mujoco`` lazily and names the extra when it is missing.
 """
 
-from .nao import nao_mjcf, nao_model, two_link_equivalent
+from .nao import NaoRun, nao_mjcf, nao_model, run_nao, two_link_equivalent
 from .twin import TwinRun, run_twin, twin_mjcf, twin_model
 
-__all__ = ["TwinRun", "nao_mjcf", "nao_model", "run_twin", "twin_mjcf", "twin_model", "two_link_equivalent"]
+__all__ = [
+    "NaoRun",
+    "TwinRun",
+    "nao_mjcf",
+    "nao_model",
+    "run_nao",
+    "run_twin",
+    "twin_mjcf",
+    "twin_model",
+    "two_link_equivalent",
+]

@@ -15,14 +15,30 @@ neck, head, arms; feet apart), which the tests compare with the ``nao`` preset.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
-from .twin import _f, load_mujoco
+from ..design import Controller
+from ..disturbance import Push
+from ..dynamics import FloatArray
+from ..params import PRESETS
+from .twin import _cop, _f, load_mujoco
 
-__all__ = ["LINKS", "NAO_V5_MASS", "LumpedLink", "nao_mjcf", "nao_model", "two_link_equivalent"]
+__all__ = [
+    "LINKS",
+    "NAO_EVENTS",
+    "NAO_V5_MASS",
+    "LumpedLink",
+    "NaoRun",
+    "nao_mjcf",
+    "nao_model",
+    "run_nao",
+    "two_link_equivalent",
+]
 
 NAO_V5_MASS = 5.305
 """Total mass of NAO V5, kg [U]."""
@@ -54,6 +70,12 @@ UPPER_ARM, ELBOW_OFFSET_Y, LOWER_ARM = 0.105, 0.015, 0.05595
 PITCH_RANGES = {"hip": (-1.53589, 0.48398), "knee": (-0.092346, 2.11255), "ankle": (-1.18944, 0.922581)}
 PITCH_TORQUE = 3.023
 LEG_GROUP = ("thigh", "tibia")
+KNEE_MODES = ("servo", "locked")
+KNEE_SERVO = (100.0, 0.5)
+"""Knee position servo: stiffness N·m/rad, damping N·m·s/rad (our choice: stiff
+enough that the knee bends < 0.03 rad at the 3.023 N·m limit)."""
+NAO_JOINT_FRICTION = (PRESETS["nao"].c1, PRESETS["nao"].c2, PRESETS["nao"].v1, PRESETS["nao"].v2)
+"""Lumped (c_ankle, c_hip, v_ankle, v_hip) of the ``nao`` preset, N·m, N·m·s/rad."""
 TRUNK_GROUP = ("torso", "neck", "head", "pelvis", "hip", "shoulder", "bicep", "elbow", "forearm", "hand")
 
 
@@ -67,14 +89,16 @@ def _inertial(name: str, mirror: float = 1.0, arm: bool = False) -> str:
     return f'<inertial pos="{_f(cx)} {_f(cy)} {_f(cz)}" mass="{_f(mass)}" diaginertia="{_f(ixx)} {_f(iyy)} {_f(izz)}"/>'
 
 
-def _leg(side: str, y: float, mu: float) -> str:
+def _leg(side: str, y: float, mu: float, joints: dict[str, str]) -> str:
     m = 1.0 if y > 0 else -1.0
 
     def hinge(name: str) -> str:
+        if name not in joints:
+            return ""  # a locked joint: the two bodies are welded
         lo, hi = PITCH_RANGES[name]
         return (
             f'<joint name="{side}_{name}_pitch" type="hinge" axis="0 1 0" range="{_f(lo)} {_f(hi)}" '
-            f'limited="true" damping="0.05"/>'
+            f'limited="true"{joints[name]}/>'
         )
 
     sole = (
@@ -104,15 +128,59 @@ def _arm(side: str, y: float) -> str:
     )
 
 
-def nao_mjcf(*, mu: float = 0.7, timestep: float = 1e-3) -> str:
-    """MJCF text of the NAO V5 model standing on the floor (see module docstring)."""
+def nao_mjcf(
+    *,
+    mu: float = 0.7,
+    timestep: float = 1e-3,
+    knee: str = "servo",
+    knee_servo: tuple[float, float] = KNEE_SERVO,
+    coulomb: bool = True,
+    friction: tuple[float, float, float, float] = NAO_JOINT_FRICTION,
+) -> str:
+    """MJCF text of the NAO V5 model standing on the floor (see module docstring).
+
+    Parameters
+    ----------
+    mu : float, keyword-only
+        Sole-floor friction coefficient.
+    timestep : float, keyword-only
+        Physics step, s.
+    knee : {"servo", "locked"}, keyword-only
+        ``"servo"``: KneePitch hinges held at 0 by a position servo saturated at
+        the motor limit; ``"locked"``: no knee joint (thigh and tibia welded).
+    knee_servo : (float, float), keyword-only
+        Servo stiffness N·m/rad and damping N·m·s/rad (MuJoCo ``kp``, ``kv``).
+    coulomb : bool, keyword-only
+        Coulomb joint friction as ``frictionloss`` (else none).
+    friction : (c_ankle, c_hip, v_ankle, v_hip), keyword-only
+        Lumped two-link friction, N·m and N·m·s/rad; each of the two parallel
+        joints gets half (the knee the ankle's share).
+    """
+    if knee not in KNEE_MODES:
+        raise ValueError(f"knee must be one of {', '.join(KNEE_MODES)} (got {knee!r})")
+    c1, c2, v1, v2 = friction
+
+    def attrs(c: float, v: float) -> str:
+        loss = f' frictionloss="{_f(c / 2)}"' if coulomb and c > 0 else ""
+        return f' damping="{_f(v / 2)}"{loss}'
+
+    joints = {"hip": attrs(c2, v2), "ankle": attrs(c1, v1)}
+    if knee == "servo":
+        joints["knee"] = attrs(c1, v1)
     torso_z = FOOT_HEIGHT + TIBIA + THIGH + HIP_OFFSET_Z
+    limit = f'ctrlrange="{_f(-PITCH_TORQUE)} {_f(PITCH_TORQUE)}" ctrllimited="true"'
     actuators = "".join(
-        f'<motor name="{side}_{j}_pitch" joint="{side}_{j}_pitch" ctrlrange="{_f(-PITCH_TORQUE)} '
-        f'{_f(PITCH_TORQUE)}" ctrllimited="true"/>'
+        f'<motor name="{side}_{j}_pitch" joint="{side}_{j}_pitch" {limit}/>'
         for side in ("l", "r")
-        for j in ("hip", "knee", "ankle")
+        for j in ("hip", "ankle")
     )
+    if knee == "servo":
+        kp, kv = knee_servo
+        actuators += "".join(
+            f'<position name="{side}_knee_pitch" joint="{side}_knee_pitch" kp="{_f(kp)}" kv="{_f(kv)}" '
+            f'forcerange="{_f(-PITCH_TORQUE)} {_f(PITCH_TORQUE)}" forcelimited="true"/>'
+            for side in ("l", "r")
+        )
     return (
         '<mujoco model="NAO V5 (biped-balance)"><compiler angle="radian"/>'
         f'<option gravity="0 0 -9.81" timestep="{_f(timestep)}" integrator="implicitfast"/>'
@@ -121,13 +189,13 @@ def nao_mjcf(*, mu: float = 0.7, timestep: float = 1e-3) -> str:
         f'<body name="neck" pos="0 0 {_f(NECK_OFFSET_Z)}">{_inertial("neck")}'
         f'<body name="head">{_inertial("head")}</body></body>'
         f"{_arm('l', SHOULDER_OFFSET_Y)}{_arm('r', -SHOULDER_OFFSET_Y)}"
-        f"{_leg('l', HIP_OFFSET_Y, mu)}{_leg('r', -HIP_OFFSET_Y, mu)}"
+        f"{_leg('l', HIP_OFFSET_Y, mu, joints)}{_leg('r', -HIP_OFFSET_Y, mu, joints)}"
         f"</body></worldbody><actuator>{actuators}</actuator></mujoco>"
     )
 
 
 def nao_model(**options: Any) -> Any:
-    """Compiled ``mujoco.MjModel`` of :func:`nao_mjcf`."""
+    """Compiled ``mujoco.MjModel`` of :func:`nao_mjcf` (same keyword options)."""
     return load_mujoco().MjModel.from_xml_string(nao_mjcf(**options))
 
 
@@ -199,3 +267,317 @@ def two_link_equivalent(model: Any | None = None) -> dict[str, float]:
         "com_height_above_ankle": com_z - float(ankle_z),
         "com_height_above_sole": com_z,
     }
+
+
+NAO_EVENTS = ("none", "angle", "foot", "knee", "height")
+"""Fall events of :func:`run_nao`: lumped angle beyond the limit, a foot
+pitched more than ``foot_tilt``, a knee bent more than ``knee_bend`` (the leg
+buckles) or the torso dropped below ``drop`` of its standing height."""
+
+
+@dataclass(frozen=True, eq=False)
+class NaoRun:
+    """A closed-loop run of the NAO multi-body model, sampled at the controller period.
+
+    Attributes
+    ----------
+    t : ndarray (n,)
+        Controller sample times, s.
+    q : ndarray (n, 2)
+        Sensed lumped angles [q1, q2], rad: the leg line (ankle to hip) from
+        the vertical and the torso relative to it (torso IMU plus encoders,
+        mean of both legs).
+    dq : ndarray (n, 2)
+        Their rates, rad/s.
+    u : ndarray (n, 2)
+        Lumped torques applied [ankle, hip], N·m (sum over both legs of the
+        motor torques after saturation, in the two-link sign convention).
+    joint_torque : ndarray (n, 6)
+        Motor torques, N·m: l/r HipPitch, l/r AnklePitch (URDF signs), l/r KneePitch servo.
+    knee : ndarray (n, 2)
+        KneePitch angles l, r, rad (zero with the knee locked).
+    foot_pitch : ndarray (n, 2)
+        Pitch of the l, r foot, rad (positive: toes down).
+    cop : ndarray (n,)
+        x of the centre of pressure of all sole contacts, m from the initial
+        ankle axis (NaN without contact).
+    com : ndarray (n, 2)
+        (x, z) of the whole-body CoM, m.
+    event : str
+        One of :data:`NAO_EVENTS`.
+    fall_time : float or None
+        s.
+    """
+
+    t: FloatArray
+    q: FloatArray
+    dq: FloatArray
+    u: FloatArray
+    joint_torque: FloatArray
+    knee: FloatArray
+    foot_pitch: FloatArray
+    cop: FloatArray
+    com: FloatArray
+    event: str
+    fall_time: float | None
+
+    @property
+    def fell(self) -> bool:
+        """True if a fall event occurred."""
+        return self.event != "none"
+
+    @property
+    def x(self) -> FloatArray:
+        """[q1, q2, dq1, dq2], (n, 4)."""
+        return np.concatenate([self.q, self.dq], axis=1)
+
+
+class _Nao:
+    """Addresses into a compiled NAO model and its sensing (see :func:`run_nao`)."""
+
+    def __init__(self, mujoco: Any, model: Any) -> None:
+        self.mujoco, self.model = mujoco, model
+        names = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j) for j in range(model.njnt)]
+        self.has_knee = "l_knee_pitch" in names
+
+        def adr(name: str) -> tuple[int, int]:
+            if name not in names:
+                return -1, -1
+            j = model.joint(name).id
+            return int(model.jnt_qposadr[j]), int(model.jnt_dofadr[j])
+
+        self.joint = {f"{s}_{j}": adr(f"{s}_{j}_pitch") for s in "lr" for j in ("hip", "knee", "ankle")}
+        self.act = {mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_ACTUATOR, a): a for a in range(model.nu)}
+        self.torso = model.body("torso").id
+        self.thigh = [model.body(f"{s}_thigh").id for s in "lr"]
+        self.tibia = [model.body(f"{s}_tibia").id for s in "lr"]
+        self.feet = [model.body(f"{s}_foot").id for s in "lr"]
+        self.soles = {model.geom(f"{s}_sole").id for s in "lr"}
+
+    def angle(self, data: Any, name: str) -> tuple[float, float]:
+        qa, va = self.joint[name]
+        return (float(data.qpos[qa]), float(data.qvel[va])) if qa >= 0 else (0.0, 0.0)
+
+    def sense(self, data: Any, route: str = "imu") -> FloatArray:
+        """Lumped [q1, q2, dq1, dq2] as the robot measures them (mean of both legs).
+
+        ``route="imu"``: torso attitude and gyro (NAO's IMU is in the torso)
+        down the HipPitch and KneePitch encoders; ``"foot"``: foot attitude up
+        the AnklePitch and KneePitch encoders (the foot's kinematics must be
+        current).  Both give the leg line (ankle to hip) from the vertical
+        and the torso relative to it.
+        """
+        imu = _pitch(data.qpos[3:7])  # the root's own attitude, not last step's kinematics
+        imu_rate = float(data.qvel[4])  # free-joint angular velocity, torso frame, about y
+        out = np.zeros(4)
+        for i, s in enumerate("lr"):
+            (h, dh), (k, dk), (a, da) = (self.angle(data, f"{s}_{j}") for j in ("hip", "knee", "ankle"))
+            if route == "imu":
+                torso, rate = imu, imu_rate
+            else:
+                vel = np.zeros(6)
+                self.mujoco.mj_objectVelocity(self.model, data, self.mujoco.mjtObj.mjOBJ_BODY, self.feet[i], vel, 0)
+                torso, rate = _pitch(data.xquat[self.feet[i]]) - a - k - h, float(vel[1]) - da - dk - dh
+            thigh, tibia = torso + h, torso + h + k
+            dthigh, dtibia = rate + dh, rate + dh + dk
+            # the leg line from the ankle to the hip, through the knee
+            dx = TIBIA * math.sin(tibia) + THIGH * math.sin(thigh)
+            dz = TIBIA * math.cos(tibia) + THIGH * math.cos(thigh)
+            vx = TIBIA * math.cos(tibia) * dtibia + THIGH * math.cos(thigh) * dthigh
+            vz = -TIBIA * math.sin(tibia) * dtibia - THIGH * math.sin(thigh) * dthigh
+            q1 = math.atan2(dx, dz)
+            dq1 = (vx * dz - vz * dx) / (dx * dx + dz * dz)
+            out += 0.5 * np.array([q1, torso - q1, dq1, rate - dq1])
+        return out
+
+    def apply(self, data: Any, u: FloatArray) -> None:
+        """Lumped torques [ankle, hip] to the four motors: half each, q = -pitch."""
+        for s in "lr":
+            data.ctrl[self.act[f"{s}_ankle_pitch"]] = -0.5 * u[0]
+            data.ctrl[self.act[f"{s}_hip_pitch"]] = -0.5 * u[1]
+
+    def motor_torques(self, data: Any) -> FloatArray:
+        names = [f"{s}_{j}_pitch" for j in ("hip", "ankle", "knee") for s in "lr"]
+        return np.array([float(data.actuator_force[self.act[n]]) if n in self.act else 0.0 for n in names])
+
+    def place(self, data: Any, x0: FloatArray) -> None:
+        """Pose the robot at the lumped state ``x0`` with both soles flat at their standing place."""
+        mujoco, model = self.mujoco, self.model
+        mujoco.mj_resetData(model, data)
+        for s in "lr":
+            for j, q, dq in (("ankle", -x0[0], -x0[2]), ("hip", -x0[1], -x0[3])):
+                qa, va = self.joint[f"{s}_{j}"]
+                data.qpos[qa], data.qvel[va] = q, dq
+        mujoco.mj_kinematics(model, data)
+        foot0 = data.xpos[self.feet[0]].copy()
+        pitch = x0[0] + x0[1]  # the torso pitch that keeps the feet flat
+        data.qpos[3:7] = (math.cos(pitch / 2), 0.0, math.sin(pitch / 2), 0.0)
+        data.qvel[3:6] = (0.0, x0[2] + x0[3], 0.0)
+        mujoco.mj_kinematics(model, data)
+        data.qpos[0:3] += foot0 - data.xpos[self.feet[0]]
+        mujoco.mj_forward(model, data)
+        # the root's linear velocity that keeps the feet still
+        vel = np.zeros(6)
+        mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_BODY, self.feet[0], vel, 0)
+        data.qvel[0:3] -= vel[3:6]
+        mujoco.mj_forward(model, data)
+
+    def push_targets(self, data: Any, height: float) -> list[tuple[int, FloatArray, float]]:
+        """(body, world point, share) of a push ``height`` above the ankle axis on each side's leg line or the torso."""
+        targets = []
+        for i, s in enumerate("lr"):
+            ankle = data.xanchor[self.model.joint(f"{s}_ankle_pitch").id]
+            hip = data.xpos[self.thigh[i]]
+            if height <= THIGH + TIBIA:
+                body = self.tibia[i] if height <= TIBIA else self.thigh[i]
+                targets.append((body, ankle + (hip - ankle) * height / (THIGH + TIBIA), 0.5))
+            else:
+                axis = data.xmat[self.torso].reshape(3, 3)[:, 2]
+                targets.append((self.torso, hip + axis * (height - THIGH - TIBIA), 0.5))
+        return targets
+
+
+def _pitch(quat: FloatArray) -> float:
+    w, x, y, z = (float(v) for v in quat)
+    return math.atan2(2.0 * (w * y - z * x), 1.0 - 2.0 * (x * x + y * y))
+
+
+def run_nao(
+    controller: Controller,
+    *,
+    x0: ArrayLike | None = None,
+    push: Push | None = None,
+    duration: float = 3.0,
+    period: float = 0.01,
+    delay: int = 0,
+    pulse: float = 0.01,
+    timestep: float = 1e-3,
+    knee: str = "servo",
+    sensing: str = "imu",
+    coulomb: bool = True,
+    mu: float = 0.7,
+    fall_angle: float = math.pi / 2,
+    foot_tilt: float = 0.5,
+    knee_bend: float = 0.5,
+    drop: float = 0.8,
+) -> NaoRun:
+    """Run a two-link ``controller`` on the NAO multi-body model, as on the robot.
+
+    The controller runs every ``period`` (NAO's DCM: 10 ms on V5, 12 ms on V6)
+    with zero-order hold, ``delay`` periods late, while the physics steps at
+    ``timestep``.  It sees the lumped state from the torso IMU and the joint
+    encoders (:meth:`_Nao.sense`, route ``sensing``); its ankle and hip torques are split equally
+    over the two AnklePitch and the two HipPitch motors with the sign of
+    ``q1 = -AnklePitch``, ``q2 = -HipPitch`` and saturate at 3.023 N·m per
+    motor.  The knees are held by a position servo (``knee="servo"``) or welded
+    (``"locked"``).
+
+    Parameters
+    ----------
+    controller : Controller
+        Two-link state feedback (gains on the lumped state).
+    x0 : array_like (4,), optional
+        Initial lumped state, rad, rad/s; both feet flat (default upright at rest).
+    push : Push, optional
+        An impulse becomes a force pulse of ``pulse`` s with the same impulse; a
+        force acts for its duration.  It acts horizontally at ``push.height``
+        above the ankle axis, half on each leg below the hip, on the torso above.
+    duration, period, timestep, pulse : float
+        s; ``period`` must be a whole number of ``timestep``.
+    delay : int
+        Measurement delay in controller periods (>= 0).
+    knee : {"servo", "locked"}
+    sensing : {"imu", "foot"}
+        Torso IMU down the leg encoders, or foot attitude up them (:meth:`_Nao.sense`).
+    coulomb : bool
+        Joint Coulomb friction as ``frictionloss`` (else viscous only).
+    mu : float
+        Sole-floor friction coefficient.
+    fall_angle, foot_tilt, knee_bend : float
+        Fall thresholds, rad (see :data:`NAO_EVENTS`).
+    drop : float
+        Fall when the torso is below this fraction of its standing height.
+
+    Returns
+    -------
+    NaoRun
+    """
+    steps_per = round(period / timestep)
+    if steps_per < 1 or abs(steps_per * timestep - period) > 1e-9 * period:
+        raise ValueError(f"period must be a whole multiple of timestep {timestep} s (got {period})")
+    if delay < 0:
+        raise ValueError(f"delay must be >= 0 periods (got {delay})")
+    if sensing not in ("imu", "foot"):
+        raise ValueError(f"sensing must be 'imu' or 'foot' (got {sensing!r})")
+    mujoco = load_mujoco()
+    model = nao_model(mu=mu, timestep=timestep, knee=knee, coulomb=coulomb)
+    data = mujoco.MjData(model)
+    nao = _Nao(mujoco, model)
+    nao.place(data, np.zeros(4) if x0 is None else np.asarray(x0, dtype=np.float64))
+    height0 = float(data.qpos[2])
+    ankle_x0 = float(data.xanchor[model.joint("l_ankle_pitch").id][0])
+    n = round(duration / period)
+    queue: list[FloatArray] = []
+    rec: dict[str, list[Any]] = {k: [] for k in ("t", "x", "u", "tau", "knee", "foot", "cop", "com")}
+    event, fall_time = "none", None
+    force = np.zeros(3)
+    zero = np.zeros(3)
+    width = 0.0 if push is None else (pulse if push.kind == "impulse" else push.duration)
+    amount = 0.0 if push is None else (push.magnitude / pulse if push.kind == "impulse" else push.magnitude)
+    for k in range(n + 1):
+        t = k * period
+        if sensing == "foot":  # current foot attitude and rate (the torso IMU reads qpos, qvel)
+            mujoco.mj_kinematics(model, data)
+            mujoco.mj_comPos(model, data)
+            mujoco.mj_comVel(model, data)
+        sensed = nao.sense(data, sensing)
+        queue.append(sensed)
+        seen = queue.pop(0) if len(queue) > delay else queue[0]
+        command = controller.torque(seen)
+        nao.apply(data, command)
+        mujoco.mj_forward(model, data)  # this state's kinematics, contacts and actuator forces
+        feet = [_pitch(data.xquat[b]) for b in nao.feet]
+        knees = [nao.angle(data, f"{s}_knee")[0] for s in "lr"]
+        tau = nao.motor_torques(data)
+        rec["t"].append(t)
+        rec["x"].append(sensed)
+        rec["foot"].append(feet)
+        rec["knee"].append(knees)
+        rec["cop"].append(_cop(mujoco, model, data, nao.soles) - ankle_x0)
+        rec["com"].append(data.subtree_com[nao.torso][[0, 2]].copy())
+        rec["tau"].append(tau)
+        rec["u"].append(np.array([-(tau[2] + tau[3]), -(tau[0] + tau[1])]))
+        if abs(sensed[0]) > fall_angle or abs(sensed[1]) > fall_angle:
+            event = "angle"
+        elif max(abs(f) for f in feet) > foot_tilt:
+            event = "foot"
+        elif max(abs(v) for v in knees) > knee_bend:
+            event = "knee"
+        elif data.qpos[2] < drop * height0:
+            event = "height"
+        if event != "none":
+            fall_time = t
+            break
+        if k == n:
+            break
+        for _ in range(steps_per):
+            data.xfrc_applied[:] = 0.0
+            data.qfrc_applied[:] = 0.0
+            if push is not None and push.start <= data.time < push.start + width:
+                for body, point, share in nao.push_targets(data, push.height):
+                    force[:] = (share * amount, 0.0, 0.0)
+                    mujoco.mj_applyFT(model, data, force, zero, point, body, data.qfrc_applied)
+            mujoco.mj_step(model, data)
+    return NaoRun(
+        t=np.array(rec["t"]),
+        q=np.array(rec["x"])[:, :2],
+        dq=np.array(rec["x"])[:, 2:],
+        u=np.array(rec["u"]),
+        joint_torque=np.array(rec["tau"]),
+        knee=np.array(rec["knee"]),
+        foot_pitch=np.array(rec["foot"]),
+        cop=np.array(rec["cop"]),
+        com=np.array(rec["com"]),
+        event=event,
+        fall_time=fall_time,
+    )

@@ -199,7 +199,7 @@ def run_twin(
         command = controller.torque(sensed)
         ts.append(t)
         xs.append(sensed)
-        cops.append(_cop(mujoco, model, data, sole_id))
+        cops.append(_cop(mujoco, model, data, {sole_id}))
         if abs(sensed[0]) > fall_angle or abs(sensed[1]) > fall_angle or abs(pitch) > 0.5:
             fell, fall_time = True, t
             us.append(command)
@@ -225,13 +225,13 @@ def run_twin(
     return TwinRun(t=np.array(ts), x=np.array(xs), u=np.array(us), cop=np.array(cops), fell=fell, fall_time=fall_time)
 
 
-def _cop(mujoco: Any, model: Any, data: Any, sole_id: int) -> float:
-    """x of the centre of pressure of the sole's contacts (normal-force weighted)."""
+def _cop(mujoco: Any, model: Any, data: Any, soles: set[int]) -> float:
+    """x of the centre of pressure of the contacts of the ``soles`` geoms (normal-force weighted)."""
     total, moment = 0.0, 0.0
     wrench = np.zeros(6)
     for i in range(data.ncon):
         contact = data.contact[i]
-        if sole_id not in (contact.geom1, contact.geom2):
+        if contact.geom1 not in soles and contact.geom2 not in soles:
             continue
         mujoco.mj_contactForce(model, data, i, wrench)
         normal = wrench[0]
