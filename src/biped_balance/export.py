@@ -1,0 +1,482 @@
+"""Named controller designs and their files for use outside Python (JSON, YAML, C99).
+
+A :class:`ControllerDesign` is a :class:`~biped_balance.design.Controller`
+together with the model it was designed for and the weights that produced it.
+:func:`save_design` writes it as JSON (the file of ``biped-balance export
+--format json``) and :func:`load_design` reads it back exactly (floats are
+written with ``repr``, so every bit survives).  The file documents the
+conventions a user outside this toolkit needs: state order and signs, units,
+the saturation law, the paper's angle convention for the ankle PD set-point
+and the NAO joint mapping.  With a controller period it also carries the
+discrete-time gain (:func:`discrete_gain`) for a controller sampled with
+zero-order hold.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import scipy.linalg
+
+from . import __version__
+from .design import (
+    ANKLE_ANGLE_OFFSET,
+    Controller,
+    DesignError,
+    ankle_pd,
+    dlqr,
+    dlqr_gain,
+    lqr,
+    zoh,
+)
+from .dynamics import FloatArray
+from .io import atomic_write_text, jsonable
+from .linearize import linearize
+from .params import TwoLinkParams
+from .strategies import STRATEGIES, StrategySettings, strategy_controller
+
+__all__ = [
+    "DESIGN_STRATEGIES",
+    "FORMAT",
+    "FORMAT_VERSION",
+    "ControllerDesign",
+    "ExportError",
+    "design_for",
+    "design_from_dict",
+    "design_json",
+    "design_to_dict",
+    "discrete_controller_of",
+    "discrete_gain",
+    "load_design",
+    "paper_design",
+    "save_design",
+]
+
+FORMAT = "biped-balance controller design"
+"""Value of the ``format`` key of a design file."""
+FORMAT_VERSION = 1
+"""Version of the file layout (incremented on an incompatible change)."""
+
+DESIGN_STRATEGIES: tuple[str, ...] = (*STRATEGIES, "pd")
+"""Strategies a design may name: :data:`biped_balance.strategies.STRATEGIES` and ``"pd"`` (plain ankle PD)."""
+
+_LQR_ACTUATION = {"hip": "hip", "combined": "both", "ankle-only": "ankle", "lqr+pd": "hip"}
+# Relative agreement needed between a design's K and the LQR of its Q, R before a discrete
+# gain is computed from those weights (a hand-edited K would otherwise be silently replaced).
+_GAIN_CONSISTENCY = 1e-6
+
+CONVENTIONS: dict[str, Any] = {
+    "state": ["q1", "q2", "dq1", "dq2"],
+    "state_units": ["rad", "rad", "rad/s", "rad/s"],
+    "state_meaning": {
+        "q1": "leg angle from the vertical at the ankle, positive forward (the legs' CoM ahead of the ankle)",
+        "q2": "trunk angle relative to the legs at the hip, positive in the same sense as q1",
+        "dq1": "d q1 / dt",
+        "dq2": "d q2 / dt",
+    },
+    "upright": "x = 0 (the equilibrium the gains were designed about)",
+    "input": ["tau1", "tau2"],
+    "input_units": ["N·m", "N·m"],
+    "input_meaning": {
+        "tau1": "ankle torque (both legs together), the generalised force of q1: positive in the sense of q1",
+        "tau2": "hip torque (both hips together), the generalised force of q2: positive in the sense of q2",
+    },
+    "law": (
+        "u = -K x + u0; then tau_i = clip(u_i, -torque_limit_i, +torque_limit_i); then "
+        "tau1 = clip(tau1, ankle_bounds[0], ankle_bounds[1]) if ankle_bounds is not null; then "
+        "tau_i = 0 if |dq_i| >= velocity_limit_i and tau_i * dq_i > 0 (no torque that speeds up a joint "
+        "already at its velocity limit)"
+    ),
+    "null_limit": "a null torque_limit, velocity_limit entry or ankle_bounds means no limit",
+    "K_units": "row i: [N·m/rad, N·m/rad, N·m·s/rad, N·m·s/rad]",
+    "pd_setpoint": (
+        "the paper's ankle PD is tau1 = kp (setpoint - theta1) - kd dtheta1 with the absolute ankle angle "
+        "theta1 = pi/2 + q1 (pi/2 at upright; the paper prints 1.57); it is folded into K[0] = [kp, 0, kd, 0] "
+        "and u0[0] = kp (setpoint - pi/2)"
+    ),
+    "discrete": (
+        "the discrete gain is for a controller sampled every `period` s with zero-order hold: "
+        "u_k = -K_d x(kT) + u0 held for kT <= t < (k+1)T, then the same limits"
+    ),
+    "nao_joints": (
+        "on NAO: q1 = -AnklePitch, q2 = -HipPitch (both legs moving together); each of the two AnklePitch "
+        "joints takes -tau1/2 and each HipPitch joint -tau2/2"
+    ),
+    "closed_loop_poles": (
+        "eigenvalues of A - B K (rad/s) and, for the discrete gain, of Ad - Bd K_d (z-plane) for the physical "
+        "linearisation at upright with both torques, limits ignored; [real, imag] pairs"
+    ),
+}
+"""The conventions block written into every design file."""
+
+
+class ExportError(ValueError):
+    """A design or a design file is malformed, or cannot be exported as asked."""
+
+
+def _finite(name: str, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ExportError(f"{name} must be a finite number (got {value!r})")
+    return float(value)
+
+
+@dataclass(frozen=True, eq=False)
+class ControllerDesign:
+    """A named controller and the design it came from.
+
+    Attributes
+    ----------
+    name : str
+        Label: ``"paper"``, ``"tuned"``, ``"ankle-pd"``, ...
+    params : TwoLinkParams
+        The model the gains were designed for.
+    strategy : str
+        A :data:`biped_balance.strategies.STRATEGIES` name, or ``"pd"`` (plain ankle PD).
+    controller : Controller
+        Continuous gains ``K`` (2, 4), ``u0`` (2,) N·m, torque limits (N·m),
+        velocity limits (rad/s) and ankle bounds (N·m).
+    Q : tuple of 4 floats or None
+        Diagonal LQR state weight used (None for a plain PD).
+    R : float or None
+        LQR torque weight, R = r I, (N·m)^-2 (None for a plain PD).
+    kp, kd : float or None
+        Ankle PD gains where used, N·m/rad and N·m·s/rad.
+    notes : str
+        Free text (how the design was obtained).
+    """
+
+    name: str
+    params: TwoLinkParams
+    strategy: str
+    controller: Controller
+    Q: tuple[float, float, float, float] | None = None
+    R: float | None = None
+    kp: float | None = None
+    kd: float | None = None
+    notes: str = ""
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not self.name:
+            raise ExportError(f"name must be a non-empty string (got {self.name!r})")
+        if not isinstance(self.params, TwoLinkParams):
+            raise ExportError(f"params must be a TwoLinkParams (got {type(self.params).__name__})")
+        if self.strategy not in DESIGN_STRATEGIES:
+            raise ExportError(f"strategy must be one of {', '.join(DESIGN_STRATEGIES)} (got {self.strategy!r})")
+        if not isinstance(self.controller, Controller):
+            raise ExportError(f"controller must be a Controller (got {type(self.controller).__name__})")
+        if self.Q is not None:
+            q = tuple(_finite("Q", v) for v in self.Q)
+            if len(q) != 4 or min(q) < 0:
+                raise ExportError(f"Q must be 4 finite entries >= 0 (got {self.Q!r})")
+            object.__setattr__(self, "Q", q)
+        if self.R is not None:
+            r = _finite("R", self.R)
+            if r <= 0:
+                raise ExportError(f"R must be > 0 (got {self.R!r})")
+            object.__setattr__(self, "R", r)
+        if (self.Q is None) != (self.R is None):
+            raise ExportError("Q and R must be given together (or both None for a plain PD)")
+        if self.strategy != "pd" and self.Q is None:
+            raise ExportError(f"strategy {self.strategy!r} is an LQR design: give its Q and R")
+        for name in ("kp", "kd"):
+            value = getattr(self, name)
+            if value is not None:
+                object.__setattr__(self, name, _finite(name, value))
+        if (self.kp is None) != (self.kd is None):
+            raise ExportError("kp and kd must be given together")
+        if self.strategy in ("pd", "lqr+pd") and self.kp is None:
+            raise ExportError(f"strategy {self.strategy!r} has an ankle PD: give its kp and kd")
+        if not isinstance(self.notes, str):
+            raise ExportError(f"notes must be a string (got {self.notes!r})")
+
+    @property
+    def setpoint(self) -> float | None:
+        """Set-point of the paper's absolute ankle angle ``theta1 = pi/2 + q1``, rad (None without a PD)."""
+        if self.kp is None or self.kp == 0.0:
+            return None
+        return ANKLE_ANGLE_OFFSET + float(self.controller.u0[0]) / self.kp
+
+
+def _default_notes(strategy: str, s: StrategySettings) -> str:
+    return {
+        "ankle": (
+            "ankle strategy: LQR on the locked-hip pendulum (weights Q[0], Q[2]), CoP-clipped ankle torque, "
+            f"hip held by a servo (stiffness, damping) = {s.hip_servo}"
+        ),
+        "ankle-only": "LQR on the ankle torque, hip passive (pendubot), CoP-clipped ankle torque",
+        "hip": "LQR on the hip torque, ankle passive (the paper's under-actuated case)",
+        "combined": "LQR on both torques",
+        "lqr+pd": "hip LQR plus the ankle PD of the paper's section 5",
+        "pd": "plain ankle PD (no hip torque)",
+    }[strategy]
+
+
+def design_for(
+    strategy: str, params: TwoLinkParams, settings: StrategySettings | None = None, *, name: str
+) -> ControllerDesign:
+    """The design of ``strategy`` on ``params`` with ``settings``' weights and limits.
+
+    Parameters
+    ----------
+    strategy : str
+        One of :data:`DESIGN_STRATEGIES`; ``"pd"`` is the ankle PD alone
+        (:func:`biped_balance.design.ankle_pd`), the others come from
+        :func:`biped_balance.strategies.strategy_controller`.
+    params : TwoLinkParams
+    settings : StrategySettings, optional
+        Q, R, kp, kd, limits, CoP margin, hip servo (defaults: NAO's limits).
+    name : str, keyword-only
+        Label of the design.
+    """
+    s = settings or StrategySettings()
+    if strategy not in DESIGN_STRATEGIES:
+        raise ExportError(f"strategy must be one of {', '.join(DESIGN_STRATEGIES)} (got {strategy!r})")
+    if strategy == "pd":
+        controller = ankle_pd(s.kp, s.kd, torque_limit=s.torque_limit, velocity_limit=s.velocity_limit)
+        return ControllerDesign(
+            name=name,
+            params=params,
+            strategy="pd",
+            controller=controller,
+            kp=s.kp,
+            kd=s.kd,
+            notes=_default_notes("pd", s),
+        )
+    with_pd = strategy == "lqr+pd"
+    return ControllerDesign(
+        name=name,
+        params=params,
+        strategy=strategy,
+        controller=strategy_controller(strategy, params, s),
+        Q=s.Q,
+        R=s.R,
+        kp=s.kp if with_pd else None,
+        kd=s.kd if with_pd else None,
+        notes=_default_notes(strategy, s),
+    )
+
+
+def paper_design(params: TwoLinkParams, settings: StrategySettings | None = None) -> ControllerDesign:
+    """The paper's section-5 controller: hip LQR with Q = I, R = 1e-11 I (eq 23) plus the ankle PD.
+
+    ``settings`` gives the PD gains and the limits (default NAO's torque and
+    velocity limits, kp = 20 N·m/rad, kd = 2 N·m·s/rad; the paper prints no
+    gains); its Q and R are replaced by the paper's.  The PD set-point is
+    pi/2 (the paper prints 1.57).
+    """
+    s = replace(settings or StrategySettings(), Q=(1.0, 1.0, 1.0, 1.0), R=1e-11)
+    design = design_for("lqr+pd", params, s, name="paper")
+    return replace(
+        design,
+        notes=(
+            "the paper's section 5: hip LQR with Q = I, R = 1e-11 I (eq 23) plus the ankle PD "
+            f"tau1 = kp (pi/2 - theta1) - kd dtheta1, kp = {s.kp!r}, kd = {s.kd!r}"
+        ),
+    )
+
+
+def _locked_hip_plant(params: TwoLinkParams) -> tuple[FloatArray, FloatArray]:
+    # The single inverted pendulum of the ankle strategy (hip locked at q2 = 0), in (q1, dq1);
+    # the same model as biped_balance.strategies' locked-hip LQR.
+    lin = linearize(params, model="physical", actuation="ankle")
+    inertia = lin.M[0, 0]
+    stiffness = -lin.G.sum(axis=1)[0]
+    A = np.array([[0.0, 1.0], [stiffness / inertia, -lin.F[0, 0] / inertia]])
+    B = np.array([[0.0], [1.0 / inertia]])
+    return A, B
+
+
+def _check_gain(design: ControllerDesign, rows: list[int], cols: list[int], K_c: FloatArray) -> None:
+    own = design.controller.K[np.ix_(rows, cols)]
+    if not np.allclose(own, K_c, rtol=_GAIN_CONSISTENCY, atol=_GAIN_CONSISTENCY * np.abs(K_c).max()):
+        raise ExportError(
+            f"design {design.name!r}: its K is not the LQR of its Q and R on its params, "
+            "so no discrete gain can be derived from them"
+        )
+
+
+def discrete_gain(design: ControllerDesign, period: float) -> FloatArray:
+    """The gain K_d (2, 4) for the controller sampled every ``period`` s with zero-order hold.
+
+    The LQR rows are redesigned by :func:`biped_balance.design.dlqr` on the
+    ZOH-sampled linear model with the design's Q and R per sample (for
+    ``ankle``, on the sampled locked-hip pendulum); PD rows and the ankle
+    strategy's hip servo are kept as they are.  ``K_d -> K`` as
+    ``period -> 0`` (first order).
+
+    Raises
+    ------
+    ExportError
+        If the design's K is not the LQR of its own Q and R (nothing to redesign from).
+    """
+    if not (isinstance(period, (int, float)) and math.isfinite(period) and period > 0):
+        raise ExportError(f"period must be finite and > 0 s (got {period!r})")
+    K = design.controller.K.copy()
+    if design.strategy == "pd":
+        return K
+    assert design.Q is not None and design.R is not None  # validated: LQR strategies carry weights
+    Q = np.diag(design.Q)
+    if design.strategy == "ankle":
+        A, B = _locked_hip_plant(design.params)
+        Qa, Ra = np.diag([design.Q[0], design.Q[2]]), np.array([[design.R]])
+        P = scipy.linalg.solve_continuous_are(A, B, Qa, Ra)
+        _check_gain(design, [0], [0, 2], (B.T @ P / design.R)[None, 0])
+        K_d, *_ = dlqr_gain(A, B, Qa, Ra, period=period)
+        K[0, [0, 2]] = K_d[0]
+        return K
+    model = linearize(design.params, model="physical", actuation=_LQR_ACTUATION[design.strategy])
+    rows = [1] if design.strategy == "lqr+pd" else [int(i) for i in np.flatnonzero(np.diag(model.B_N))]
+    _check_gain(design, rows, [0, 1, 2, 3], lqr(model, Q=Q, R=design.R).K[rows])
+    K[rows] = dlqr(model, period, Q=Q, R=design.R).K[rows]
+    return K
+
+
+def discrete_controller_of(design: ControllerDesign, period: float) -> Controller:
+    """``design.controller`` with its gain replaced by :func:`discrete_gain` (limits and u0 kept)."""
+    return replace(design.controller, K=discrete_gain(design, period))
+
+
+def _pairs(z: Any) -> list[list[float]]:
+    z = np.sort_complex(np.asarray(z, dtype=complex))
+    return [[float(v.real), float(v.imag)] for v in z]
+
+
+def _limits(arr: FloatArray) -> list[float | None]:
+    return [float(v) if math.isfinite(v) else None for v in arr]
+
+
+def design_to_dict(design: ControllerDesign, *, period: float | None = None) -> dict[str, Any]:
+    """The JSON document of a design (see :data:`CONVENTIONS`), with the discrete gain for ``period``."""
+    c = design.controller
+    lin = linearize(design.params, model="physical", actuation="both")
+    doc: dict[str, Any] = {
+        "format": FORMAT,
+        "format_version": FORMAT_VERSION,
+        "toolkit": {"name": "biped-balance", "version": __version__},
+        "name": design.name,
+        "strategy": design.strategy,
+        "notes": design.notes,
+        "params": design.params.as_dict(),
+        "weights": None if design.Q is None else {"Q": list(design.Q), "R": design.R},
+        "pd": None if design.kp is None else {"kp": design.kp, "kd": design.kd, "setpoint_theta1": design.setpoint},
+        "controller": {
+            "name": c.name,
+            "K": c.K.tolist(),
+            "u0": c.u0.tolist(),
+            "torque_limit": _limits(c.torque_limit),
+            "velocity_limit": _limits(c.velocity_limit),
+            "ankle_bounds": None if c.ankle_bounds is None else list(c.ankle_bounds),
+            "closed_loop_poles": _pairs(np.linalg.eigvals(lin.A - lin.B_torque @ c.K)),
+        },
+        "discrete": None,
+        "conventions": CONVENTIONS,
+    }
+    if period is not None:
+        K_d = discrete_gain(design, period)
+        Ad, Bd = zoh(lin.A, lin.B_torque, period)
+        z = np.linalg.eigvals(Ad - Bd @ K_d)
+        doc["discrete"] = {
+            "period": float(period),
+            "K": K_d.tolist(),
+            "closed_loop_poles": _pairs(z),
+            "spectral_radius": float(np.abs(z).max()),
+        }
+    return doc
+
+
+def _get(doc: dict[str, Any], key: str, where: str = "") -> Any:
+    if not isinstance(doc, dict) or key not in doc:
+        raise ExportError(f"design file: missing field {where}{key!r}")
+    return doc[key]
+
+
+def _array(value: Any, shape: tuple[int, ...], name: str, *, nulls_are_inf: bool = False) -> FloatArray:
+    try:
+        if nulls_are_inf:
+            value = [math.inf if v is None else v for v in value]
+        arr = np.array(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ExportError(f"design file: {name} must be numbers of shape {shape} (got {value!r})") from None
+    if arr.shape != shape:
+        raise ExportError(f"design file: {name} must have shape {shape} (got {arr.shape})")
+    return arr
+
+
+def design_from_dict(doc: dict[str, Any]) -> ControllerDesign:
+    """Rebuild a design from :func:`design_to_dict`'s document (the discrete block is not needed)."""
+    if not isinstance(doc, dict) or doc.get("format") != FORMAT:
+        raise ExportError(f"not a design file: its 'format' must be {FORMAT!r}")
+    version = doc.get("format_version")
+    if version != FORMAT_VERSION:
+        raise ExportError(f"design file: format_version must be {FORMAT_VERSION} (got {version!r})")
+    raw = _get(doc, "params")
+    if not isinstance(raw, dict) or set(raw) != set(TwoLinkParams.field_names()):
+        raise ExportError(f"design file: params must have exactly the fields {', '.join(TwoLinkParams.field_names())}")
+    try:
+        params = TwoLinkParams(**raw)
+        c = _get(doc, "controller")
+        bounds = _get(c, "ankle_bounds", "controller.")
+        controller = Controller(
+            K=_array(_get(c, "K", "controller."), (2, 4), "controller.K"),
+            u0=_array(_get(c, "u0", "controller."), (2,), "controller.u0"),
+            torque_limit=_array(
+                _get(c, "torque_limit", "controller."), (2,), "controller.torque_limit", nulls_are_inf=True
+            ),
+            name=str(_get(c, "name", "controller.")),
+            velocity_limit=_array(
+                _get(c, "velocity_limit", "controller."), (2,), "controller.velocity_limit", nulls_are_inf=True
+            ),
+            ankle_bounds=None if bounds is None else tuple(_array(bounds, (2,), "controller.ankle_bounds").tolist()),
+        )
+        weights, pd = _get(doc, "weights"), _get(doc, "pd")
+        return ControllerDesign(
+            name=_get(doc, "name"),
+            params=params,
+            strategy=_get(doc, "strategy"),
+            controller=controller,
+            Q=None if weights is None else tuple(_array(_get(weights, "Q", "weights."), (4,), "weights.Q").tolist()),
+            R=None if weights is None else _get(weights, "R", "weights."),
+            kp=None if pd is None else _get(pd, "kp", "pd."),
+            kd=None if pd is None else _get(pd, "kd", "pd."),
+            notes=doc.get("notes", ""),
+        )
+    except (DesignError, ValueError, TypeError) as exc:
+        if isinstance(exc, ExportError):
+            raise
+        raise ExportError(f"design file: {exc}") from None
+
+
+def design_json(design: ControllerDesign, *, period: float | None = None) -> str:
+    """The text of :func:`save_design` (indented JSON, floats exact)."""
+    return json.dumps(jsonable(design_to_dict(design, period=period)), indent=2, ensure_ascii=False) + "\n"
+
+
+def save_design(design: ControllerDesign, path: str | os.PathLike[str], *, period: float | None = None) -> Path:
+    """Write ``design`` as JSON (atomically); with ``period`` (s) include the discrete gain.
+
+    Returns the path written.  :func:`load_design` reads it back exactly.
+    """
+    return atomic_write_text(path, design_json(design, period=period))
+
+
+def load_design(path: str | os.PathLike[str]) -> ControllerDesign:
+    """Read a design written by :func:`save_design` (every float bit for bit).
+
+    Raises
+    ------
+    ExportError
+        If the file is unreadable, not a design file or malformed (the field is named).
+    """
+    try:
+        doc = json.loads(Path(path).read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise ExportError(f"cannot read design file {str(path)!r}: {exc.strerror or exc}") from None
+    except json.JSONDecodeError as exc:
+        raise ExportError(f"design file {str(path)!r} is not JSON: {exc}") from None
+    return design_from_dict(doc)

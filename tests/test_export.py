@@ -1,0 +1,194 @@
+"""Controller designs and their files: exact JSON round trip, conventions, discrete gains."""
+
+import dataclasses
+import json
+import math
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+import biped_balance
+from biped_balance.design import PAPER_R, ankle_pd, dlqr, lqr
+from biped_balance.export import (
+    DESIGN_STRATEGIES,
+    ControllerDesign,
+    ExportError,
+    design_for,
+    design_to_dict,
+    discrete_controller_of,
+    discrete_gain,
+    load_design,
+    paper_design,
+    save_design,
+)
+from biped_balance.linearize import linearize
+from biped_balance.params import preset
+from biped_balance.strategies import StrategySettings, strategy_controller
+
+NAO = preset("nao")
+
+
+def _same_design(a: ControllerDesign, b: ControllerDesign) -> None:
+    assert (a.name, a.strategy, a.notes, a.params) == (b.name, b.strategy, b.notes, b.params)
+    assert (a.Q, a.R, a.kp, a.kd) == (b.Q, b.R, b.kp, b.kd)
+    ca, cb = a.controller, b.controller
+    assert ca.name == cb.name and ca.ankle_bounds == cb.ankle_bounds
+    for field in ("K", "u0", "torque_limit", "velocity_limit"):
+        # bit for bit, infinities included
+        assert np.array_equal(getattr(ca, field), getattr(cb, field)), field
+        assert getattr(ca, field).tobytes() == getattr(cb, field).tobytes(), field
+
+
+@pytest.mark.parametrize("strategy", DESIGN_STRATEGIES)
+@pytest.mark.parametrize("period", [None, 0.01])
+def test_json_round_trip_is_exact(tmp_path, strategy, period):
+    design = design_for(strategy, NAO, name=f"test-{strategy}")
+    path = save_design(design, tmp_path / "d.json", period=period)
+    back = load_design(path)
+    _same_design(design, back)
+    # saving the loaded design writes the same bytes
+    assert save_design(back, tmp_path / "again.json", period=period).read_bytes() == path.read_bytes()
+
+
+def test_round_trip_of_awkward_values(tmp_path):
+    # no limits at all (inf -> null -> inf), a set-point off pi/2, odd floats, a non-preset model
+    params = dataclasses.replace(NAO, m1=1.0 / 3.0, lc2=0.1 + 1e-17, c1=0.0)
+    ctrl = ankle_pd(7.0 / 3.0, math.pi, setpoint=1.57)
+    design = ControllerDesign(name="odd", params=params, strategy="pd", controller=ctrl, kp=7.0 / 3.0, kd=math.pi)
+    assert not ctrl.saturates
+    back = load_design(save_design(design, tmp_path / "odd.json"))
+    _same_design(design, back)
+    doc = json.loads((tmp_path / "odd.json").read_text())
+    assert doc["controller"]["torque_limit"] == [None, None] and doc["controller"]["ankle_bounds"] is None
+    assert doc["pd"]["setpoint_theta1"] == pytest.approx(1.57, abs=1e-15)
+    assert back.setpoint == pytest.approx(1.57, abs=1e-15)
+
+
+def test_design_for_matches_the_strategy_controllers():
+    s = StrategySettings(Q=(2.0, 1.0, 0.5, 0.1), R=0.3, kp=15.0, kd=1.5)
+    for strategy in DESIGN_STRATEGIES:
+        d = design_for(strategy, NAO, s, name="x")
+        ref = (
+            ankle_pd(15.0, 1.5, torque_limit=s.torque_limit, velocity_limit=s.velocity_limit)
+            if strategy == "pd"
+            else strategy_controller(strategy, NAO, s)
+        )
+        assert np.array_equal(d.controller.K, ref.K) and np.array_equal(d.controller.u0, ref.u0)
+        assert d.controller.ankle_bounds == ref.ankle_bounds
+        assert_allclose(d.controller.torque_limit, s.torque_limit, rtol=0)
+        assert d.Q == (None if strategy == "pd" else s.Q) and d.R == (None if strategy == "pd" else 0.3)
+        assert (d.kp, d.kd) == ((15.0, 1.5) if strategy in ("pd", "lqr+pd") else (None, None))
+
+
+def test_paper_design_is_section_5():
+    d = paper_design(NAO)
+    assert d.name == "paper" and d.strategy == "lqr+pd" and d.Q == (1.0, 1.0, 1.0, 1.0) and d.R == 1e-11
+    hip = lqr(linearize(NAO, model="physical", actuation="hip"), Q=np.eye(4), R=PAPER_R)
+    assert_allclose(d.controller.K[1], hip.K[1], rtol=1e-12)
+    assert_allclose(d.controller.K[0], [20.0, 0.0, 2.0, 0.0], rtol=0)  # tau1 = kp (pi/2 - theta1) - kd dtheta1
+    assert d.controller.u0.tolist() == [0.0, 0.0] and d.setpoint == math.pi / 2
+    assert_allclose(d.controller.torque_limit, biped_balance.NAO_TORQUE_LIMIT, rtol=0)
+    assert_allclose(d.controller.velocity_limit, 6.40239, rtol=0)
+
+
+def test_file_documents_conventions_version_and_poles(tmp_path):
+    design = design_for("combined", NAO, name="c")
+    save_design(design, tmp_path / "c.json", period=0.01)
+    doc = json.loads((tmp_path / "c.json").read_text())
+    assert doc["format_version"] == 1 and doc["toolkit"]["version"] == biped_balance.__version__
+    conv = doc["conventions"]
+    assert conv["state"] == ["q1", "q2", "dq1", "dq2"] and conv["state_units"] == ["rad", "rad", "rad/s", "rad/s"]
+    assert "positive forward" in conv["state_meaning"]["q1"] and "pi/2 + q1" in conv["pd_setpoint"]
+    assert "-K x + u0" in conv["law"] and "velocity_limit" in conv["law"]
+    # the listed poles are those of the LQR design (independent: eig of A - B K of python's design)
+    lqr_design = lqr(linearize(NAO, actuation="both"), Q=np.eye(4), R=1.0)
+    listed = np.array([complex(*p) for p in doc["controller"]["closed_loop_poles"]])
+    assert_allclose(np.sort_complex(listed), np.sort_complex(lqr_design.poles), rtol=1e-9)
+    disc = doc["discrete"]
+    z = np.array([complex(*p) for p in disc["closed_loop_poles"]])
+    d_ref = dlqr(linearize(NAO, actuation="both"), 0.01, Q=np.eye(4), R=1.0)
+    assert_allclose(np.sort_complex(z), np.sort_complex(d_ref.poles), rtol=1e-9, atol=1e-12)
+    assert disc["period"] == 0.01 and disc["spectral_radius"] < 1
+    assert_allclose(disc["K"], d_ref.K, rtol=1e-12)
+    assert design_to_dict(design)["discrete"] is None
+
+
+@pytest.mark.parametrize("strategy", DESIGN_STRATEGIES)
+def test_discrete_gain_tends_to_the_continuous_one(strategy):
+    design = design_for(strategy, NAO, name="x")
+    K = design.controller.K
+    periods = 1e-3 / 2.0 ** np.arange(4)
+    err = np.array([np.abs(discrete_gain(design, T) - K).max() for T in periods]) / np.abs(K).max()
+    if strategy == "pd":
+        assert np.all(err == 0)  # a PD is not redesigned: it is sampled as it is
+        return
+    order = np.log2(err[:-1] / err[1:])
+    assert_allclose(order, 1.0, atol=0.1)  # first order in the period
+    assert err[-1] < 2e-3
+    # the kept parts stay exactly: the PD row of lqr+pd, the hip servo of ankle, zero rows
+    K_d = discrete_gain(design, 0.01)
+    fixed = {"lqr+pd": (0, [0, 1, 2, 3]), "ankle": (1, [0, 1, 2, 3]), "hip": (0, [0, 1, 2, 3])}
+    if strategy in fixed:
+        row, cols = fixed[strategy]
+        assert np.array_equal(K_d[row, cols], K[row, cols])
+    if strategy == "ankle":
+        assert K_d[0, 1] == 0 and K_d[0, 3] == 0
+
+
+def test_discrete_controller_keeps_the_limits():
+    design = design_for("ankle-only", NAO, name="x")
+    c = discrete_controller_of(design, 0.01)
+    assert c.ankle_bounds == design.controller.ankle_bounds
+    assert np.array_equal(c.torque_limit, design.controller.torque_limit)
+    assert_allclose(c.K, dlqr(linearize(NAO, actuation="ankle"), 0.01, Q=np.eye(4), R=1.0).K, rtol=1e-12)
+
+
+def test_discrete_gain_refuses_a_k_that_is_not_its_lqr():
+    design = design_for("combined", NAO, name="x")
+    edited = dataclasses.replace(design, controller=dataclasses.replace(design.controller, K=design.controller.K * 1.1))
+    with pytest.raises(ExportError, match="not the LQR of its Q and R"):
+        discrete_gain(edited, 0.01)
+    for bad in (0.0, -1.0, math.nan):
+        with pytest.raises(ExportError, match="period"):
+            discrete_gain(design, bad)
+
+
+def test_design_validation():
+    ctrl = ankle_pd(1.0, 0.1)
+    with pytest.raises(ExportError, match="strategy"):
+        ControllerDesign(name="x", params=NAO, strategy="nope", controller=ctrl)
+    with pytest.raises(ExportError, match="name"):
+        ControllerDesign(name="", params=NAO, strategy="pd", controller=ctrl, kp=1.0, kd=0.1)
+    with pytest.raises(ExportError, match="give its Q and R"):
+        ControllerDesign(name="x", params=NAO, strategy="hip", controller=ctrl)
+    with pytest.raises(ExportError, match="R must be > 0"):
+        ControllerDesign(name="x", params=NAO, strategy="hip", controller=ctrl, Q=(1, 1, 1, 1), R=0.0)
+    with pytest.raises(ExportError, match="Q must be"):
+        ControllerDesign(name="x", params=NAO, strategy="hip", controller=ctrl, Q=(1, 1, 1, -1), R=1.0)
+    with pytest.raises(ExportError, match="kp and kd"):
+        ControllerDesign(name="x", params=NAO, strategy="pd", controller=ctrl)
+
+
+def test_malformed_files_are_one_clear_error(tmp_path):
+    good = json.loads(json.dumps(design_to_dict(design_for("hip", NAO, name="x")), default=str))
+    good["controller"]["torque_limit"] = [6.046, 6.046]
+    cases = {
+        "not JSON": ("{", "not JSON"),
+        "missing": (None, "cannot read"),
+        "format": ({**good, "format": "other"}, "not a design file"),
+        "version": ({**good, "format_version": 99}, "format_version"),
+        "K shape": ({**good, "controller": {**good["controller"], "K": [[1, 2]]}}, r"controller\.K"),
+        "params": ({**good, "params": {**good["params"], "m1": -1.0}}, "m1 must be > 0"),
+        "extra param": ({**good, "params": {**good["params"], "zz": 1.0}}, "exactly the fields"),
+        "no weights": ({k: v for k, v in good.items() if k != "weights"}, "missing field 'weights'"),
+        "strategy": ({**good, "strategy": "walk"}, "strategy must be one of"),
+    }
+    for label, (content, match) in cases.items():
+        path = tmp_path / f"{label}.json"
+        if isinstance(content, str):
+            path.write_text(content)
+        elif content is not None:
+            path.write_text(json.dumps(content))
+        with pytest.raises(ExportError, match=match):
+            load_design(path)
