@@ -3,6 +3,8 @@
 import dataclasses
 import json
 import math
+import shutil
+import subprocess
 
 import numpy as np
 import pytest
@@ -14,6 +16,7 @@ from biped_balance.export import (
     DESIGN_STRATEGIES,
     ControllerDesign,
     ExportError,
+    c_header,
     design_for,
     design_to_dict,
     discrete_controller_of,
@@ -192,3 +195,99 @@ def test_malformed_files_are_one_clear_error(tmp_path):
             path.write_text(json.dumps(content))
         with pytest.raises(ExportError, match=match):
             load_design(path)
+
+
+# --- C99 header ---
+
+GCC = shutil.which("gcc")
+C_FLAGS = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O2"]
+
+DRIVER = r"""
+#include <stdio.h>
+#include "controller.h"
+
+int main(void)
+{
+    int n, k;
+    if (scanf("%d", &n) != 1) return 1;
+    for (k = 0; k < n; ++k) {
+        double x[4], u[2] = {0.0, 0.0}, ud[2] = {0.0, 0.0}, pd = 0.0;
+        if (scanf("%lf %lf %lf %lf", &x[0], &x[1], &x[2], &x[3]) != 4) return 1;
+        bb_torque(x, u);
+        bb_torque_discrete(x, ud);
+#ifdef BB_HAS_ANKLE_PD
+        pd = bb_ankle_pd(1.5707963267948966 + x[0], x[2]);
+#endif
+        printf("%.17g %.17g %.17g %.17g %.17g\n", u[0], u[1], ud[0], ud[1], pd);
+    }
+    return 0;
+}
+"""
+
+
+def _sample_states(design: ControllerDesign, n: int = 200) -> np.ndarray:
+    rng = np.random.default_rng(7)
+    vlim = design.controller.velocity_limit
+    x = np.empty((n, 4))
+    x[:, :2] = rng.uniform(-0.3, 0.3, (n, 2))
+    x[:, 2:] = rng.uniform(-10.0, 10.0, (n, 2))  # beyond NAO's 6.4 rad/s
+    x[:40] *= 10.0 ** rng.uniform(-9, -2, (40, 1))  # small: unsaturated even with the paper's |K| ~ 1e7
+    x[40:60, 2:] = np.where(rng.random((20, 2)) < 0.5, -1.0, 1.0) * vlim  # exactly at the velocity limit
+    x[60] = 0.0
+    # states where a joint at or past its velocity limit would be sped up (the rule zeroes it)
+    wide = np.hstack([rng.uniform(-1.5, 1.5, (20000, 2)), rng.uniform(-10.0, 10.0, (20000, 2))])
+    u = design.controller.u0 - wide @ design.controller.K.T
+    fires = np.any((np.abs(wide[:, 2:]) >= vlim) & (u * wide[:, 2:] > 0), axis=1)
+    x[61:81] = wide[fires][:20]
+    return x
+
+
+@pytest.mark.skipif(GCC is None, reason="no C compiler (gcc) on PATH: the C export cannot be compiled here")
+@pytest.mark.parametrize("which", [*DESIGN_STRATEGIES, "paper"])
+def test_c_header_compiles_and_matches_the_python_controller(tmp_path, which):
+    design = paper_design(NAO) if which == "paper" else design_for(which, NAO, name=which)
+    period = 0.01
+    header = c_header(design, period=period)
+    header.encode("ascii")  # plain ASCII
+    (tmp_path / "controller.h").write_text(header)
+    # the header alone, included and unused, compiles warning-free
+    (tmp_path / "empty.c").write_text('#include "controller.h"\nint main(void) { return 0; }\n')
+    subprocess.run([GCC, *C_FLAGS, "empty.c", "-o", "empty", "-lm"], cwd=tmp_path, check=True, capture_output=True)
+    (tmp_path / "driver.c").write_text(DRIVER)
+    build = subprocess.run(
+        [GCC, *C_FLAGS, "driver.c", "-o", "driver", "-lm"], cwd=tmp_path, capture_output=True, text=True
+    )
+    assert build.returncode == 0, build.stderr
+    x = _sample_states(design)
+    stdin = f"{len(x)}\n" + "\n".join(" ".join(repr(float(v)) for v in row) for row in x) + "\n"
+    run = subprocess.run([str(tmp_path / "driver")], input=stdin, capture_output=True, text=True, check=True)
+    out = np.array([[float(v) for v in line.split()] for line in run.stdout.splitlines()])
+    assert out.shape == (len(x), 5)
+
+    for cols, ctrl in ((slice(0, 2), design.controller), (slice(2, 4), discrete_controller_of(design, period))):
+        ref = ctrl.torque(x)
+        # a 4-term dot product rounds to a few ulp of its largest term: 1e-12 N·m for these gains
+        # (|K x| <~ 1e3 N·m), scaled for the paper's cheap-control gains (|K x| up to ~1e7 N·m)
+        scale = np.abs(x) @ np.abs(ctrl.K).T + np.abs(ctrl.u0)
+        assert np.all(np.abs(out[:, cols] - ref) <= 1e-12 + 1e-15 * scale)
+        # the saturation, ankle bounds and velocity rule were all exercised
+        at_limit = np.abs(ref) == ctrl.torque_limit
+        if ctrl.ankle_bounds is not None:
+            at_limit[:, 0] |= np.isin(ref[:, 0], ctrl.ankle_bounds)
+        assert np.any(at_limit) and np.any(~at_limit & (ref != 0))
+        assert np.any((np.abs(x[:, 2:]) >= ctrl.velocity_limit) & (ref == 0) & (ctrl.u0 - x @ ctrl.K.T != 0))
+        if ctrl.ankle_bounds is not None:
+            assert np.any(np.isin(ref[:, 0], ctrl.ankle_bounds))
+    if design.kp is not None:
+        theta1 = math.pi / 2 + x[:, 0]
+        pd = design.kp * (design.setpoint - theta1) - design.kd * x[:, 2]
+        assert_allclose(out[:, 4], pd, rtol=1e-12, atol=1e-12)
+        # ... which is the unsaturated ankle row of the controller
+        assert_allclose(out[:, 4], design.controller.u0[0] - x @ design.controller.K[0], rtol=1e-12, atol=1e-12)
+
+
+def test_c_header_without_period_has_no_discrete_law():
+    header = c_header(design_for("hip", NAO, name="h"))
+    assert "bb_torque(" in header and "bb_torque_discrete" not in header and "bb_ankle_pd" not in header
+    assert "static const double BB_ANKLE_MIN = -INFINITY;" in header
+    assert header.count("#ifndef BB_CONTROLLER_H") == 1 and header.rstrip().endswith("#endif /* BB_CONTROLLER_H */")
