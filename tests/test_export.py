@@ -291,3 +291,41 @@ def test_c_header_without_period_has_no_discrete_law():
     assert "bb_torque(" in header and "bb_torque_discrete" not in header and "bb_ankle_pd" not in header
     assert "static const double BB_ANKLE_MIN = -INFINITY;" in header
     assert header.count("#ifndef BB_CONTROLLER_H") == 1 and header.rstrip().endswith("#endif /* BB_CONTROLLER_H */")
+
+
+# --- YAML ---
+
+
+@pytest.mark.parametrize("which", ["paper", "ankle", "pd"])
+def test_yaml_is_the_json_document(which):
+    import yaml
+
+    from biped_balance.export import design_json, design_yaml
+
+    design = paper_design(NAO) if which == "paper" else design_for(which, NAO, name=which)
+    text = design_yaml(design, period=0.01)
+    loaded = yaml.safe_load(text)
+    # the same values bit for bit (floats, nulls for no limit, nested lists)
+    assert loaded == json.loads(design_json(design, period=0.01))
+    assert loaded["conventions"]["state"] == ["q1", "q2", "dq1", "dq2"]
+    assert load_design_from_yaml(text).controller.K.tobytes() == design.controller.K.tobytes()
+
+
+def load_design_from_yaml(text):
+    import yaml
+
+    from biped_balance.export import design_from_dict
+
+    return design_from_dict(yaml.safe_load(text))
+
+
+def test_export_text_formats():
+    from biped_balance.export import EXPORT_FORMATS, export_text
+
+    design = design_for("combined", NAO, name="c")
+    assert json.loads(export_text(design, fmt="json"))["name"] == "c"
+    assert export_text(design, fmt="c").startswith("/* Controller c ")
+    assert "format_version: 1" in export_text(design, fmt="yaml")
+    assert EXPORT_FORMATS == ("json", "c", "yaml")
+    with pytest.raises(ExportError, match="format must be one of json, c, yaml"):
+        export_text(design, fmt="toml")
