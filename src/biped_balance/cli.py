@@ -392,6 +392,34 @@ def _cmd_validate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from .experiments import sweeps
+    from .runner import ExtraMissing, run_sweep
+    from .sweep import SpecError, load_spec
+
+    try:
+        spec = load_spec(args.spec)
+        out = args.out or str(Path("sweep-output") / Path(args.spec).stem)
+        _check_out_dir(out)
+        if args.workers is not None and args.workers < 1:
+            raise UsageError(f"--workers must be >= 1 (got {args.workers})")
+        run = run_sweep(
+            spec, out, executor=args.executor, scheduler=args.scheduler, workers=args.workers, progress=not args.quiet
+        )
+    except (SpecError, ExtraMissing) as exc:
+        raise UsageError(str(exc)) from None
+    if run.frame is None:
+        print(f"{PROG}: no chunk finished; failures: {run.failed}", file=sys.stderr)
+        return 1
+    sweeps.write_outputs(spec, run, figures=not args.no_figures)
+    print(sweeps.summary_markdown(spec, run), end="")
+    print(f"wrote {run.folder}/chunks/*.parquet, results.csv, summary.md and figures")
+    if run.failed:
+        print(f"{PROG}: {len(run.failed)} chunks failed (rerun to retry): {run.failed}", file=sys.stderr)
+        return 1
+    return 0
+
+
 def _check_out_dir(out: str) -> None:
     if Path(out).exists() and not Path(out).is_dir():
         raise UsageError(f"--out {out!r} exists and is not a directory")
@@ -555,6 +583,17 @@ def _parser() -> argparse.ArgumentParser:
     val.add_argument("--out", default="validate-output", help="output directory")
     val.add_argument("--quiet", action="store_true", help="no progress bar")
     val.set_defaults(func=_cmd_validate)
+
+    swp = sub.add_parser("sweep", help="design-space sweep from a TOML spec (resumable Parquet output)")
+    swp.add_argument("spec", help="TOML spec file (see examples/)")
+    swp.add_argument("--out", default=None, help="output folder (default ./sweep-output/<spec name>)")
+    swp.add_argument("--executor", choices=("local", "dask"), default="local", help="where chunks run (default local)")
+    swp.add_argument("--scheduler", default=None, help="tcp://HOST:PORT of a Dask scheduler (default: a LocalCluster)")
+    swp.add_argument("--workers", type=int, default=None, help="LocalCluster worker processes (dask only)")
+    swp.add_argument("--resume", action="store_true", help="skip finished chunks (also the default on rerun)")
+    swp.add_argument("--no-figures", action="store_true", help="write the tables only")
+    swp.add_argument("--quiet", action="store_true", help="no progress bar")
+    swp.set_defaults(func=_cmd_sweep)
 
     rep = sub.add_parser("reproduce", help="reproduce the paper's experiments (figs 2-5, claims, report)")
     rep.add_argument("--out", default="reproduce-output", help="output directory (default ./reproduce-output)")

@@ -27,6 +27,7 @@ batch kernel (:mod:`biped_balance.kernel`, control held over each RK4 step).
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -48,6 +49,7 @@ __all__ = [
     "StrategySettings",
     "lip_push_limit",
     "outcome_codes",
+    "push_limits",
     "recoverable_push",
     "strategy_controller",
 ]
@@ -160,13 +162,13 @@ def outcome_codes(event: ArrayLike, returned: ArrayLike) -> FloatArray:
 
 
 def _trials(
-    params: TwoLinkParams,
-    controller: Controller,
+    params: TwoLinkParams | list[TwoLinkParams],
+    controller: Controller | list[Controller],
     impulses: FloatArray,
     heights: FloatArray,
     settings: StrategySettings,
 ) -> tuple[FloatArray, FloatArray]:
-    """Outcome code and return time per (impulse, height) trial."""
+    """Outcome code and return time per (impulse, height) trial (one design, or one per trial)."""
     pushes: list[Push | None] = [Push("impulse", float(m), float(h)) for m, h in zip(impulses, heights, strict=True)]
     result = run_batch(
         params,
@@ -227,46 +229,92 @@ def recoverable_push(
     (height, direction) at once in one batch.  The limit is the largest
     magnitude recovered below the first failure (recovery is assumed to be
     monotonic in the magnitude below the limit).
+
+    Returns
+    -------
+    list of PushLimit
+        ``[h0 forward, h0 backward, h1 forward, ...]``.
+    """
+    return push_limits(
+        [params], [controller], heights, settings=settings, max_impulse=max_impulse, grid=grid, refine=refine
+    )[0]
+
+
+def push_limits(
+    params: Sequence[TwoLinkParams],
+    controllers: Sequence[Controller],
+    heights: ArrayLike,
+    *,
+    settings: StrategySettings | None = None,
+    max_impulse: float = 4.0,
+    grid: int = 16,
+    refine: int = 12,
+) -> list[list[PushLimit]]:
+    """:func:`recoverable_push` for many designs at once, all in the same two batches.
+
+    Parameters
+    ----------
+    params, controllers : sequences of equal length (designs,)
+        Design ``i`` is ``controllers[i]`` on ``params[i]``.
+    heights : array_like (nh,)
+        Push heights above the ankle, m (the same for every design).
+
+    Returns
+    -------
+    list (designs,) of list (2 nh,) of PushLimit
+        Per design, as :func:`recoverable_push` returns it.
     """
     s = settings or StrategySettings()
+    if len(params) != len(controllers):
+        raise ParameterError(f"give one controller per parameter set (got {len(controllers)} for {len(params)})")
+    if not (math.isfinite(max_impulse) and max_impulse > 0):
+        raise ParameterError(f"max_impulse must be finite and > 0 N·s (got {max_impulse})")
+    if grid < 1 or refine < 1:
+        raise ParameterError(f"grid and refine must be >= 1 (got {grid}, {refine})")
     hs = np.atleast_1d(np.asarray(heights, dtype=np.float64))
-    combos = [(h, d) for h in hs for d in (1, -1)]
-    lo = np.zeros(len(combos))
-    hi = np.full(len(combos), max_impulse)
-    best_ret: list[float | None] = [None] * len(combos)
-    failure = ["none"] * len(combos)
+    combos = [(i, h, d) for i in range(len(params)) for h in hs for d in (1, -1)]
+    nc = len(combos)
+    lo = np.zeros(nc)
+    hi = np.full(nc, max_impulse)
+    best_ret: list[float | None] = [None] * nc
+    failure = ["none"] * nc
     for n, low_from_zero in ((grid, True), (refine, False)):
         fracs = np.arange(1, n + 1) / n
-        mags = np.concatenate([lo[i] + (hi[i] - lo[i]) * fracs for i in range(len(combos))])
         # A refinement's last point equals the known failure; keep it to re-check the bracket.
-        signs = np.repeat([d for _, d in combos], n)
-        heights_rep = np.repeat([h for h, _ in combos], n)
-        codes, ret = _trials(params, controller, signs * mags, heights_rep, s)
-        for i in range(len(combos)):
-            c, r, m = codes[i * n : (i + 1) * n], ret[i * n : (i + 1) * n], mags[i * n : (i + 1) * n]
-            bad = np.flatnonzero(c != 0)
+        mags = (lo[:, None] + (hi - lo)[:, None] * fracs).ravel()
+        signs = np.repeat([d for _, _, d in combos], n)
+        heights_rep = np.repeat([h for _, h, _ in combos], n)
+        members = np.repeat([i for i, _, _ in combos], n)
+        codes, ret = _trials(
+            [params[i] for i in members], [controllers[i] for i in members], signs * mags, heights_rep, s
+        )
+        for c in range(nc):
+            cc, r, m = codes[c * n : (c + 1) * n], ret[c * n : (c + 1) * n], mags[c * n : (c + 1) * n]
+            bad = np.flatnonzero(cc != 0)
             if bad.size == 0:
-                lo[i] = m[-1]
-                best_ret[i] = float(r[-1])
+                lo[c] = m[-1]
+                best_ret[c] = float(r[-1])
                 continue
             k = int(bad[0])
-            failure[i] = OUTCOMES[int(c[k])]
+            failure[c] = OUTCOMES[int(cc[k])]
             if k > 0:
-                lo[i], best_ret[i] = m[k - 1], float(r[k - 1])
+                lo[c], best_ret[c] = m[k - 1], float(r[k - 1])
             elif low_from_zero:
-                best_ret[i] = None
-            hi[i] = m[k]
-    return [
+                best_ret[c] = None
+            hi[c] = m[k]
+    limits = [
         PushLimit(
             height=float(h),
             direction=d,
-            impulse=float(lo[i]),
-            bracket=(float(lo[i]), float(hi[i])),
-            return_time=best_ret[i],
-            failure=failure[i],
+            impulse=float(lo[c]),
+            bracket=(float(lo[c]), float(hi[c])),
+            return_time=best_ret[c],
+            failure=failure[c],
         )
-        for i, (h, d) in enumerate(combos)
+        for c, (_, h, d) in enumerate(combos)
     ]
+    per = 2 * hs.size
+    return [limits[i * per : (i + 1) * per] for i in range(len(params))]
 
 
 def lip_push_limit(

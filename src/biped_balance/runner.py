@@ -1,0 +1,263 @@
+"""Running a sweep: chunks as tasks on an executor, one Parquet file per finished chunk, resume.
+
+Output folder layout::
+
+    <out>/spec.json              the canonical spec, its hash, the toolkit version
+    <out>/chunks/chunk-000000.parquet, ...   one file per finished chunk
+
+A chunk file is written atomically (a temporary file renamed over the
+target), so a run killed at any moment (``kill -9``, a lost worker) leaves
+only whole chunks behind; rerunning the same command (or ``--resume``) skips
+them.  Each chunk holds a fixed set of point indices, so no point can appear
+twice.  An existing folder holding a different spec is refused.
+
+Executors: ``local`` evaluates the chunks one after another in this process;
+each chunk already uses every core through the compiled kernel's threads.
+``dask`` submits one task per chunk to a Dask distributed cluster (the
+address of a running scheduler, or a ``distributed.LocalCluster`` started
+here when none is given); the results come back to this process, which
+alone writes the files, so workers need no shared file system.
+"""
+
+from __future__ import annotations
+
+import io as _io
+import json
+import os
+import time
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from . import __version__
+from .io import atomic_write_bytes, write_json
+from .sweep import SpecError, SweepSpec, chunk_points, evaluate_points
+
+__all__ = ["EXECUTORS", "ExtraMissing", "SweepRun", "SweepStore", "evaluate_chunk", "read_sweep", "run_sweep"]
+
+EXECUTORS = ("local", "dask")
+
+
+class ExtraMissing(ImportError):
+    """An optional dependency is not installed (the message names the extra)."""
+
+
+def _pyarrow() -> Any:
+    try:
+        import pyarrow
+        import pyarrow.parquet
+    except ImportError:  # pragma: no cover - pyarrow is a core dependency
+        raise ExtraMissing("sweeps need pyarrow: pip install pyarrow") from None
+    return pyarrow
+
+
+def evaluate_chunk(spec_data: dict[str, Any], chunk: int) -> tuple[int, dict[str, list[Any]]]:
+    """One task: evaluate chunk ``chunk`` of the spec (given as :meth:`SweepSpec.as_dict`)."""
+    spec = SweepSpec.from_dict(spec_data)
+    return chunk, evaluate_points(spec, chunk_points(spec, chunk))
+
+
+class SweepStore:
+    """The output folder of one spec."""
+
+    def __init__(self, folder: str | Path, spec: SweepSpec) -> None:
+        self.folder = Path(folder)
+        self.spec = spec
+        self.chunks = self.folder / "chunks"
+
+    def open(self) -> None:
+        """Create the folder, or check that it holds this spec."""
+        meta = self.folder / "spec.json"
+        if meta.exists():
+            try:
+                stored = json.loads(meta.read_text(encoding="utf-8"))
+                stored_hash = stored["hash"]
+            except (OSError, ValueError, KeyError):
+                raise SpecError(f"{meta} is not a sweep's spec.json; use another --out") from None
+            if stored_hash != self.spec.hash:
+                raise SpecError(
+                    f"{self.folder} holds results of a different spec (hash {stored_hash[:12]} != "
+                    f"{self.spec.hash[:12]}); use another --out or delete the folder"
+                )
+        elif self.folder.exists() and any(self.folder.iterdir()):
+            raise SpecError(f"{self.folder} exists and is not a sweep folder; use another --out")
+        self.chunks.mkdir(parents=True, exist_ok=True)
+        if not meta.exists():
+            write_json(
+                meta,
+                {
+                    "hash": self.spec.hash,
+                    "toolkit": __version__,
+                    "n_points": self.spec.n_points,
+                    "n_chunks": self.spec.n_chunks,
+                    "spec": self.spec.as_dict(),
+                },
+            )
+
+    def path(self, chunk: int) -> Path:
+        return self.chunks / f"chunk-{chunk:06d}.parquet"
+
+    def done(self) -> set[int]:
+        """Chunks already written (whole files only: partial writes never get the final name)."""
+        out = set()
+        for p in self.chunks.glob("chunk-*.parquet"):
+            try:
+                out.add(int(p.stem.split("-")[1]))
+            except ValueError:
+                continue
+        return {c for c in out if c < self.spec.n_chunks}
+
+    def write(self, chunk: int, columns: dict[str, list[Any]]) -> Path:
+        pa = _pyarrow()
+        table = pa.table(columns)
+        sink = _io.BytesIO()
+        pa.parquet.write_table(table, sink)
+        return atomic_write_bytes(self.path(chunk), sink.getvalue())
+
+
+def read_sweep(folder: str | Path) -> Any:
+    """All finished points of a sweep folder as one pandas DataFrame, sorted by point."""
+    pa = _pyarrow()
+    chunks = sorted((Path(folder) / "chunks").glob("chunk-*.parquet"))
+    if not chunks:
+        raise SpecError(f"{folder} holds no finished chunks")
+    table = pa.concat_tables([pa.parquet.read_table(p) for p in chunks], promote_options="default")
+    frame = table.to_pandas().sort_values("point", kind="stable").reset_index(drop=True)
+    if frame["point"].duplicated().any():
+        raise SpecError(f"{folder} holds duplicate points; the folder was edited by hand")
+    return frame
+
+
+@dataclass(frozen=True, eq=False)
+class SweepRun:
+    """What :func:`run_sweep` did.
+
+    Attributes
+    ----------
+    folder : Path
+    frame : pandas.DataFrame
+        Every point (sorted), from the folder.
+    skipped : int
+        Chunks found finished and not recomputed.
+    computed : int
+        Chunks computed by this run.
+    failed : dict of int to str
+        Chunks whose task raised (left to a rerun).
+    elapsed : float
+        s.
+    """
+
+    folder: Path
+    frame: Any
+    skipped: int
+    computed: int
+    failed: dict[int, str]
+    elapsed: float
+
+
+def _local(spec: SweepSpec, pending: Sequence[int]) -> Iterator[tuple[int, Any]]:
+    data = spec.as_dict()
+    for c in pending:
+        try:
+            yield evaluate_chunk(data, c)
+        except Exception as exc:  # the chunk stays missing; a rerun retries it
+            yield c, exc
+
+
+def _dask(
+    spec: SweepSpec, pending: Sequence[int], scheduler: str | None, workers: int | None
+) -> Iterator[tuple[int, Any]]:
+    try:
+        from distributed import Client, LocalCluster, as_completed
+    except ImportError:
+        raise ExtraMissing("the dask executor needs the [dask] extra: pip install 'biped-balance[dask]'") from None
+    cluster = None
+    if scheduler is None:
+        cluster = LocalCluster(
+            n_workers=workers or max(1, min(4, os.cpu_count() or 1)),
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+        )
+    client = Client(cluster if cluster is not None else scheduler, timeout="30s")
+    try:
+        data = spec.as_dict()
+        futures = [client.submit(evaluate_chunk, data, c, pure=False) for c in pending]
+        index = {f.key: c for f, c in zip(futures, pending, strict=True)}
+        for fut in as_completed(futures):
+            try:
+                yield fut.result()
+            except Exception as exc:
+                yield index[fut.key], exc
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def run_sweep(
+    spec: SweepSpec,
+    out: str | Path,
+    *,
+    executor: str = "local",
+    scheduler: str | None = None,
+    workers: int | None = None,
+    progress: bool = True,
+) -> SweepRun:
+    """Evaluate every chunk of ``spec`` not yet in ``out`` and return the whole table.
+
+    Parameters
+    ----------
+    spec : SweepSpec
+    out : path
+        Output folder (created; an existing one must hold the same spec).
+    executor : {"local", "dask"}
+    scheduler : str, optional
+        ``tcp://host:port`` of a running Dask scheduler (``dask`` only);
+        default: start a LocalCluster.
+    workers : int, optional
+        LocalCluster worker processes.
+    progress : bool
+        Show a tqdm bar (points, points/s, ETA) on stderr.
+    """
+    if executor not in EXECUTORS:
+        raise SpecError(f"executor must be one of {', '.join(EXECUTORS)} (got {executor!r})")
+    if scheduler is not None and executor != "dask":
+        raise SpecError("a scheduler address needs --executor dask")
+    from tqdm import tqdm
+
+    start = time.perf_counter()
+    store = SweepStore(out, spec)
+    store.open()
+    done = store.done()
+    pending = [c for c in range(spec.n_chunks) if c not in done]
+
+    def size(c: int) -> int:
+        return min(spec.chunk_size, spec.n_points - c * spec.chunk_size)
+
+    failed: dict[int, str] = {}
+    bar = tqdm(
+        total=spec.n_points,
+        initial=sum(size(c) for c in done),
+        unit="pt",
+        desc=spec.name,
+        disable=not progress or not pending,
+        dynamic_ncols=True,
+    )
+    with bar:
+        stream = _local(spec, pending) if executor == "local" else _dask(spec, pending, scheduler, workers)
+        for chunk, result in stream:
+            if isinstance(result, Exception):
+                failed[chunk] = f"{type(result).__name__}: {result}"
+            else:
+                store.write(chunk, result)
+            bar.update(size(chunk))
+    return SweepRun(
+        folder=store.folder,
+        frame=read_sweep(store.folder) if store.done() else None,
+        skipped=len(done),
+        computed=len(pending) - len(failed),
+        failed=failed,
+        elapsed=time.perf_counter() - start,
+    )

@@ -1,0 +1,56 @@
+"""``biped-balance sweep``: end to end, resume on rerun, and one-line errors with exit code 2."""
+
+from __future__ import annotations
+
+import pytest
+
+from biped_balance.cli import main
+
+SPEC = """
+name = "cli"
+metrics = ["return_time", "push_forward"]
+chunk_size = 2
+[trial]
+duration = 1.0
+dt = 0.005
+push_grid = 3
+push_refine = 2
+[axes.lc_ratio]
+linspace = [0.3, 0.6, 3]
+marks = [0.381966]
+"""
+
+
+def test_sweep_runs_writes_and_resumes(tmp_path, capsys):
+    spec = tmp_path / "cli.toml"
+    spec.write_text(SPEC)
+    out = tmp_path / "out"
+    assert main(["sweep", str(spec), "--out", str(out), "--quiet"]) == 0
+    text = capsys.readouterr().out
+    assert "3 of 3 points" in text and "2 computed, 0 already done" in text
+    for name in ("spec.json", "results.csv", "summary.md", "return_time.png", "push_forward.png"):
+        assert (out / name).is_file(), name
+    assert main(["sweep", str(spec), "--out", str(out), "--quiet", "--resume"]) == 0
+    assert "0 computed, 2 already done" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    ("spec_text", "extra", "message"),
+    [
+        ("preset = 'x'\n", [], "preset must be one of"),
+        (SPEC, ["--executor", "slurm"], "invalid choice"),
+        (SPEC, ["--scheduler", "tcp://h:1"], "needs --executor dask"),
+        (SPEC, ["--executor", "dask", "--workers", "0"], "--workers must be >= 1"),
+    ],
+)
+def test_sweep_usage_errors(tmp_path, capsys, spec_text, extra, message):
+    spec = tmp_path / "s.toml"
+    spec.write_text(spec_text)
+    assert main(["sweep", str(spec), "--out", str(tmp_path / "o"), "--quiet", *extra]) == 2
+    err = capsys.readouterr().err
+    assert message in err and err.count("\n") == 1
+
+
+def test_missing_spec_file(tmp_path, capsys):
+    assert main(["sweep", str(tmp_path / "none.toml")]) == 2
+    assert "cannot read spec" in capsys.readouterr().err
