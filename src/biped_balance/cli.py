@@ -372,6 +372,45 @@ def _cmd_basin(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_robustness(args: argparse.Namespace) -> int:
+    from dataclasses import replace as with_name
+
+    from .experiments import robustness
+    from .export import design_for, load_design
+
+    if args.engine != "two-link":
+        from .mujoco.twin import load_mujoco
+
+        try:
+            load_mujoco()
+        except ImportError as exc:  # the [mujoco] extra is missing: say so, no traceback
+            raise UsageError(str(exc)) from None
+    robot = _params(args)
+    _check_out_dir(args.out)
+    if args.seed < 0:
+        raise UsageError(f"--seed must be >= 0 (got {args.seed})")
+    if args.samples is not None and args.samples < 1:
+        raise UsageError(f"--samples must be >= 1 (got {args.samples})")
+    spec = robustness.default_spec(args.engine, robot=robot, seed=args.seed, period=args.period, quick=args.quick)
+    if args.samples is not None:
+        spec = with_name(spec, samples=args.samples)
+    designs = robustness.default_designs(robot)
+    designs += [design_for(name, robot, name=name) for name in args.strategy]
+    for path in args.design:
+        try:
+            design = load_design(path)
+        except (OSError, ValueError) as exc:
+            raise UsageError(f"--design {path}: {exc}") from None
+        if design.name in {d.name for d in designs}:  # e.g. tune's own copy of the paper design
+            design = with_name(design, name=f"{design.name} ({Path(path).name})")
+        designs.append(design)
+    result = robustness.run_robustness(designs, spec, progress=not args.quiet)
+    robustness.write(result, args.out)
+    print(robustness.render(result))
+    print(f"wrote {args.out}/robustness.json, .csv, .md, .png, .svg in {result.elapsed_s:.1f} s")
+    return 0
+
+
 def _cmd_validate(args: argparse.Namespace) -> int:
     from .experiments import validate
     from .mujoco.twin import load_mujoco
@@ -575,6 +614,24 @@ def _parser() -> argparse.ArgumentParser:
     bas.add_argument("--grid", default="41x41", help="NxM grid points (default 41x41)")
     bas.add_argument("--out", default="basin-output", help="output directory")
     bas.set_defaults(func=_cmd_basin)
+
+    from .experiments.robustness import ENGINES
+    from .export import DESIGN_STRATEGIES
+
+    rob = sub.add_parser("robustness", help="push recovery under model error, noise, lag, delay, period, limits")
+    _add_source_options(rob)
+    rob.add_argument("--design", action="append", default=[], metavar="FILE", help="a design JSON (repeatable)")
+    rob.add_argument(
+        "--strategy", action="append", default=[], choices=DESIGN_STRATEGIES, help="add a strategy's design"
+    )
+    rob.add_argument("--engine", choices=ENGINES, default="two-link", help="two-link (default) or MuJoCo (NAO, twin)")
+    rob.add_argument("--seed", type=int, default=0, help="seed of the model draws and the noise (default 0)")
+    rob.add_argument("--period", type=_positive, default=None, help="controller period, s (default: every step)")
+    rob.add_argument("--samples", type=int, default=None, help="model draws / noise realisations per push")
+    rob.add_argument("--quick", action="store_true", help="few pushes and levels (a smoke test)")
+    rob.add_argument("--out", default="robustness-output", help="output directory")
+    rob.add_argument("--quiet", action="store_true", help="no progress bar")
+    rob.set_defaults(func=_cmd_robustness)
 
     val = sub.add_parser("validate", help="two-link predictions against the MuJoCo twin (extra [mujoco])")
     _add_source_options(val)

@@ -29,9 +29,10 @@ Families (level and unit):
     an update at every integration step.
 ``period-dlqr``
     s: controller period with the LQR part redesigned for the sampled system
-    (discrete LQR of the zero-order-hold discretisation,
-    :func:`biped_balance.design.discrete_controller`); 0 keeps the
-    continuous design.  Not applicable to a design without an LQR part.
+    (discrete LQR of the zero-order-hold discretisation with the design's Q
+    and R, :func:`biped_balance.export.discrete_controller_of`; PD rows and
+    the ankle strategy's hip servo kept); 0 keeps the continuous design.  Not
+    applicable to a plain PD (nothing to redesign).
 ``torque-limit``
     N·m per pitch joint: NAO's continuous 3.023 N·m and its stall 7.78 N·m.
     The two-link model lumps both legs, so its ankle and hip limits are two
@@ -45,12 +46,19 @@ except ``period-zoh`` (the spec's own control period) and ``torque-limit``
 (the design's own limit); at that level the trials are bit for bit the
 nominal ones (tested).
 
-Engines: the compiled two-link kernel (default), or the MuJoCo floor twin of
-:mod:`biped_balance.mujoco.twin` (foot box on a floor with contact, control
-at the DCM period) with a smaller push set; on the twin a trial recovers when
-it does not fall and both sensed angles end within the band, and the families
-the twin cannot model (noise, lag, delays other than 0 or 1 period) are
-reported as not applicable.
+Engines: the compiled two-link kernel (``two-link``, default); the NAO V5
+multi-body MuJoCo model (``mujoco``: :func:`biped_balance.mujoco.nao.run_nao`,
+both legs with feet on a floor, knees on a servo, the lumped torques split
+over the two AnklePitch and HipPitch motors, torso-IMU sensing, the DCM
+period); or the MuJoCo floor twin of the two-link model (``mujoco-twin``:
+:func:`biped_balance.mujoco.twin.run_twin`, one foot box on a floor), each
+with a smaller push set.  On MuJoCo a trial recovers when it does not fall
+within the horizon and both joint rates end below ``REST_RATE`` (the
+multi-body robot rests a few centirad away from the two-link upright, so
+the angle band would misjudge it).  What a model cannot represent is
+reported as not applicable: on NAO the model error (its bodies are fixed),
+noise, lag and torque limits above its motors' 3.023 N·m; on the twin noise,
+lag and delays other than 0 or 1 period.
 """
 
 from __future__ import annotations
@@ -70,7 +78,8 @@ from ..design import Controller
 from ..disturbance import Push
 from ..dynamics import FloatArray
 from ..io import atomic_write_text, save_figure, write_csv, write_json
-from ..kernel import Imperfections, run_batch
+from ..kernel import BatchMetrics, Imperfections, run_batch
+from ..mujoco.nao import PITCH_TORQUE
 from ..params import NAO_TORQUE_LIMIT, ParameterError, TwoLinkParams, preset
 from ..strategies import OUTCOMES, StrategySettings, outcome_codes
 
@@ -84,6 +93,8 @@ __all__ = [
     "RobustnessResult",
     "RobustnessSpec",
     "ScoreRow",
+    "default_designs",
+    "default_spec",
     "perturbed_params",
     "plot_robustness",
     "render",
@@ -91,7 +102,17 @@ __all__ = [
     "write",
 ]
 
-ENGINES: tuple[str, ...] = ("two-link", "mujoco")
+ENGINES: tuple[str, ...] = ("two-link", "mujoco", "mujoco-twin")
+REST_RATE = 0.05
+"""rad/s: a MuJoCo trial that ends with both joint rates below this (and no fall) recovered."""
+ENGINE_NOTES = {
+    "two-link": "engine: compiled two-link kernel (RK4, control held per update, the toolkit's failure events)",
+    "mujoco": "engine: MuJoCo NAO V5 multi-body model (biped_balance.mujoco.nao.run_nao: both legs, feet on a floor, "
+    "knee servo, torso-IMU sensing); a trial fails when it falls or ends with a joint rate above "
+    f"{REST_RATE} rad/s",
+    "mujoco-twin": "engine: MuJoCo floor twin of the two-link model (biped_balance.mujoco.twin.run_twin: foot box "
+    f"on a floor); a trial fails when it falls or ends with a joint rate above {REST_RATE} rad/s",
+}
 JOINT_TORQUE_CONTINUOUS = 3.023
 """N·m per pitch joint (NAO V5 URDF effort limit); the two-link limit is 2x this."""
 JOINT_TORQUE_STALL = 7.78
@@ -134,8 +155,11 @@ FAMILIES: dict[str, Family] = {
         ),
     )
 }
-MUJOCO_FAMILIES: tuple[str, ...] = ("model-error", "delay", "period-zoh", "period-dlqr", "torque-limit")
-"""The families the MuJoCo twin can model (its delay is 0 or 1 period)."""
+MUJOCO_FAMILIES: dict[str, tuple[str, ...]] = {
+    "mujoco": ("delay", "period-zoh", "period-dlqr", "torque-limit"),
+    "mujoco-twin": ("model-error", "delay", "period-zoh", "period-dlqr", "torque-limit"),
+}
+"""The families each MuJoCo engine can model."""
 
 
 def _nao() -> TwoLinkParams:
@@ -175,7 +199,8 @@ class RobustnessSpec:
         engine needs a period (NAO's DCM: 0.01 s).
     settings : StrategySettings
         Trial horizon, integration step, band and failure criteria.
-    engine : {"two-link", "mujoco"}
+    engine : {"two-link", "mujoco", "mujoco-twin"}
+        See the module docstring.
     """
 
     robot: TwoLinkParams = field(default_factory=_nao)
@@ -225,7 +250,7 @@ class RobustnessSpec:
             steps = value / self.settings.dt
             if not (math.isfinite(value) and value > 0 and abs(steps - round(steps)) < 1e-9 and round(steps) >= 1):
                 raise ParameterError(f"period {value} s must be a positive multiple of dt = {self.settings.dt} s")
-        if self.engine == "mujoco" and self.period is None:
+        if self.engine != "two-link" and self.period is None:
             raise ParameterError("the mujoco engine needs a controller period (e.g. 0.01 s, NAO's DCM)")
 
     @property
@@ -392,29 +417,15 @@ def _nominal_limit(controller: Controller) -> float | None:
 
 
 def _discrete(design: ControllerDesign, period: float) -> Controller | None:
-    """The design with its LQR part redesigned for ``period`` (None: no LQR part)."""
-    from .. import design as design_module
-    from ..linearize import linearize
+    """The design with its LQR rows redesigned for ``period`` (None: no LQR part to redesign)."""
+    from ..export import ExportError, discrete_controller_of
 
-    actuation = {"combined": "both", "hip": "hip", "ankle-only": "ankle", "lqr+pd": "hip"}.get(design.strategy)
-    if actuation is None or design.Q is None or design.R is None:
+    if design.strategy == "pd":
         return None
-    c = design.controller
-    model = linearize(design.params, model="physical", actuation=actuation)
-    sampled = design_module.discrete_controller(
-        model,
-        period,
-        Q=np.asarray(design.Q),
-        R=design.R,
-        torque_limit=c.torque_limit,
-        velocity_limit=c.velocity_limit,
-    )
-    K = np.array(c.K)
-    if design.strategy == "lqr+pd":
-        K[1] = sampled.K[1]  # the ankle PD row stays as designed
-    else:
-        K = np.array(sampled.K)
-    return replace(c, K=K)
+    try:
+        return discrete_controller_of(design, period)
+    except ExportError:  # its K is not the LQR of its own Q and R
+        return None
 
 
 def _imperfections(family: str, level: float, seed: int) -> Imperfections:
@@ -438,9 +449,13 @@ def _batch(design: ControllerDesign, spec: RobustnessSpec, family: str, level: f
     c = design.controller
     period = spec.period
     samples = spec.samples if FAMILIES[family].sampled else 1
-    if spec.engine == "mujoco":
-        if family not in MUJOCO_FAMILIES or (family == "delay" and level > 1):
+    if spec.engine != "two-link":
+        if family not in MUJOCO_FAMILIES[spec.engine]:
             return None
+        if spec.engine == "mujoco-twin" and family == "delay" and level > 1:
+            return None  # the twin delays by one period or none
+        if spec.engine == "mujoco" and family == "torque-limit" and level > PITCH_TORQUE:
+            return None  # the multi-body motors saturate at their own limit
         samples = spec.samples if family == "model-error" else 1
     params = [robot] * (samples * len(pushes))
     members = pushes * samples
@@ -450,7 +465,7 @@ def _batch(design: ControllerDesign, spec: RobustnessSpec, family: str, level: f
         return _Batch(params, c, members, period)
     if family in ("period-zoh", "period-dlqr"):
         period = level if level > 0 else None
-        if spec.engine == "mujoco" and period is None:
+        if spec.engine != "two-link" and period is None:
             return None  # the twin always runs at a controller period
         if family == "period-dlqr" and period is not None:
             sampled = _discrete(design, period)
@@ -461,9 +476,14 @@ def _batch(design: ControllerDesign, spec: RobustnessSpec, family: str, level: f
     if family == "torque-limit":
         limit = (2.0 * level, 2.0 * level)
         return _Batch(params, replace(c, torque_limit=np.array(limit)), members, period, torque_limit=limit)
-    if spec.engine == "mujoco":  # delay 0 or 1
+    if spec.engine != "two-link":
         return _Batch(params, c, members, period, delay=round(level))
     return _Batch(params, c, members, period, imperfections=_imperfections(family, level, spec.seed))
+
+
+def _nominal_batch(design: ControllerDesign, spec: RobustnessSpec) -> _Batch:
+    """The unperturbed trials: the design's own controller on the robot at the spec's period."""
+    return _Batch([spec.robot] * len(spec.pushes()), design.controller, spec.pushes(), spec.period)
 
 
 def _is_nominal(design: ControllerDesign, spec: RobustnessSpec, family: str, level: float) -> bool:
@@ -476,9 +496,10 @@ def _is_nominal(design: ControllerDesign, spec: RobustnessSpec, family: str, lev
     return level == 0
 
 
-def _codes_two_link(batch: _Batch, spec: RobustnessSpec) -> np.ndarray:
+def _run_two_link(batch: _Batch, spec: RobustnessSpec) -> BatchMetrics:
+    """The trials of ``batch`` on the compiled kernel, one member each."""
     s = spec.settings
-    result = run_batch(
+    return run_batch(
         batch.params,
         batch.controller,
         np.zeros((len(batch.pushes), 4)),
@@ -490,30 +511,43 @@ def _codes_two_link(batch: _Batch, spec: RobustnessSpec) -> np.ndarray:
         period=batch.period,
         imperfections=batch.imperfections,
     )
+
+
+def _codes_two_link(batch: _Batch, spec: RobustnessSpec) -> np.ndarray:
+    result = _run_two_link(batch, spec)
     return outcome_codes(result.event, result.recovered)
 
 
 def _codes_mujoco(batch: _Batch, spec: RobustnessSpec) -> np.ndarray:
-    from ..mujoco.twin import run_twin
-
+    """Outcome codes of the trials on a MuJoCo model (one run each)."""
     s = spec.settings
-    options: dict[str, Any] = {} if batch.torque_limit is None else {"torque_limit": batch.torque_limit}
     codes = np.zeros(len(batch.pushes), dtype=np.int64)
     for i, (params, push) in enumerate(zip(batch.params, batch.pushes, strict=True)):
-        run = run_twin(
-            params,
-            batch.controller,
-            np.zeros(4),
-            duration=s.duration,
-            period=batch.period or spec.base_period(),
-            push=push,
-            delay=bool(batch.delay),
-            foot=s.foot,
-            model_options=options,
-        )
-        settled = bool(np.all(np.abs(run.x[-1, :2]) <= s.band))
-        # The twin reports a fall only (no event types): "diverged" for a fall.
-        codes[i] = OUTCOMES.index("diverged") if run.fell else (0 if settled else len(OUTCOMES) - 1)
+        period = batch.period or spec.base_period()
+        if spec.engine == "mujoco":
+            from ..mujoco.nao import run_nao
+
+            nao = run_nao(batch.controller, push=push, duration=s.duration, period=period, delay=batch.delay)
+            fell, rates = nao.fell, nao.dq[-1]
+        else:
+            from ..mujoco.twin import run_twin
+
+            options: dict[str, Any] = {} if batch.torque_limit is None else {"torque_limit": batch.torque_limit}
+            twin = run_twin(
+                params,
+                batch.controller,
+                np.zeros(4),
+                duration=s.duration,
+                period=period,
+                push=push,
+                delay=bool(batch.delay),
+                foot=s.foot,
+                model_options=options,
+            )
+            fell, rates = twin.fell, twin.x[-1, 2:]
+        # MuJoCo reports a fall, not the toolkit's event types: "diverged" stands for it.
+        settled = bool(np.all(np.abs(rates) <= REST_RATE))
+        codes[i] = OUTCOMES.index("diverged") if fell else (0 if settled else len(OUTCOMES) - 1)
     return codes
 
 
@@ -556,7 +590,7 @@ def run_robustness(
     if len(set(names)) != len(names):
         raise ParameterError(f"design names must be distinct (got {names})")
     start = time.perf_counter()
-    codes_of = _codes_mujoco if spec.engine == "mujoco" else _codes_two_link
+    codes_of = _codes_two_link if spec.engine == "two-link" else _codes_mujoco
     rows: list[ScoreRow] = []
     nominal: dict[str, float] = {}
     notes: list[str] = []
@@ -566,8 +600,7 @@ def run_robustness(
         row = _row(design, family, level, None if batch is None else codes_of(batch, spec), False)
         rows.append(replace(row, nominal=_is_nominal(design, spec, family, level)))
     for design in designs:
-        plain = _Batch([spec.robot] * len(spec.pushes()), design.controller, spec.pushes(), spec.period)
-        nominal[design.name] = _row(design, "nominal", 0.0, codes_of(plain, spec), True).score
+        nominal[design.name] = _row(design, "nominal", 0.0, codes_of(_nominal_batch(design, spec), spec), True).score
         if design.params != spec.robot:
             notes.append(f"design {design.name!r} was designed for other model parameters than the simulated robot")
         na = sorted({r.family for r in rows if r.design == design.name and math.isnan(r.score)})
@@ -578,13 +611,7 @@ def run_robustness(
         f"are 2x the level (NAO_TORQUE_LIMIT = {NAO_TORQUE_LIMIT[0]:.3f} N·m = 2 x {JOINT_TORQUE_CONTINUOUS} N·m, "
         f"the continuous limit; stall 2 x {JOINT_TORQUE_STALL} N·m)"
     )
-    if spec.engine == "mujoco":
-        notes.append(
-            "engine: MuJoCo floor twin (biped_balance.mujoco.twin: foot box on a floor with contact, the two-link "
-            "bodies); a trial fails when it falls (|q| > pi/2 or foot pitch > 0.5 rad) or does not end within the band"
-        )
-    else:
-        notes.append("engine: compiled two-link kernel (RK4, control held per update, the toolkit's failure events)")
+    notes.append(ENGINE_NOTES[spec.engine])
     return RobustnessResult(
         spec=spec,
         designs=tuple(names),
@@ -599,6 +626,7 @@ def render(result: RobustnessResult) -> str:
     """Markdown: one table per family, a column per design."""
     spec = result.spec
     pushes = spec.pushes()
+    step = f"dt {spec.settings.dt * 1e3:g} ms" if spec.engine == "two-link" else "MuJoCo timestep 1 ms"
     lines = [
         "# Robustness: fraction of pushes recovered",
         "",
@@ -606,7 +634,7 @@ def render(result: RobustnessResult) -> str:
         f"{', '.join(f'{h:.4f}' for h in spec.push_heights)} m above the ankle; {spec.samples} model draws / noise "
         f"realisations per push in the sampled families; seed {spec.seed}; control period "
         f"{'every integration step' if spec.period is None else f'{spec.period * 1e3:g} ms'} "
-        f"(dt {spec.settings.dt * 1e3:g} ms, horizon {spec.settings.duration:g} s, band {spec.settings.band:g} rad).",
+        f"({step}, horizon {spec.settings.duration:g} s, band {spec.settings.band:g} rad).",
         "",
         "Nominal scores: " + ", ".join(f"{k} {v:.3f}" for k, v in result.nominal.items()) + ".",
         "",
@@ -689,3 +717,49 @@ def write(result: RobustnessResult, out: str | Path) -> list[Path]:
     paths.append(atomic_write_text(out / "robustness.md", render(result)))
     paths += save_figure(plot_robustness(result), out / "robustness")
     return paths
+
+
+def default_spec(
+    engine: str = "two-link",
+    *,
+    robot: TwoLinkParams | None = None,
+    seed: int = 0,
+    period: float | None = None,
+    quick: bool = False,
+) -> RobustnessSpec:
+    """The spec of ``biped-balance robustness`` for an engine.
+
+    Two-link: every family at its default levels, 32 pushes, 8 samples.
+    MuJoCo (``mujoco``, ``mujoco-twin``): the families the model can
+    represent, pushes at the trunk's CoM only (4 magnitudes x 2 directions),
+    2 model draws, at NAO's DCM period (0.01 s) unless ``period`` is given.
+    ``quick`` keeps the first and last level of each family, 4 pushes and 2
+    samples (a smoke test).
+    """
+    robot = robot or preset("nao")
+    levels = _default_levels()
+    families = tuple(FAMILIES)
+    options: dict[str, Any] = {}
+    if engine != "two-link":
+        period = 0.01 if period is None else period
+        families = MUJOCO_FAMILIES.get(engine, families)
+        levels |= {
+            "model-error": (0.0, 0.1, 0.2),
+            "delay": (0.0, 1.0) if engine == "mujoco-twin" else (0.0, 1.0, 2.0, 3.0),
+            "period-zoh": (0.01, 0.012, 0.02),
+            "period-dlqr": (0.01, 0.012, 0.02),
+        }
+        options = {"impulses": (0.2, 0.6, 1.0, 1.4), "heights": (robot.l1 + robot.lc2,), "samples": 2}
+    if quick:
+        levels = {k: (v[0], v[-1]) for k, v in levels.items()}
+        options = {"impulses": (0.4, 1.0), "heights": (robot.l1 + robot.lc2,), "samples": 2}
+    return RobustnessSpec(
+        robot=robot, families=families, levels=levels, seed=seed, period=period, engine=engine, **options
+    )
+
+
+def default_designs(robot: TwoLinkParams, settings: StrategySettings | None = None) -> list[ControllerDesign]:
+    """The paper's design (hip LQR, R = 1e-11, plus the ankle PD) and a plain ankle PD, on NAO's limits."""
+    from ..export import design_for, paper_design
+
+    return [paper_design(robot, settings), design_for("pd", robot, settings, name="ankle-pd")]
