@@ -459,6 +459,74 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_export(args: argparse.Namespace) -> int:
+    from .export import ExportError, design_for, export_text, load_design, paper_design
+    from .io import atomic_write_text
+    from .strategies import StrategySettings
+
+    period = None if args.period.lower() == "none" else _positive_arg(args.period, "--period")
+    design_only = ("--strategy", "--q", "--r", "--kp", "--kd", "--name", "--torque-limit", "--velocity-limit")
+    if args.design is not None:
+        given = [opt for opt in design_only if getattr(args, opt[2:].replace("-", "_")) is not None]
+        if given or args.param or args.preset is not None:
+            dropped = ", ".join(given or ["--preset/--param"])
+            raise UsageError(f"--design FILE exports that file's design: drop {dropped}")
+        try:
+            design = load_design(args.design)
+        except ExportError as exc:
+            raise UsageError(f"--design: {exc}") from None
+    else:
+        if args.strategy == "paper" and (args.q is not None or args.r is not None):
+            raise UsageError("--strategy paper uses the paper's Q = I, R = 1e-11: drop --q/--r")
+        args.preset = args.preset or "nao"
+        params = _params(args)
+        q, r = _weights(argparse.Namespace(q=args.q or "1", r=1.0 if args.r is None else args.r))
+        nao = StrategySettings()
+        torque = _joint_limit(args.torque_limit or "nao", "--torque-limit", nao.torque_limit, "N·m")
+        velocity = _joint_limit(args.velocity_limit or "nao", "--velocity-limit", nao.velocity_limit, "rad/s")
+        assert torque is not None and velocity is not None
+        settings = replace(
+            nao,
+            Q=(q[0], q[1], q[2], q[3]),
+            R=r,
+            kp=20.0 if args.kp is None else args.kp,
+            kd=2.0 if args.kd is None else args.kd,
+            torque_limit=(torque[0], torque[1]),
+            velocity_limit=(velocity[0], velocity[1]),
+        )
+        strategy = args.strategy or "lqr+pd"
+        try:
+            if strategy == "paper":
+                design = paper_design(params, settings)
+            else:
+                design = design_for(strategy, params, settings, name=strategy)
+            if args.name is not None:
+                design = replace(design, name=args.name)
+        except ExportError as exc:
+            raise UsageError(str(exc)) from None
+    try:
+        text = export_text(design, fmt=args.format, period=period)
+    except ExportError as exc:
+        raise UsageError(str(exc)) from None
+    out = args.out or "controller." + {"json": "json", "c": "h", "yaml": "yaml"}[args.format]
+    if out == "-":
+        sys.stdout.write(text)
+        return 0
+    if Path(out).is_dir():
+        raise UsageError(f"--out {out!r} is a directory; give a file name (or - for stdout)")
+    atomic_write_text(out, text)
+    gains = "continuous K" if period is None else f"continuous K and discrete K for a {period:g} s period"
+    print(f"wrote {out} ({args.format}): design {design.name!r}, strategy {design.strategy}, {gains}")
+    return 0
+
+
+def _positive_arg(text: str, name: str) -> float:
+    try:
+        return _positive(text)
+    except argparse.ArgumentTypeError:
+        raise UsageError(f"{name} must be a finite number > 0 s or 'none' (got {text!r})") from None
+
+
 def _check_out_dir(out: str) -> None:
     if Path(out).exists() and not Path(out).is_dir():
         raise UsageError(f"--out {out!r} exists and is not a directory")
@@ -632,6 +700,33 @@ def _parser() -> argparse.ArgumentParser:
     rob.add_argument("--out", default="robustness-output", help="output directory")
     rob.add_argument("--quiet", action="store_true", help="no progress bar")
     rob.set_defaults(func=_cmd_robustness)
+
+    from .export import DESIGN_STRATEGIES as _EXPORT_STRATEGIES
+    from .export import EXPORT_FORMATS
+
+    exp = sub.add_parser("export", help="write a controller for use outside Python (JSON, C99 header, YAML)")
+    exp.add_argument("--preset", default=None, help=f"parameter preset: {', '.join(PRESETS)} (default nao)")
+    exp.add_argument("--param", action="append", default=[], metavar="KEY=VALUE", help="override a parameter")
+    exp.add_argument(
+        "--strategy",
+        choices=(*_EXPORT_STRATEGIES, "paper"),
+        default=None,
+        help="design (default lqr+pd; paper: Q = I, R = 1e-11 hip LQR + ankle PD)",
+    )
+    exp.add_argument("--q", default=None, help="Q: one scalar or 4 diagonal entries (default 1 = I)")
+    exp.add_argument("--r", type=_positive, default=None, help="R = r I (default 1)")
+    exp.add_argument("--kp", type=_finite, default=None, help="ankle PD gain, N·m/rad (default 20)")
+    exp.add_argument("--kd", type=_finite, default=None, help="ankle PD gain, N·m·s/rad (default 2)")
+    exp.add_argument("--torque-limit", default=None, help="'nao' (default), N·m for both joints, or ankle,hip")
+    exp.add_argument("--velocity-limit", default=None, help="'nao' (default), rad/s for both, or ankle,hip")
+    exp.add_argument("--name", default=None, help="label of the design (default: the strategy)")
+    exp.add_argument("--design", default=None, metavar="FILE", help="export this design JSON (e.g. from tune)")
+    exp.add_argument(
+        "--period", default="0.01", help="controller period for the discrete gain, s (default 0.01; 'none': omit)"
+    )
+    exp.add_argument("--format", choices=EXPORT_FORMATS, default="json", help="json (default), c or yaml")
+    exp.add_argument("--out", default=None, help="output file, - for stdout (default controller.json/.h/.yaml)")
+    exp.set_defaults(func=_cmd_export)
 
     val = sub.add_parser("validate", help="two-link predictions against the MuJoCo twin (extra [mujoco])")
     _add_source_options(val)
