@@ -8,6 +8,7 @@ import subprocess
 
 import numpy as np
 import pytest
+import scipy.linalg
 from numpy.testing import assert_allclose
 
 import biped_balance
@@ -113,6 +114,14 @@ def test_file_documents_conventions_version_and_poles(tmp_path):
     d_ref = dlqr(linearize(NAO, actuation="both"), 0.01, Q=np.eye(4), R=1.0)
     assert_allclose(np.sort_complex(z), np.sort_complex(d_ref.poles), rtol=1e-9, atol=1e-12)
     assert disc["period"] == 0.01 and disc["spectral_radius"] < 1
+    assert doc["controller"]["spectral_abscissa"] == pytest.approx(lqr_design.spectral_abscissa, rel=1e-9)
+    # the continuous gain sampled at the period, from the block-exponential ZOH (independent of zoh())
+    lin = linearize(NAO, actuation="both")
+    big = np.zeros((6, 6))
+    big[:4, :4], big[:4, 4:] = lin.A * 0.01, lin.B_torque * 0.01
+    E = scipy.linalg.expm(big)
+    rho = np.abs(np.linalg.eigvals(E[:4, :4] - E[:4, 4:] @ design.controller.K)).max()
+    assert disc["continuous_K_sampled_spectral_radius"] == pytest.approx(rho, rel=1e-9)
     assert_allclose(disc["K"], d_ref.K, rtol=1e-12)
     assert design_to_dict(design)["discrete"] is None
 
@@ -329,3 +338,12 @@ def test_export_text_formats():
     assert EXPORT_FORMATS == ("json", "c", "yaml")
     with pytest.raises(ExportError, match="format must be one of json, c, yaml"):
         export_text(design, fmt="toml")
+
+
+def test_file_says_which_designs_are_stable():
+    # ankle PD alone leaves the hip passive: unstable; the paper's K ~ 1e7 cannot be sampled at 10 ms
+    pd = design_to_dict(design_for("pd", NAO, name="pd"), period=0.01)
+    assert pd["controller"]["spectral_abscissa"] > 0 and pd["discrete"]["spectral_radius"] > 1
+    paper = design_to_dict(paper_design(NAO), period=0.01)
+    assert paper["controller"]["spectral_abscissa"] < 0 and paper["discrete"]["spectral_radius"] < 1
+    assert paper["discrete"]["continuous_K_sampled_spectral_radius"] > 1e3

@@ -117,7 +117,8 @@ CONVENTIONS: dict[str, Any] = {
     ),
     "closed_loop_poles": (
         "eigenvalues of A - B K (rad/s) and, for the discrete gain, of Ad - Bd K_d (z-plane) for the physical "
-        "linearisation at upright with both torques, limits ignored; [real, imag] pairs"
+        "linearisation at upright with both torques, limits ignored; [real, imag] pairs; stable when "
+        "spectral_abscissa < 0 (continuous) and spectral_radius < 1 (discrete)"
     ),
 }
 """The conventions block written into every design file."""
@@ -362,6 +363,7 @@ def design_to_dict(design: ControllerDesign, *, period: float | None = None) -> 
     """The JSON document of a design (see :data:`CONVENTIONS`), with the discrete gain for ``period``."""
     c = design.controller
     lin = linearize(design.params, model="physical", actuation="both")
+    poles = np.linalg.eigvals(lin.A - lin.B_torque @ c.K)
     doc: dict[str, Any] = {
         "format": FORMAT,
         "format_version": FORMAT_VERSION,
@@ -379,7 +381,8 @@ def design_to_dict(design: ControllerDesign, *, period: float | None = None) -> 
             "torque_limit": _limits(c.torque_limit),
             "velocity_limit": _limits(c.velocity_limit),
             "ankle_bounds": None if c.ankle_bounds is None else list(c.ankle_bounds),
-            "closed_loop_poles": _pairs(np.linalg.eigvals(lin.A - lin.B_torque @ c.K)),
+            "closed_loop_poles": _pairs(poles),
+            "spectral_abscissa": float(poles.real.max()),
         },
         "discrete": None,
         "conventions": CONVENTIONS,
@@ -393,6 +396,8 @@ def design_to_dict(design: ControllerDesign, *, period: float | None = None) -> 
             "K": K_d.tolist(),
             "closed_loop_poles": _pairs(z),
             "spectral_radius": float(np.abs(z).max()),
+            # what the continuous K would do if simply sampled at this period
+            "continuous_K_sampled_spectral_radius": float(np.abs(np.linalg.eigvals(Ad - Bd @ c.K)).max()),
         }
     return doc
 
