@@ -209,9 +209,9 @@ def test_cli_quick_run_with_a_design_file(capsys, tmp_path):
     code = main(["robustness", "--quick", "--quiet", "--design", str(path), "--design", str(twin), "--out", str(out)])
     text = capsys.readouterr().out
     assert code == 0
-    assert "| paper | ankle-pd | tuned | paper (paper-design.json) |" in text
+    assert "| paper | ankle-pd | combined | tuned | paper (paper-design.json) |" in text
     doc = json.loads((out / "robustness.json").read_text())
-    assert doc["designs"] == ["paper", "ankle-pd", "tuned", "paper (paper-design.json)"]
+    assert doc["designs"] == ["paper", "ankle-pd", "combined", "tuned", "paper (paper-design.json)"]
     by = {(r["design"], r["family"], r["level"]): r["score"] for r in doc["rows"]}
     # The same design from a file scores the same as the built-in one.
     assert all(by[("paper", f, lv)] == by[("tuned", f, lv)] for (_, f, lv) in by if by[("paper", f, lv)] is not None)
@@ -225,6 +225,7 @@ def test_cli_quick_run_with_a_design_file(capsys, tmp_path):
         (["--engine", "bullet"], "--engine"),
         (["--samples", "0"], "--samples"),
         (["--period", "0.003"], "period"),
+        (["--strategy", "pd"], "--strategy"),
     ],
 )
 def test_cli_bad_input(capsys, tmp_path, argv, needle):
@@ -268,3 +269,5 @@ def test_mujoco_engines(engine):
     stall = rows[("torque-limit", 7.78)].score
     assert math.isnan(stall) if engine == "mujoco" else 0 <= stall <= 1
     assert any("engine: MuJoCo" in note for note in result.notes)
+    for r in result.rows:
+        assert all(k.startswith("fall") or k == "not-settled" for k in r.failures)

@@ -395,7 +395,7 @@ def _cmd_robustness(args: argparse.Namespace) -> int:
     if args.samples is not None:
         spec = with_name(spec, samples=args.samples)
     designs = robustness.default_designs(robot)
-    designs += [design_for(name, robot, name=name) for name in args.strategy]
+    designs += [design_for(name, robot, name=name) for name in dict.fromkeys(args.strategy)]
     for path in args.design:
         try:
             design = load_design(path)
@@ -690,7 +690,11 @@ def _parser() -> argparse.ArgumentParser:
     _add_source_options(rob)
     rob.add_argument("--design", action="append", default=[], metavar="FILE", help="a design JSON (repeatable)")
     rob.add_argument(
-        "--strategy", action="append", default=[], choices=DESIGN_STRATEGIES, help="add a strategy's design"
+        "--strategy",
+        action="append",
+        default=[],
+        choices=[name for name in DESIGN_STRATEGIES if name not in ("pd", "combined")],
+        help="add a strategy's design (paper, ankle-pd and combined always run)",
     )
     rob.add_argument("--engine", choices=ENGINES, default="two-link", help="two-link (default) or MuJoCo (NAO, twin)")
     rob.add_argument("--seed", type=int, default=0, help="seed of the model draws and the noise (default 0)")

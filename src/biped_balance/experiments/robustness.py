@@ -208,7 +208,7 @@ class RobustnessSpec:
     levels: Mapping[str, tuple[float, ...]] = field(default_factory=_default_levels)
     impulses: tuple[float, ...] = (0.1, 0.2, 0.4, 0.6, 0.8, 1.0, 1.3, 1.6)
     heights: tuple[float, ...] | None = None
-    samples: int = 8
+    samples: int = 16
     seed: int = 0
     period: float | None = None
     settings: StrategySettings = field(default_factory=StrategySettings)
@@ -302,7 +302,8 @@ class ScoreRow:
     nominal : bool
         The level reproduces the design's unperturbed run.
     failures : dict of str to int
-        Trials per outcome other than recovered (:data:`OUTCOMES` names).
+        Trials per outcome other than recovered: :data:`OUTCOMES` names on the
+        two-link kernel; "fall (EVENT)", "fall" or "not-settled" on MuJoCo.
     """
 
     design: str
@@ -334,6 +335,8 @@ class RobustnessResult:
         Design-major, then family, then level.
     nominal : dict of str to float
         Each design's score without perturbation.
+    nominal_failures : dict of str to dict of str to int
+        Each design's unperturbed trials per failure outcome.
     notes : tuple of str
         Caveats of this run (engine, families not applicable, models).
     elapsed_s : float
@@ -343,6 +346,7 @@ class RobustnessResult:
     designs: tuple[str, ...]
     rows: tuple[ScoreRow, ...]
     nominal: dict[str, float]
+    nominal_failures: dict[str, dict[str, int]]
     notes: tuple[str, ...]
     elapsed_s: float
 
@@ -513,22 +517,23 @@ def _run_two_link(batch: _Batch, spec: RobustnessSpec) -> BatchMetrics:
     )
 
 
-def _codes_two_link(batch: _Batch, spec: RobustnessSpec) -> np.ndarray:
+def _outcomes_two_link(batch: _Batch, spec: RobustnessSpec) -> list[str]:
+    """Outcome names (:data:`OUTCOMES`) of the trials on the kernel."""
     result = _run_two_link(batch, spec)
-    return outcome_codes(result.event, result.recovered)
+    return [OUTCOMES[int(k)] for k in outcome_codes(result.event, result.recovered)]
 
 
-def _codes_mujoco(batch: _Batch, spec: RobustnessSpec) -> np.ndarray:
-    """Outcome codes of the trials on a MuJoCo model (one run each)."""
+def _outcomes_mujoco(batch: _Batch, spec: RobustnessSpec) -> list[str]:
+    """Outcome names of the trials on a MuJoCo model (one run each): recovered, fall (event), not-settled."""
     s = spec.settings
-    codes = np.zeros(len(batch.pushes), dtype=np.int64)
-    for i, (params, push) in enumerate(zip(batch.params, batch.pushes, strict=True)):
+    names = []
+    for params, push in zip(batch.params, batch.pushes, strict=True):
         period = batch.period or spec.base_period()
         if spec.engine == "mujoco":
             from ..mujoco.nao import run_nao
 
             nao = run_nao(batch.controller, push=push, duration=s.duration, period=period, delay=batch.delay)
-            fell, rates = nao.fell, nao.dq[-1]
+            fall, rates = (f"fall ({nao.event})" if nao.fell else ""), nao.dq[-1]
         else:
             from ..mujoco.twin import run_twin
 
@@ -544,28 +549,30 @@ def _codes_mujoco(batch: _Batch, spec: RobustnessSpec) -> np.ndarray:
                 foot=s.foot,
                 model_options=options,
             )
-            fell, rates = twin.fell, twin.x[-1, 2:]
-        # MuJoCo reports a fall, not the toolkit's event types: "diverged" stands for it.
+            fall, rates = ("fall" if twin.fell else ""), twin.x[-1, 2:]
         settled = bool(np.all(np.abs(rates) <= REST_RATE))
-        codes[i] = OUTCOMES.index("diverged") if fell else (0 if settled else len(OUTCOMES) - 1)
-    return codes
+        names.append(fall or ("recovered" if settled else "not-settled"))
+    return names
 
 
-def _row(design: ControllerDesign, family: str, level: float, codes: np.ndarray | None, nominal: bool) -> ScoreRow:
-    if codes is None:
+def _row(design: ControllerDesign, family: str, level: float, outcomes: list[str] | None, nominal: bool) -> ScoreRow:
+    if outcomes is None:
         return ScoreRow(design.name, design.strategy, family, level, math.nan, 0, 0, nominal, {})
-    recovered = int(np.count_nonzero(codes == 0))
-    failures = {OUTCOMES[k]: int(np.count_nonzero(codes == k)) for k in range(1, len(OUTCOMES))}
+    recovered = outcomes.count("recovered")
+    failures: dict[str, int] = {}
+    for name in outcomes:
+        if name != "recovered":
+            failures[name] = failures.get(name, 0) + 1
     return ScoreRow(
         design=design.name,
         strategy=design.strategy,
         family=family,
         level=level,
-        score=recovered / codes.size,
+        score=recovered / len(outcomes),
         recovered=recovered,
-        trials=int(codes.size),
+        trials=len(outcomes),
         nominal=nominal,
-        failures={k: v for k, v in failures.items() if v},
+        failures=dict(sorted(failures.items())),
     )
 
 
@@ -590,20 +597,22 @@ def run_robustness(
     if len(set(names)) != len(names):
         raise ParameterError(f"design names must be distinct (got {names})")
     start = time.perf_counter()
-    codes_of = _codes_two_link if spec.engine == "two-link" else _codes_mujoco
+    outcomes_of = _outcomes_two_link if spec.engine == "two-link" else _outcomes_mujoco
     rows: list[ScoreRow] = []
     nominal: dict[str, float] = {}
+    nominal_failures: dict[str, dict[str, int]] = {}
     notes: list[str] = []
     jobs = [(d, f, lv) for d in designs for f in spec.families for lv in spec.levels[f]]
     for design, family, level in tqdm(jobs, desc="robustness", disable=not progress, unit="level"):
         batch = _batch(design, spec, family, level)
-        row = _row(design, family, level, None if batch is None else codes_of(batch, spec), False)
+        row = _row(design, family, level, None if batch is None else outcomes_of(batch, spec), False)
         rows.append(replace(row, nominal=_is_nominal(design, spec, family, level)))
     for design in designs:
-        nominal[design.name] = _row(design, "nominal", 0.0, codes_of(_nominal_batch(design, spec), spec), True).score
+        base = _row(design, "nominal", 0.0, outcomes_of(_nominal_batch(design, spec), spec), True)
+        nominal[design.name], nominal_failures[design.name] = base.score, base.failures
         if design.params != spec.robot:
             notes.append(f"design {design.name!r} was designed for other model parameters than the simulated robot")
-        na = sorted({r.family for r in rows if r.design == design.name and math.isnan(r.score)})
+        na = [f"{r.family} {r.level:g}" for r in rows if r.design == design.name and math.isnan(r.score)]
         if na:
             notes.append(f"design {design.name!r}: not applicable: {', '.join(na)}")
     notes.append(
@@ -617,9 +626,14 @@ def run_robustness(
         designs=tuple(names),
         rows=tuple(rows),
         nominal=nominal,
+        nominal_failures=nominal_failures,
         notes=tuple(notes),
         elapsed_s=time.perf_counter() - start,
     )
+
+
+def _counts(failures: Mapping[str, int]) -> str:
+    return ", ".join(f"{k} {v}" for k, v in failures.items())
 
 
 def render(result: RobustnessResult) -> str:
@@ -636,13 +650,19 @@ def render(result: RobustnessResult) -> str:
         f"{'every integration step' if spec.period is None else f'{spec.period * 1e3:g} ms'} "
         f"({step}, horizon {spec.settings.duration:g} s, band {spec.settings.band:g} rad).",
         "",
-        "Nominal scores: " + ", ".join(f"{k} {v:.3f}" for k, v in result.nominal.items()) + ".",
+        "Nominal scores (failures by outcome): "
+        + "; ".join(
+            f"{k} {v:.3f}" + (f" ({_counts(result.nominal_failures[k])})" if result.nominal_failures[k] else "")
+            for k, v in result.nominal.items()
+        )
+        + ".",
         "",
     ]
     for family in spec.families:
         fam = FAMILIES[family]
+        unit = f"periods of {spec.base_period() * 1e3:g} ms" if family == "delay" else fam.unit
         lines += [
-            f"## {family}: {fam.label} ({fam.unit})",
+            f"## {family}: {fam.label} ({unit})",
             "",
             "| level | " + " | ".join(result.designs) + " |",
             "|---|" + "---|" * len(result.designs),
@@ -708,6 +728,7 @@ def write(result: RobustnessResult, out: str | Path) -> list[Path]:
         "spec": result.spec.describe(),
         "designs": list(result.designs),
         "nominal": result.nominal,
+        "nominal_failures": result.nominal_failures,
         "rows": table,
         "notes": list(result.notes),
         "elapsed_s": result.elapsed_s,
@@ -729,7 +750,7 @@ def default_spec(
 ) -> RobustnessSpec:
     """The spec of ``biped-balance robustness`` for an engine.
 
-    Two-link: every family at its default levels, 32 pushes, 8 samples.
+    Two-link: every family at its default levels, 32 pushes, 16 samples.
     MuJoCo (``mujoco``, ``mujoco-twin``): the families the model can
     represent, pushes at the trunk's CoM only (4 magnitudes x 2 directions),
     2 model draws, at NAO's DCM period (0.01 s) unless ``period`` is given.
@@ -759,7 +780,17 @@ def default_spec(
 
 
 def default_designs(robot: TwoLinkParams, settings: StrategySettings | None = None) -> list[ControllerDesign]:
-    """The paper's design (hip LQR, R = 1e-11, plus the ankle PD) and a plain ankle PD, on NAO's limits."""
+    """The designs every run compares, on NAO's limits.
+
+    The paper's (hip LQR with Q = I, R = 1e-11, plus the ankle PD of its
+    section 5), a plain ankle PD (kp = 20 N·m/rad, kd = 2 N·m·s/rad, hip
+    passive) and, as a reference, the toolkit's combined LQR (both torques,
+    Q = I, R = 1).
+    """
     from ..export import design_for, paper_design
 
-    return [paper_design(robot, settings), design_for("pd", robot, settings, name="ankle-pd")]
+    return [
+        paper_design(robot, settings),
+        design_for("pd", robot, settings, name="ankle-pd"),
+        design_for("combined", robot, settings, name="combined"),
+    ]
