@@ -527,6 +527,36 @@ def _positive_arg(text: str, name: str) -> float:
         raise UsageError(f"{name} must be a finite number > 0 s or 'none' (got {text!r})") from None
 
 
+def _cmd_tune(args: argparse.Namespace) -> int:
+    from .experiments import tuning
+    from .runner import Executor, ExtraMissing
+    from .sweep import SpecError
+    from .tune import TuneSettings, default_variables
+
+    _check_out_dir(args.out)
+    base = {"boot_height": args.boot_height} if args.mass_distribution else {}
+    try:
+        settings = TuneSettings(
+            preset=args.preset,
+            strategy=args.strategy,
+            objective=args.objective,
+            variables=default_variables(args.strategy, mass_distribution=args.mass_distribution),
+            max_abscissa=args.max_abscissa,
+            max_peak_torque=args.max_peak_torque,
+            generations=args.generations,
+            popsize=args.popsize,
+            seed=args.seed,
+            base=tuple(base.items()),
+        )
+        executor = Executor(args.executor, scheduler=args.scheduler, workers=args.workers)
+        summary = tuning.run(settings, args.out, executor=executor, progress=not args.quiet)
+    except (SpecError, ExtraMissing) as exc:
+        raise UsageError(str(exc)) from None
+    print(tuning.render(summary), end="")
+    print(f"wrote {args.out}/tune.json, tune.md, best-design.json, paper-design.json, convergence.png")
+    return 0
+
+
 def _check_out_dir(out: str) -> None:
     if Path(out).exists() and not Path(out).is_dir():
         raise UsageError(f"--out {out!r} exists and is not a directory")
@@ -549,6 +579,26 @@ def _finite(text: str) -> float:
         raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
     if not math.isfinite(value):
         raise argparse.ArgumentTypeError(f"must be finite (got {text})")
+    return value
+
+
+def _count(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1 (got {text})")
+    return value
+
+
+def _count0(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0 (got {text})")
     return value
 
 
@@ -750,6 +800,26 @@ def _parser() -> argparse.ArgumentParser:
     swp.add_argument("--no-figures", action="store_true", help="write the tables only")
     swp.add_argument("--quiet", action="store_true", help="no progress bar")
     swp.set_defaults(func=_cmd_sweep)
+
+    from .tune import OBJECTIVES
+
+    tun = sub.add_parser("tune", help="search LQR weights, PD gains (and mass distribution) for the best design")
+    tun.add_argument("--preset", choices=sorted(PRESETS), default="nao", help="robot (default nao)")
+    tun.add_argument("--strategy", choices=STRATEGIES, default="lqr+pd", help="control law (default lqr+pd)")
+    tun.add_argument("--objective", choices=tuple(OBJECTIVES), default="push", help="default: min recoverable push")
+    tun.add_argument("--mass-distribution", action="store_true", help="also search lc1/l1, lc2/l2 and boot mass")
+    tun.add_argument("--boot-height", type=_positive, default=0.04, help="boot height above the ankle, m")
+    tun.add_argument("--max-abscissa", type=_finite, default=-0.1, help="spectral abscissa bound, rad/s (-0.1)")
+    tun.add_argument("--max-peak-torque", type=_positive, default=None, help="peak torque bound, N·m (none)")
+    tun.add_argument("--generations", type=_count, default=20, help="differential-evolution iterations (20)")
+    tun.add_argument("--popsize", type=_count, default=8, help="population per variable (8)")
+    tun.add_argument("--seed", type=_count0, default=0, help="random seed (0)")
+    tun.add_argument("--executor", choices=("local", "dask"), default="local", help="where designs are evaluated")
+    tun.add_argument("--scheduler", default=None, help="tcp://HOST:PORT of a Dask scheduler (default: a LocalCluster)")
+    tun.add_argument("--workers", type=_count, default=None, help="LocalCluster worker processes (dask only)")
+    tun.add_argument("--out", default="tune-output", help="output directory (default ./tune-output)")
+    tun.add_argument("--quiet", action="store_true", help="no progress bar")
+    tun.set_defaults(func=_cmd_tune)
 
     rep = sub.add_parser("reproduce", help="reproduce the paper's experiments (figs 2-5, claims, report)")
     rep.add_argument("--out", default="reproduce-output", help="output directory (default ./reproduce-output)")

@@ -25,7 +25,7 @@ import io as _io
 import json
 import os
 import time
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -34,7 +34,17 @@ from . import __version__
 from .io import atomic_write_bytes, write_json
 from .sweep import SpecError, SweepSpec, chunk_points, evaluate_points
 
-__all__ = ["EXECUTORS", "ExtraMissing", "SweepRun", "SweepStore", "evaluate_chunk", "read_sweep", "run_sweep"]
+__all__ = [
+    "EXECUTORS",
+    "Executor",
+    "ExtraMissing",
+    "SweepRun",
+    "SweepStore",
+    "evaluate_chunk",
+    "evaluate_task",
+    "read_sweep",
+    "run_sweep",
+]
 
 EXECUTORS = ("local", "dask")
 
@@ -156,44 +166,82 @@ class SweepRun:
     elapsed: float
 
 
-def _local(spec: SweepSpec, pending: Sequence[int]) -> Iterator[tuple[int, Any]]:
-    data = spec.as_dict()
-    for c in pending:
-        try:
-            yield evaluate_chunk(data, c)
-        except Exception as exc:  # the chunk stays missing; a rerun retries it
-            yield c, exc
+def evaluate_task(spec_data: dict[str, Any], pts: list[tuple[int, dict[str, Any]]]) -> dict[str, list[Any]]:
+    """One task of explicit points (e.g. an optimiser's population) under a spec's base and trial."""
+    return evaluate_points(SweepSpec.from_dict(spec_data), pts)
 
 
-def _dask(
-    spec: SweepSpec, pending: Sequence[int], scheduler: str | None, workers: int | None
-) -> Iterator[tuple[int, Any]]:
-    try:
-        from distributed import Client, LocalCluster, as_completed
-    except ImportError:
-        raise ExtraMissing("the dask executor needs the [dask] extra: pip install 'biped-balance[dask]'") from None
-    cluster = None
-    if scheduler is None:
-        cluster = LocalCluster(
-            n_workers=workers or max(1, min(4, os.cpu_count() or 1)),
-            threads_per_worker=1,
-            processes=True,
-            dashboard_address=None,
-        )
-    client = Client(cluster if cluster is not None else scheduler, timeout="30s")
-    try:
-        data = spec.as_dict()
-        futures = [client.submit(evaluate_chunk, data, c, pure=False) for c in pending]
-        index = {f.key: c for f, c in zip(futures, pending, strict=True)}
+class Executor:
+    """Where tasks run: this process (``local``) or a Dask cluster (``dask``), open across calls.
+
+    Use as a context manager; a LocalCluster started here is closed on exit.
+    """
+
+    def __init__(self, kind: str = "local", *, scheduler: str | None = None, workers: int | None = None) -> None:
+        if kind not in EXECUTORS:
+            raise SpecError(f"executor must be one of {', '.join(EXECUTORS)} (got {kind!r})")
+        if scheduler is not None and kind != "dask":
+            raise SpecError("a scheduler address needs --executor dask")
+        if workers is not None and workers < 1:
+            raise SpecError(f"workers must be >= 1 (got {workers})")
+        self.kind = kind
+        self.scheduler = scheduler
+        self.workers = workers
+        self._client: Any = None
+        self._cluster: Any = None
+
+    def __enter__(self) -> Executor:
+        if self.kind == "dask":
+            try:
+                from distributed import Client, LocalCluster
+            except ImportError:
+                raise ExtraMissing(
+                    "the dask executor needs the [dask] extra: pip install 'biped-balance[dask]'"
+                ) from None
+            if self.scheduler is None:
+                self._cluster = LocalCluster(
+                    n_workers=self.workers or max(1, min(4, os.cpu_count() or 1)),
+                    threads_per_worker=1,
+                    processes=True,
+                    dashboard_address=None,
+                )
+            self._client = Client(self._cluster if self._cluster is not None else self.scheduler, timeout="30s")
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self._client is not None:
+            self._client.close()
+        if self._cluster is not None:
+            self._cluster.close()
+        self._client = self._cluster = None
+
+    def stream(self, fn: Callable[..., Any], args: Sequence[tuple[Any, ...]]) -> Iterator[tuple[int, Any]]:
+        """``(index, fn(*args[index]))`` as tasks finish; a task that raised yields its exception."""
+        if self._client is None:
+            for i, a in enumerate(args):
+                try:
+                    yield i, fn(*a)
+                except Exception as exc:  # the caller decides; the other tasks go on
+                    yield i, exc
+            return
+        from distributed import as_completed
+
+        futures = [self._client.submit(fn, *a, pure=False) for a in args]
+        index = {f.key: i for i, f in enumerate(futures)}
         for fut in as_completed(futures):
             try:
-                yield fut.result()
+                yield index[fut.key], fut.result()
             except Exception as exc:
                 yield index[fut.key], exc
-    finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
+
+    def map(self, fn: Callable[..., Any], args: Sequence[tuple[Any, ...]]) -> list[Any]:
+        """``[fn(*a) for a in args]`` on the executor, in order; re-raises the first failure."""
+        out: list[Any] = [None] * len(args)
+        for i, result in self.stream(fn, args):
+            if isinstance(result, Exception):
+                raise result
+            out[i] = result
+        return out
 
 
 def run_sweep(
@@ -221,11 +269,9 @@ def run_sweep(
     progress : bool
         Show a tqdm bar (points, points/s, ETA) on stderr.
     """
-    if executor not in EXECUTORS:
-        raise SpecError(f"executor must be one of {', '.join(EXECUTORS)} (got {executor!r})")
-    if scheduler is not None and executor != "dask":
-        raise SpecError("a scheduler address needs --executor dask")
     from tqdm import tqdm
+
+    pool = Executor(executor, scheduler=scheduler, workers=workers)
 
     start = time.perf_counter()
     store = SweepStore(out, spec)
@@ -245,9 +291,10 @@ def run_sweep(
         disable=not progress or not pending,
         dynamic_ncols=True,
     )
-    with bar:
-        stream = _local(spec, pending) if executor == "local" else _dask(spec, pending, scheduler, workers)
-        for chunk, result in stream:
+    data = spec.as_dict()
+    with bar, pool:
+        for i, result in pool.stream(evaluate_chunk, [(data, c) for c in pending]):
+            chunk = pending[i]
             if isinstance(result, Exception):
                 failed[chunk] = f"{type(result).__name__}: {result}"
             else:
