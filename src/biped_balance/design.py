@@ -203,6 +203,21 @@ class LQRDesign:
     linear_model: LinearModel
 
 
+def _design_weights(
+    model: LinearModel, Q: ArrayLike | None, R: ArrayLike | None
+) -> tuple[FloatArray, FloatArray, NDArray[np.intp], FloatArray]:
+    """Checked Q (4, 4) and R (2, 2) (paper defaults), the actuated joints and R's block on them."""
+    Qm = weight_matrix(PAPER_Q if Q is None else Q, 4, "Q")
+    Rm = weight_matrix(PAPER_R if R is None else R, 2, "R")
+    if np.linalg.eigvalsh(Qm).min() < -1e-12 * max(1.0, np.abs(Qm).max()):
+        raise DesignError("Q must be positive semi-definite")
+    act = np.flatnonzero(np.diag(model.B_N))
+    Ra = Rm[np.ix_(act, act)]
+    if np.linalg.eigvalsh(Ra).min() <= 0:
+        raise DesignError("R must be positive definite on the actuated joints")
+    return Qm, Rm, act, Ra
+
+
 def lqr(model: LinearModel, *, Q: ArrayLike | None = None, R: ArrayLike | None = None) -> LQRDesign:
     """Infinite-horizon LQR for ``model`` (eqs 17-22).
 
@@ -222,14 +237,7 @@ def lqr(model: LinearModel, *, Q: ArrayLike | None = None, R: ArrayLike | None =
     DesignError
         If the weights are malformed or (A, B) is not stabilisable.
     """
-    Qm = weight_matrix(PAPER_Q if Q is None else Q, 4, "Q")
-    Rm = weight_matrix(PAPER_R if R is None else R, 2, "R")
-    if np.linalg.eigvalsh(Qm).min() < -1e-12 * max(1.0, np.abs(Qm).max()):
-        raise DesignError("Q must be positive semi-definite")
-    act = np.flatnonzero(np.diag(model.B_N))
-    Ra = Rm[np.ix_(act, act)]
-    if np.linalg.eigvalsh(Ra).min() <= 0:
-        raise DesignError("R must be positive definite on the actuated joints")
+    Qm, Rm, act, Ra = _design_weights(model, Q, R)
     A, Ba = model.A, model.B[:, act]
     bad = _uncontrollable_unstable_modes(A, Ba)
     if bad:
@@ -761,14 +769,7 @@ def dlqr(
     DesignError
         Malformed weights, a non-positive period or an unstabilisable sampled plant.
     """
-    Qm = weight_matrix(PAPER_Q if Q is None else Q, 4, "Q")
-    Rm = weight_matrix(PAPER_R if R is None else R, 2, "R")
-    if np.linalg.eigvalsh(Qm).min() < -1e-12 * max(1.0, np.abs(Qm).max()):
-        raise DesignError("Q must be positive semi-definite")
-    act = np.flatnonzero(np.diag(model.B_N))
-    Ra = Rm[np.ix_(act, act)]
-    if np.linalg.eigvalsh(Ra).min() <= 0:
-        raise DesignError("R must be positive definite on the actuated joints")
+    Qm, Rm, act, Ra = _design_weights(model, Q, R)
     Ka, P, Ad, Bda = dlqr_gain(model.A, model.B[:, act], Qm, Ra, period=period)
     K = np.zeros((2, 4))
     K[act] = Ka
