@@ -119,3 +119,14 @@ def test_errors_are_one_line(tmp_path, capsys):
     for argv, needle in cases:
         _assert_usage_error(capsys, argv, needle)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.json", "folder", "h.json"]  # nothing written
+
+
+def test_a_hand_edited_design_needs_period_none(tmp_path, capsys):
+    import dataclasses
+
+    design = design_for("combined", preset("nao"), name="edited")
+    edited = dataclasses.replace(design, controller=dataclasses.replace(design.controller, K=design.controller.K * 2))
+    path = save_design(edited, tmp_path / "edited.json")
+    _assert_usage_error(capsys, ["export", "--design", str(path)], "--period none exports the continuous gain only")
+    code, _, _ = _run(capsys, "export", "--design", str(path), "--period", "none", "--out", str(tmp_path / "o.json"))
+    assert code == 0 and load_design(tmp_path / "o.json").controller.K.tobytes() == edited.controller.K.tobytes()

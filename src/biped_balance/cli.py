@@ -507,7 +507,8 @@ def _cmd_export(args: argparse.Namespace) -> int:
     try:
         text = export_text(design, fmt=args.format, period=period)
     except ExportError as exc:
-        raise UsageError(str(exc)) from None
+        hint = "; --period none exports the continuous gain only" if period is not None else ""
+        raise UsageError(f"{exc}{hint}") from None
     out = args.out or "controller." + {"json": "json", "c": "h", "yaml": "yaml"}[args.format]
     if out == "-":
         sys.stdout.write(text)

@@ -17,6 +17,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -464,9 +465,14 @@ def design_from_dict(doc: dict[str, Any]) -> ControllerDesign:
         raise ExportError(f"design file: {exc}") from None
 
 
+# An innermost list of numbers (or nulls) spread over lines by json.dumps(indent=...).
+_NUMBER_LIST = re.compile(r"\[\s+((?:-?[0-9][0-9.eE+-]*|null)(?:,\s+(?:-?[0-9][0-9.eE+-]*|null))*)\s+\]")
+
+
 def design_json(design: ControllerDesign, *, period: float | None = None) -> str:
-    """The text of :func:`save_design` (indented JSON, floats exact)."""
-    return json.dumps(jsonable(design_to_dict(design, period=period)), indent=2, ensure_ascii=False) + "\n"
+    """The text of :func:`save_design`: indented JSON, a row of numbers per line, floats exact."""
+    text = json.dumps(jsonable(design_to_dict(design, period=period)), indent=2, ensure_ascii=False)
+    return _NUMBER_LIST.sub(lambda m: "[" + ", ".join(v.strip() for v in m.group(1).split(",")) + "]", text) + "\n"
 
 
 def save_design(design: ControllerDesign, path: str | os.PathLike[str], *, period: float | None = None) -> Path:
