@@ -62,10 +62,10 @@ def _pyarrow() -> Any:
     return pyarrow
 
 
-def evaluate_chunk(spec_data: dict[str, Any], chunk: int) -> tuple[int, dict[str, list[Any]]]:
+def evaluate_chunk(spec_data: dict[str, Any], chunk: int) -> dict[str, list[Any]]:
     """One task: evaluate chunk ``chunk`` of the spec (given as :meth:`SweepSpec.as_dict`)."""
     spec = SweepSpec.from_dict(spec_data)
-    return chunk, evaluate_points(spec, chunk_points(spec, chunk))
+    return evaluate_points(spec, chunk_points(spec, chunk))
 
 
 class SweepStore:
