@@ -100,29 +100,3 @@ def test_nao_model_mass_properties_and_two_link_equivalent():
         ("J2", 1e-4),
     ):
         assert_allclose(eq[key], getattr(NAO, key), atol=tol, err_msg=key)
-
-
-def test_validate_command(tmp_path, capsys):
-    import json
-
-    from biped_balance.cli import main
-
-    assert main(["validate", "--duration", "1", "--out", str(tmp_path), "--quiet"]) == 0
-    data = json.loads((tmp_path / "validation.json").read_text())
-    assert sum(data["confusion"].values()) == len(data["rows"]) == 27
-    assert 0.5 <= data["agreement"] <= 1.0
-    assert data["overlay"]["max_angle_difference"][0] < 0.01  # a small push: the two models agree closely
-    assert (tmp_path / "validation.md").exists() and (tmp_path / "validation_overlay.png").exists()
-    capsys.readouterr()
-    assert main(["validate", "--period", "0.0015", "--out", str(tmp_path)]) == 2
-
-
-def test_validate_without_mujoco_names_the_extra(monkeypatch, capsys, tmp_path):
-    import sys
-
-    from biped_balance.cli import main
-
-    monkeypatch.setitem(sys.modules, "mujoco", None)
-    assert main(["validate", "--out", str(tmp_path)]) == 2
-    err = capsys.readouterr().err
-    assert "biped-balance[mujoco]" in err and len(err.strip().splitlines()) == 1

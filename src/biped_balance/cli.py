@@ -423,10 +423,22 @@ def _cmd_validate(args: argparse.Namespace) -> int:
     _check_out_dir(args.out)
     if abs(round(args.period / 1e-3) * 1e-3 - args.period) > 1e-12:
         raise UsageError(f"--period must be a whole number of milliseconds (got {args.period})")
-    results = validate.run(params, args.out, period=args.period, duration=args.duration, progress=not args.quiet)
+    if args.delay < 0:
+        raise UsageError(f"--delay must be >= 0 controller periods (got {args.delay})")
+    impulses = validate.IMPULSES if args.impulses is None else tuple(_floats(args.impulses, None, "--impulses"))
+    results = validate.run(
+        params,
+        args.out,
+        period=args.period,
+        duration=args.duration,
+        delay=args.delay,
+        impulses=impulses,
+        progress=not args.quiet,
+    )
     print(validate.render(results))
     print(
-        f"wrote {args.out}/validation.json, validation.md, validation_overlay.png/.svg in {results['elapsed_s']:.1f} s"
+        f"wrote {args.out}/validation.json, validation.md and the validation_*.png/.svg figures "
+        f"in {results['elapsed_s']:.1f} s"
     )
     return 0
 
@@ -783,10 +795,14 @@ def _parser() -> argparse.ArgumentParser:
     exp.add_argument("--out", default=None, help="output file, - for stdout (default controller.json/.h/.yaml)")
     exp.set_defaults(func=_cmd_export)
 
-    val = sub.add_parser("validate", help="two-link predictions against the MuJoCo twin (extra [mujoco])")
+    val = sub.add_parser("validate", help="two-link predictions against the MuJoCo twin and NAO (extra [mujoco])")
     _add_source_options(val)
-    val.add_argument("--period", type=_positive, default=0.01, help="controller (DCM) period, s (default 0.01)")
+    val.add_argument(
+        "--period", type=_positive, default=0.01, help="controller (DCM) period, s (default 0.01: V5; 0.012: V6)"
+    )
     val.add_argument("--duration", type=_positive, default=3.0, help="s per trial (default 3)")
+    val.add_argument("--delay", type=int, default=0, help="measurement delay, controller periods (default 0)")
+    val.add_argument("--impulses", help="push grid, comma-separated N·s at the trunk CoM (default -3 … 3 by 0.5)")
     val.add_argument("--out", default="validate-output", help="output directory")
     val.add_argument("--quiet", action="store_true", help="no progress bar")
     val.set_defaults(func=_cmd_validate)

@@ -1,18 +1,37 @@
-"""``biped-balance validate``: the toolkit's two-link predictions against the MuJoCo twin.
+"""``biped-balance validate``: the toolkit's two-link predictions against two MuJoCo models.
 
-First version (see the issue notes for what is left): the floor twin of
-:mod:`biped_balance.mujoco.twin` (foot box on a floor, contact, Coulomb as
-frictionloss) with the controller at NAO's DCM period (10 ms, zero-order
-hold), against the toolkit's nonlinear model (pinned ankle, flat-foot checks)
-with the same controller held per 1 ms step.  For every strategy and a coarse
-grid of pushes at the trunk's CoM height it records fall / no fall on both
-(a confusion table), return time and peak torques; for one recovering push it
-overlays the trajectories and compares the contact CoP with the toolkit's ZMP.
+Models (:mod:`biped_balance.mujoco`):
+
+* the **twin**: the two-link model itself as a MuJoCo body on a foot box that
+  rests on a floor through soft contact (Coulomb joint friction as
+  ``frictionloss``);
+* **NAO**: the NAO V5 multi-body model (two legs, knees held by a saturated
+  position servo, arms and head rigid, two soles on the floor), the lumped
+  torques split over both legs, the lumped state sensed from the torso IMU and
+  the leg encoders.
+
+Both run the controllers at NAO's DCM period (10 ms, 12 ms for V6 with
+``period=0.012``) with zero-order hold.  The toolkit predicts each run twice:
+linear plant and nonlinear plant (pinned ankle, flat-foot checks as failure
+criteria), both with the same period.  Four parts:
+
+1. a push grid (strategies x impulses at the trunk's CoM): fall / no fall on
+   every model and prediction (confusion tables), return times, peak torques;
+2. one recovering push overlaid on all of them (trajectories, torques, the
+   contact CoP against the toolkit's ZMP and foot CoP), plus NAO with the
+   knees welded to isolate the knee;
+3. the paper's four cases (mid-link and golden-section mass centres, hip LQR
+   and LQR + ankle PD; lower- and upper-body disturbance) on the pinned twin
+   at the DCM period.  The paper's R = 1e-11 cannot run at 10 ms (its
+   sampled closed loop is unstable, spectral radius reported), so R = 1;
+4. the Coulomb study: frictionloss against no Coulomb friction on both models.
 """
 
 from __future__ import annotations
 
+import math
 import time
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -20,19 +39,44 @@ import numpy as np
 from matplotlib.figure import Figure
 from tqdm import tqdm
 
-from ..balance import FailureCriteria, balance_quantities
+from ..balance import EVENTS, balance_quantities
+from ..design import closed_loop_matrix, lqr, lqr_controller, lqr_plus_pd, zoh
 from ..disturbance import Push
 from ..io import atomic_write_text, save_figure, write_json
-from ..kernel import run_batch
+from ..kernel import Imperfections, run_batch
+from ..linearize import linearize
+from ..metrics import return_time
+from ..mujoco.nao import NaoRun, run_nao
 from ..mujoco.twin import run_twin
-from ..params import TwoLinkParams
-from ..simulate import simulate
+from ..params import TwoLinkParams, preset
+from ..simulate import simulate, simulate_batch
 from ..strategies import StrategySettings, strategy_controller
 
-__all__ = ["run"]
+__all__ = ["IMPULSES", "MODELS", "PREDICTIONS", "STRATEGIES", "render", "run"]
 
 STRATEGIES = ("combined", "ankle", "lqr+pd")
-IMPULSES = tuple(float(v) for v in np.linspace(-2.0, 2.0, 9))
+IMPULSES = tuple(float(v) for v in np.linspace(-3.0, 3.0, 13))
+MODELS = ("twin", "nao")
+PREDICTIONS = ("linear", "nonlinear")
+OVERLAY_PUSH = 1.0  # N·s, recovered by every model with the combined LQR
+COP_FROM = 0.02  # s: CoP compared from the end of the 10 ms push pulse plus one period
+PAPER_CASES = tuple(
+    (name, ctrl, dist)
+    for name in ("paper-mid", "paper-golden")
+    for ctrl in ("hip", "lqr+pd")
+    for dist in ("lower", "upper")
+)
+PAPER_X0 = {"lower": (0.35, 0.0, 0.0, 0.0), "upper": (0.0, 0.35, 0.0, 0.0)}
+PAPER_DURATION = 10.0
+DT = 1e-3
+
+
+def _none(v: float) -> float | None:
+    return None if v is None or not math.isfinite(v) else float(v)
+
+
+def _return(t: Any, q: Any, band: float, reference: Any = 0.0) -> float | None:
+    return return_time(t, np.asarray(q) - reference, band)
 
 
 def run(
@@ -41,147 +85,602 @@ def run(
     *,
     period: float = 0.01,
     duration: float = 3.0,
+    delay: int = 0,
+    impulses: tuple[float, ...] = IMPULSES,
+    paper_duration: float = PAPER_DURATION,
     progress: bool = True,
 ) -> dict[str, Any]:
-    """Run the comparison and write ``validation.{json,md}`` and the overlay figure into ``out``."""
+    """Run the comparison and write ``validation.{json,md}`` and the figures into ``out``.
+
+    Parameters
+    ----------
+    params : TwoLinkParams
+        Two-link model of the predictions, the twin and the controller designs
+        (the NAO multi-body model is always NAO V5).
+    out : path
+    period : float, keyword-only
+        Controller period, s (a whole number of 1 ms steps).
+    duration : float, keyword-only
+        s per push trial.
+    delay : int, keyword-only
+        Measurement delay in controller periods (every model and the nonlinear
+        prediction; the linear prediction has none).
+    impulses : tuple of float, keyword-only
+        Push grid, N·s at the trunk's CoM height.
+    paper_duration : float, keyword-only
+        s per run of the paper's cases.
+    progress : bool, keyword-only
+    """
     start = time.perf_counter()
-    settings = StrategySettings(duration=duration, dt=1e-3)
+    settings = StrategySettings(duration=duration, dt=DT)
     height = params.l1 + params.lc2
+    imperfect = Imperfections(delay=delay) if delay else None
+    steps = tqdm(total=len(STRATEGIES) + 3, desc="validate", disable=not progress, unit="part")
+    # the standing equilibria (the real NAO's CoMs are not on the link lines)
+    standing = {
+        name: run_nao(strategy_controller(name, params, settings), duration=duration, period=period, delay=delay)
+        for name in STRATEGIES
+    }
     rows = []
-    for name in tqdm(STRATEGIES, desc="validate", disable=not progress, unit="strategy"):
+    for name in STRATEGIES:
         controller = strategy_controller(name, params, settings)
-        pushes: list[Push | None] = [Push("impulse", p, height) for p in IMPULSES]
-        toolkit = run_batch(
-            params,
-            controller,
-            np.zeros((len(IMPULSES), 4)),
-            duration=duration,
-            dt=1e-3,
-            pushes=pushes,
-            criteria=settings.criteria,
-            band=settings.band,
-        )
-        for i, impulse in enumerate(IMPULSES):
+        pushes: list[Push | None] = [Push("impulse", p, height) for p in impulses]
+        zeros = np.zeros((len(impulses), 4))
+        common: dict[str, Any] = {
+            "duration": duration,
+            "dt": DT,
+            "pushes": pushes,
+            "criteria": settings.criteria,
+            "period": period,
+        }
+        nonlinear = run_batch(params, controller, zeros, band=settings.band, imperfections=imperfect, **common)
+        linear = simulate_batch(params, controller, zeros, dynamics="linear", **common)
+        eq = standing[name].q[-1]
+        for i, impulse in enumerate(impulses):
+            lt, lx, lu, levent, ltime = linear.member(i)
             twin = run_twin(
-                params, controller, np.zeros(4), duration=duration, period=period, push=Push("impulse", impulse, height)
+                params, controller, np.zeros(4), duration=duration, period=period, push=pushes[i], delay=delay
             )
+            nao = run_nao(controller, push=pushes[i], duration=duration, period=period, delay=delay)
             rows.append(
                 {
                     "strategy": name,
                     "impulse": impulse,
-                    "toolkit_falls": bool(toolkit.event[i] != 0),
-                    "toolkit_event_time": None if np.isnan(toolkit.event_time[i]) else float(toolkit.event_time[i]),
-                    "toolkit_return_time": None if np.isnan(toolkit.return_time[i]) else float(toolkit.return_time[i]),
-                    "toolkit_peak_torque": toolkit.peak_torque[i].tolist(),
-                    "twin_falls": twin.fell,
-                    "twin_fall_time": twin.fall_time,
-                    "twin_peak_torque": np.abs(twin.u).max(axis=0).tolist(),
+                    "linear": {
+                        "falls": levent != "none",
+                        "event": levent,
+                        "event_time": ltime,
+                        "return_time": _return(lt, lx[:, :2], settings.band) if levent == "none" else None,
+                        "peak_torque": np.abs(lu).max(axis=0).tolist(),
+                    },
+                    "nonlinear": {
+                        "falls": bool(nonlinear.event[i] != 0),
+                        "event": EVENTS[int(nonlinear.event[i])],
+                        "event_time": _none(nonlinear.event_time[i]),
+                        "return_time": _none(nonlinear.return_time[i]),
+                        "peak_torque": nonlinear.peak_torque[i].tolist(),
+                    },
+                    "twin": {
+                        "falls": twin.fell,
+                        "event": "fell" if twin.fell else "none",
+                        "event_time": twin.fall_time,
+                        "return_time": None if twin.fell else _return(twin.t, twin.x[:, :2], settings.band),
+                        "peak_torque": np.abs(twin.u).max(axis=0).tolist(),
+                    },
+                    "nao": {
+                        "falls": nao.fell,
+                        "event": nao.event,
+                        "event_time": nao.fall_time,
+                        "return_time": None if nao.fell else _return(nao.t, nao.q, settings.band, eq),
+                        "peak_torque": np.abs(nao.u).max(axis=0).tolist(),
+                        "peak_knee": float(np.abs(nao.knee).max()),
+                        "peak_foot_pitch": float(np.abs(nao.foot_pitch).max()),
+                    },
                 }
             )
-    confusion = {
-        f"toolkit_{a}_twin_{b}": sum(
-            1 for r in rows if r["toolkit_falls"] == (a == "falls") and r["twin_falls"] == (b == "falls")
-        )
-        for a in ("falls", "stands")
-        for b in ("falls", "stands")
-    }
-    overlay = _overlay(params, height, period, duration, settings)
+        steps.update()
+    confusion = {f"{p}_vs_{m}": _confusion(rows, p, m) for p in PREDICTIONS for m in MODELS}
+    confusion["twin_vs_nao"] = _confusion(rows, "twin", "nao")
+    overlay = _overlay(params, height, period, duration, delay, settings, standing["combined"])
+    steps.update()
+    paper = _paper_cases(period, paper_duration)
+    steps.update()
+    coulomb = _coulomb_study(params, height, period, duration, impulses, settings)
+    steps.update()
+    steps.close()
     results = {
         "params": params.as_dict(),
         "period": period,
+        "delay": delay,
         "duration": duration,
         "push_height": height,
+        "impulses": list(impulses),
+        "strategies": list(STRATEGIES),
+        "standing_offset": {k: v.q[-1].tolist() for k, v in standing.items()},
+        "standing_cop": {k: float(v.cop[-1]) for k, v in standing.items()},
         "rows": rows,
         "confusion": confusion,
-        "agreement": sum(r["toolkit_falls"] == r["twin_falls"] for r in rows) / len(rows),
         "overlay": {k: v for k, v in overlay.items() if k != "figure"},
-        "elapsed_s": time.perf_counter() - start,
+        "paper_cases": {k: v for k, v in paper.items() if k != "figure"},
+        "coulomb": coulomb,
     }
+    results["findings"] = _findings(results)
+    results["elapsed_s"] = time.perf_counter() - start
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     write_json(out / "validation.json", results)
     save_figure(overlay["figure"], out / "validation_overlay")
+    save_figure(paper["figure"], out / "validation_paper_cases")
+    save_figure(plot_outcomes(results), out / "validation_outcomes")
     atomic_write_text(out / "validation.md", render(results))
     return results
 
 
-def _overlay(
-    params: TwoLinkParams, height: float, period: float, duration: float, settings: StrategySettings
-) -> dict[str, Any]:
-    controller = strategy_controller("combined", params, settings)
-    push = Push("impulse", 0.5, height)
-    twin = run_twin(params, controller, np.zeros(4), duration=duration, period=period, push=push)
-    model = simulate(
+def _confusion(rows: list[dict[str, Any]], a: str, b: str) -> dict[str, Any]:
+    counts = {
+        f"{a}_{x}_{b}_{y}": sum(1 for r in rows if r[a]["falls"] == (x == "falls") and r[b]["falls"] == (y == "falls"))
+        for x in ("falls", "stands")
+        for y in ("falls", "stands")
+    }
+    agree = counts[f"{a}_falls_{b}_falls"] + counts[f"{a}_stands_{b}_stands"]
+    return {"counts": counts, "agreement": agree / len(rows), "rows": len(rows)}
+
+
+class _KernelRun:
+    """One member of a recorded kernel run (t, x, u and its metrics)."""
+
+    def __init__(self, batch: Any, i: int) -> None:
+        self.t, self.x, self.u = batch.t, batch.x[i], batch.u[i]
+        self.event = EVENTS[int(batch.event[i])]
+        self.return_time = float(batch.return_time[i])
+        self.peak_torque = batch.peak_torque[i].tolist()
+
+
+def _kernel_run(
+    params: TwoLinkParams, controller: Any, x0: Any, push: Push, duration: float, period: float, settings: Any
+) -> _KernelRun:
+    batch = run_batch(
         params,
         controller,
-        np.zeros(4),
+        np.asarray(x0, dtype=np.float64)[None],
         duration=duration,
-        dt=1e-3,
-        push=push,
-        criteria=FailureCriteria(),
+        dt=DT,
+        pushes=[push],
+        criteria=settings.criteria,
+        band=settings.band,
         period=period,
+        record=True,
     )
-    zmp = balance_quantities(model.x, model.u, params).zmp
-    stride = round(period / 1e-3)
-    n = min(twin.t.size, model.t[::stride].size)
-    q_err = np.abs(twin.x[:n, :2] - model.x[::stride][:n, :2]).max(axis=0)
-    cop_err = np.nanmax(np.abs(twin.cop[:n] - zmp[::stride][:n]))
-    fig = Figure(figsize=(9, 6), layout="constrained")
-    axes = fig.subplots(3, 1, sharex=True)
-    for i, label in enumerate(("q1 (rad)", "q2 (rad)")):
-        axes[i].plot(model.t, model.x[:, i], label="toolkit (pinned ankle)")
-        axes[i].plot(twin.t, twin.x[:, i], "--", label="MuJoCo twin (foot on floor, 10 ms)")
-        axes[i].set_ylabel(label)
-        axes[i].grid(alpha=0.3)
-    axes[2].plot(model.t, zmp, label="toolkit ZMP")
-    axes[2].plot(twin.t, twin.cop, "--", label="twin CoP (contacts)")
-    axes[2].set_ylabel("x (m)")
-    axes[2].set_xlabel("t (s)")
+    return _KernelRun(batch, 0)
+
+
+def _overlay(
+    params: TwoLinkParams,
+    height: float,
+    period: float,
+    duration: float,
+    delay: int,
+    settings: StrategySettings,
+    standing: NaoRun,
+) -> dict[str, Any]:
+    controller = strategy_controller("combined", params, settings)
+    push = Push("impulse", OVERLAY_PUSH, height)
+    kw: dict[str, Any] = {"duration": duration, "dt": DT, "push": push, "criteria": settings.criteria, "period": period}
+    linear = simulate(params, controller, np.zeros(4), dynamics="linear", method="rk4", **kw)
+    nonlinear = _kernel_run(params, controller, np.zeros(4), push, duration, period, settings)
+    twin = run_twin(params, controller, np.zeros(4), duration=duration, period=period, push=push, delay=delay)
+    nao = run_nao(controller, push=push, duration=duration, period=period, delay=delay)
+    locked = run_nao(controller, push=push, duration=duration, period=period, delay=delay, knee="locked")
+    balance = balance_quantities(nonlinear.x, nonlinear.u, params)
+    stride = round(period / DT)
+    eq = standing.q[-1]
+
+    def diff(t: Any, q: Any, ref: Any, shift: Any = 0.0) -> list[float]:
+        n = min(len(t), ref[::stride].shape[0])
+        return np.abs(np.asarray(q)[:n] - shift - ref[::stride][:n, :2]).max(axis=0).tolist()
+
+    def on_grid(values: Any, n: int) -> Any:
+        return np.asarray(values)[::stride][:n]
+
+    n_twin, n_nao = min(twin.t.size, nonlinear.t[::stride].size), min(nao.t.size, nonlinear.t[::stride].size)
+    # from the end of the push pulse on: the toolkit's impulse is instantaneous, MuJoCo's lasts 10 ms
+    after = int(np.searchsorted(twin.t, COP_FROM - 1e-12))
+    zmp, cop = balance.zmp[::stride], balance.cop[::stride]
+    static = float(balance_quantities(np.zeros(4), np.zeros(2), params).cop)  # upright, at rest
+
+    def worst(a: Any, b: Any, n: int) -> float:
+        return float(np.nanmax(np.abs(np.asarray(a)[after:n] - np.asarray(b)[after:n])))
+
+    cop_vs = {
+        "cop_from": COP_FROM,
+        "twin_cop_minus_zmp": worst(twin.cop, zmp, n_twin),
+        "twin_cop_minus_toolkit_cop": worst(twin.cop, cop, n_twin),
+        "nao_cop_minus_zmp": worst(nao.cop, zmp, n_nao),
+        "nao_cop_minus_toolkit_cop": worst(nao.cop, cop, n_nao),
+        # the NAO's standing CoP is where its real CoM stands, not on the link line
+        "nao_cop_minus_toolkit_cop_from_standing": worst(nao.cop - standing.cop[-1], cop - static, n_nao),
+    }
+    band = settings.band
+    summary = {
+        "push": OVERLAY_PUSH,
+        "max_angle_difference": {  # vs the nonlinear prediction, rad [q1, q2]
+            "linear": diff(linear.t[::stride], linear.x[::stride, :2], nonlinear.x),
+            "twin": diff(twin.t, twin.x[:, :2], nonlinear.x),
+            "nao": diff(nao.t, nao.q, nonlinear.x),
+            "nao_from_standing": diff(nao.t, nao.q, nonlinear.x, eq),
+            "nao_locked_knee_from_standing": diff(locked.t, locked.q, nonlinear.x, eq),
+            "nao_servo_minus_locked": np.abs(nao.q - locked.q).max(axis=0).tolist(),
+        },
+        "return_time": {
+            "linear": linear.metrics.return_time,
+            "nonlinear": _none(nonlinear.return_time),
+            "twin": _return(twin.t, twin.x[:, :2], band),
+            "nao": _return(nao.t, nao.q, band, eq),
+            "nao_locked_knee": _return(locked.t, locked.q, band, eq),
+        },
+        "peak_torque": {
+            "linear": linear.metrics.peak_torque,
+            "nonlinear": nonlinear.peak_torque,
+            "twin": np.abs(twin.u).max(axis=0).tolist(),
+            "nao": np.abs(nao.u).max(axis=0).tolist(),
+        },
+        "peak_q1": {
+            "linear": float(np.abs(linear.x[:, 0]).max()),
+            "nonlinear": float(np.abs(nonlinear.x[:, 0]).max()),
+            "twin": float(np.abs(twin.x[:, 0]).max()),
+            "nao": float(np.abs(nao.q[:, 0] - eq[0]).max()),
+        },
+        "linear_damping": linearize(params, model="physical", actuation="both").F.diagonal().tolist(),
+        "peak_knee": float(np.abs(nao.knee).max()),
+        "peak_knee_torque": float(np.abs(nao.joint_torque[:, 4:]).max()),
+        "fell": {"twin": twin.fell, "nao": nao.fell, "nao_locked_knee": locked.fell},
+        "nonlinear_event": nonlinear.event,
+        **cop_vs,
+    }
+    fig = Figure(figsize=(9, 9), layout="constrained")
+    axes = fig.subplots(5, 1, sharex=True)
+    traces: tuple[tuple[str, Any, Any, Any, Any, str], ...] = (
+        ("toolkit linear", linear.t, linear.x[:, :2], linear.u, None, "-"),
+        ("toolkit nonlinear", nonlinear.t, nonlinear.x[:, :2], nonlinear.u, None, "-"),
+        ("MuJoCo twin", twin.t, twin.x[:, :2], twin.u, twin.cop, "--"),
+        ("MuJoCo NAO", nao.t, nao.q, nao.u, nao.cop, "--"),
+        ("MuJoCo NAO, knees welded", locked.t, locked.q, locked.u, None, ":"),
+    )
+    for label, t, q, u, cop, style in traces:
+        for i in range(2):
+            axes[i].plot(t, q[:, i], style, label=label)
+            axes[2 + i].plot(t, u[:, i], style, label=label)
+        if cop is not None:
+            axes[4].plot(t, cop, style, label=f"{label} CoP (contacts)")
+    axes[4].plot(nonlinear.t, balance.zmp, label="toolkit ZMP")
+    axes[4].plot(nonlinear.t, balance.cop, label="toolkit CoP (with the foot)")
+    for ax, label in zip(axes, ("q1 (rad)", "q2 (rad)", "ankle τ (N·m)", "hip τ (N·m)", "x (m)"), strict=True):
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    axes[-1].set_xlabel("t (s)")
     axes[0].legend(fontsize=7)
-    axes[2].legend(fontsize=7)
-    fig.suptitle("0.5 N·s push at the trunk CoM, combined LQR")
+    axes[4].legend(fontsize=7)
+    fig.suptitle(f"{OVERLAY_PUSH} N·s push at the trunk CoM, combined LQR, controller every {1000 * period:.0f} ms")
+    return {**summary, "figure": fig}
+
+
+def _paper_cases(period: float, duration: float) -> dict[str, Any]:
+    """The paper's four cases with R = 1 on the pinned twin, against the toolkit at the same period."""
+    rows = []
+    fig = Figure(figsize=(10, 7), layout="constrained")
+    axes = fig.subplots(2, 4, sharex=True).T.ravel()
+    radius = {}
+    for name in ("paper-mid", "paper-golden"):
+        lin = linearize(preset(name), model="physical", actuation="hip")
+        Ad, Bd = zoh(lin.A, lin.B, period)
+        # the paper's R = 1e-11 design, sampled: the spectral radius of Ad - Bd K
+        K = lqr(lin, Q=np.eye(4), R=1e-11).K
+        radius[name] = float(np.abs(np.linalg.eigvals(Ad - Bd @ K)).max())
+    cases = []
+    for name, ctrl, _ in PAPER_CASES:
+        design = lqr(linearize(preset(name), model="physical", actuation="hip"), Q=np.eye(4), R=1.0)
+        cases.append((design, lqr_controller(design) if ctrl == "hip" else lqr_plus_pd(design, 20.0, 2.0)))
+    band = 0.02 * 0.35  # the reproduction's band: 2 % of the disturbance
+    batch: dict[str, float | None] = {
+        "sampled": period,
+        "continuous": None,
+    }
+    runs = {
+        key: run_batch(
+            [preset(name) for name, _, _ in PAPER_CASES],
+            [c for _, c in cases],
+            np.array([PAPER_X0[dist] for _, _, dist in PAPER_CASES]),
+            duration=duration,
+            dt=DT,
+            band=band,
+            period=value,
+            record=key == "sampled",
+        )
+        for key, value in batch.items()
+    }
+    sampled = runs["sampled"]
+    assert sampled.x is not None and sampled.u is not None and sampled.t is not None
+    for k, (name, ctrl, dist) in enumerate(PAPER_CASES):
+        p = preset(name)
+        design, controller = cases[k]
+        x0 = PAPER_X0[dist]
+        twin = run_twin(
+            p,
+            controller,
+            x0,
+            duration=duration,
+            period=period,
+            model_options={"floor": False, "joint_range": None, "torque_limit": (1e6, 1e6)},
+        )
+        stride = round(period / DT)
+        x_tk = sampled.x[k][::stride]
+        n = min(twin.t.size, x_tk.shape[0])
+        poles = np.linalg.eigvals(closed_loop_matrix(design.linear_model, controller))
+        rows.append(
+            {
+                "preset": name,
+                "controller": ctrl,
+                "disturbance": dist,
+                "closed_loop_abscissa": float(poles.real.max()),
+                "return_time_toolkit": _none(sampled.return_time[k]),
+                "return_time_toolkit_continuous": _none(runs["continuous"].return_time[k]),
+                "return_time_twin": _return(twin.t, twin.x[:, :2], band),
+                "peak_torque_toolkit": sampled.peak_torque[k].tolist(),
+                "peak_torque_twin": np.abs(twin.u).max(axis=0).tolist(),
+                "max_angle_difference": np.abs(twin.x[:n, :2] - x_tk[:n, :2]).max(axis=0).tolist(),
+                "twin_fell": twin.fell,
+            }
+        )
+        ax = axes[k]
+        for i in range(2):
+            ax.plot(sampled.t, sampled.x[k][:, i], label=f"toolkit q{i + 1}")
+            ax.plot(twin.t, twin.x[:, i], "--", label=f"twin q{i + 1}")
+        ax.set_title(f"{name}, {ctrl}, {dist}", fontsize=8)
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=6)
+    fig.suptitle(f"The paper's cases with R = 1, controller every {1000 * period:.0f} ms, pinned twin (dashed)")
+    return {"rows": rows, "duration": duration, "R": 1.0, "sampled_spectral_radius_R_1e-11": radius, "figure": fig}
+
+
+def _coulomb_study(
+    params: TwoLinkParams,
+    height: float,
+    period: float,
+    duration: float,
+    impulses: tuple[float, ...],
+    settings: StrategySettings,
+) -> dict[str, Any]:
+    """Coulomb joint friction as MuJoCo ``frictionloss`` against none, combined LQR over the push grid."""
+    controller = strategy_controller("combined", params, settings)
+    rows = []
+    for impulse in impulses:
+        push = Push("impulse", impulse, height)
+        kw: dict[str, Any] = {"duration": duration, "period": period, "push": push}
+        twin = {c: run_twin(params, controller, np.zeros(4), model_options={"coulomb": c}, **kw) for c in (True, False)}
+        nao = {c: run_nao(controller, coulomb=c, **kw) for c in (True, False)}
+        n_twin = min(len(twin[True].t), len(twin[False].t))
+        n_nao = min(len(nao[True].t), len(nao[False].t))
+        rows.append(
+            {
+                "impulse": impulse,
+                "twin_max_difference": np.abs(twin[True].x[:n_twin, :2] - twin[False].x[:n_twin, :2]).max().item(),
+                "nao_max_difference": np.abs(nao[True].q[:n_nao] - nao[False].q[:n_nao]).max().item(),
+                "twin_falls": [twin[True].fell, twin[False].fell],
+                "nao_falls": [nao[True].fell, nao[False].fell],
+            }
+        )
+    # the toolkit's own: tanh-smoothed Coulomb against none
+    smooth = {}
+    for c in (params.c1, 0.0):
+        smooth[c > 0] = run_batch(
+            replace(params, c1=c, c2=c),
+            controller,
+            np.zeros((len(impulses), 4)),
+            duration=duration,
+            dt=DT,
+            pushes=[Push("impulse", v, height) for v in impulses],
+            criteria=settings.criteria,
+            band=settings.band,
+            period=period,
+            record=True,
+        )
+    on, off = smooth[True], smooth[False]
+    assert on.x is not None and off.x is not None
     return {
-        "max_angle_difference": q_err.tolist(),
-        "max_cop_minus_zmp": float(cop_err),
-        "twin_fell": twin.fell,
-        "toolkit_event": model.metrics.event,
-        "figure": fig,
+        "rows": rows,
+        "c": [params.c1, params.c2],
+        "toolkit_max_difference": float(np.abs(on.x[:, :, :2] - off.x[:, :, :2]).max()),
+        "toolkit_outcome_flips": int(np.sum((on.event != 0) != (off.event != 0))),
+        "twin_outcome_flips": sum(r["twin_falls"][0] != r["twin_falls"][1] for r in rows),
+        "nao_outcome_flips": sum(r["nao_falls"][0] != r["nao_falls"][1] for r in rows),
+        "twin_max_difference": max(r["twin_max_difference"] for r in rows if not any(r["twin_falls"])),
+        "nao_max_difference": max(r["nao_max_difference"] for r in rows if not any(r["nao_falls"])),
     }
 
 
+def _findings(results: dict[str, Any]) -> list[str]:
+    """Where and why the two-link model fails to predict the robot, with the numbers of this run."""
+    rows, o, conf = results["rows"], results["overlay"], results["confusion"]
+    out = []
+    eq = results["standing_offset"]["combined"]
+    out.append(
+        f"Standing offset: NAO settles at q = ({eq[0]:+.4f}, {eq[1]:+.4f}) rad under the combined LQR, the two-link "
+        "model at 0: the real link CoMs are not on the link lines (torso, hips and feet CoMs lie behind or ahead "
+        f"of the joint axes) and a proportional law leaves the gravity torque as an offset; standing CoP "
+        f"{results['standing_cop']['combined']:+.4f} m from the ankle."
+    )
+    out.append(
+        f"Knee: the servo-held knee bends up to {o['peak_knee']:.4f} rad ({o['peak_knee_torque']:.2f} N·m servo "
+        f"torque) in the {o['push']} N·s overlay push; servo against welded knees differs by up to "
+        f"{max(o['max_angle_difference']['nao_servo_minus_locked']):.4f} rad; the two-link model has no knee."
+    )
+    knee_max = max(r["nao"]["peak_knee"] for r in rows)
+    out.append(f"Largest knee bend over the push grid (before any fall): {knee_max:.3f} rad.")
+    d = conf["nonlinear_vs_nao"]
+    c = d["counts"]
+    wrong = [r for r in rows if r["nonlinear"]["falls"] != r["nao"]["falls"]]
+    out.append(
+        f"Falls: the nonlinear two-link prediction agrees with NAO in {100 * d['agreement']:.0f} % of "
+        f"{d['rows']} pushes ({c['nonlinear_falls_nao_stands']} predicted falls NAO survives, "
+        f"{c['nonlinear_stands_nao_falls']} predicted recoveries NAO does not)."
+    )
+    if wrong:
+        examples = ", ".join(
+            f"{r['strategy']} {r['impulse']:+.1f} N·s (toolkit {r['nonlinear']['event']}, NAO {r['nao']['event']})"
+            for r in wrong[:6]
+        )
+        out.append(
+            "Feet and contact: the toolkit counts a fall as soon as the flat-foot conditions fail (CoP at the toe "
+            "or heel edge, slip, lift-off); on MuJoCo's soft contact the foot may rotate onto its edge and come "
+            f"back, or the knee and the second leg change the load. Disagreements: {examples}."
+        )
+    lin, pk = conf["linear_vs_nao"], o["peak_q1"]
+    out.append(
+        f"Linear prediction: {100 * lin['agreement']:.0f} % fall agreement with NAO. Its linearised tanh Coulomb "
+        f"term acts as viscous damping (F = {o['linear_damping'][0]:.2f} N·m·s/rad against v = "
+        f"{results['params']['v1']:g}), so it under-predicts the {o['push']} N·s excursion: peak q1 "
+        f"{pk['linear']:.4f} rad against {pk['nonlinear']:.4f} (nonlinear), {pk['twin']:.4f} (twin), "
+        f"{pk['nao']:.4f} (NAO, from standing)."
+    )
+    out.append(
+        f"CoP (from {1000 * o['cop_from']:.0f} ms, after the push pulse): NAO's contact CoP differs from the "
+        f"toolkit's foot CoP by up to {o['nao_cop_minus_toolkit_cop']:.4f} m "
+        f"({o['nao_cop_minus_toolkit_cop_from_standing']:.4f} m once the standing offset is removed) and from the "
+        f"toolkit's ZMP (links only, no foot mass) by up to {o['nao_cop_minus_zmp']:.4f} m; the twin's CoP differs "
+        f"from the toolkit's foot CoP by {o['twin_cop_minus_toolkit_cop']:.4f} m."
+    )
+    return out
+
+
+def plot_outcomes(results: dict[str, Any], *, ax: Any = None) -> Figure:
+    """Fall (x) / no fall (o) per strategy and impulse for each prediction and model."""
+    if ax is None:
+        fig = Figure(figsize=(9, 4), layout="constrained")
+        ax = fig.subplots()
+    else:
+        fig = ax.figure
+    sources = (*PREDICTIONS, *MODELS)
+    for r in results["rows"]:
+        s = results["strategies"].index(r["strategy"])
+        for j, src in enumerate(sources):
+            y = s * (len(sources) + 1) + j
+            falls = r[src]["falls"]
+            ax.plot(r["impulse"], y, "x" if falls else "o", color="C3" if falls else "C2", ms=5)
+    ticks = [s * (len(sources) + 1) + j for s in range(len(results["strategies"])) for j in range(len(sources))]
+    labels = [f"{name}: {src}" for name in results["strategies"] for src in sources]
+    ax.set_yticks(ticks, labels, fontsize=7)
+    ax.set_xlabel("impulse at the trunk CoM (N·s)")
+    ax.set_title("falls (x) and recoveries (o): toolkit predictions and MuJoCo models")
+    ax.grid(alpha=0.3)
+    return fig
+
+
+def _fmt(v: Any, spec: str = ".3f") -> str:
+    if v is None:
+        return "—"
+    if isinstance(v, (list, tuple)):
+        return " / ".join(_fmt(x, spec) for x in v)
+    return format(v, spec)
+
+
 def render(results: dict[str, Any]) -> str:
-    """Markdown summary."""
-    c = results["confusion"]
+    """Markdown summary (also the validation section of the report)."""
+    o = results["overlay"]
     lines = [
-        "# Validation against the MuJoCo twin (first version)",
+        "# Validation: two-link predictions against the MuJoCo twin and the MuJoCo NAO",
         "",
-        f"Pushes {IMPULSES[0]:g} … {IMPULSES[-1]:g} N·s at the trunk's CoM ({results['push_height']:.4f} m), "
-        f"{results['duration']} s, twin controller at {1000 * results['period']:.0f} ms.",
+        f"Pushes {results['impulses'][0]:g} … {results['impulses'][-1]:g} N·s at the trunk's CoM "
+        f"({results['push_height']:.4f} m above the ankle), {results['duration']} s per trial; every controller "
+        f"runs every {1000 * results['period']:.0f} ms with zero-order hold, measurement delay "
+        f"{results['delay']} period(s). Toolkit: linear and nonlinear two-link model (pinned ankle, flat-foot checks "
+        "as failure criteria). Twin: the two-link body on a foot box on a floor (soft contact, μ = 0.7, Coulomb as "
+        "frictionloss). NAO: the V5 multi-body model, lumped torques split over both legs, knees held by a "
+        "3.023 N·m-saturated position servo, lumped state from the torso IMU and the leg encoders.",
         "",
-        "| | twin falls | twin stands |",
-        "|---|---|---|",
-        f"| toolkit falls | {c['toolkit_falls_twin_falls']} | {c['toolkit_falls_twin_stands']} |",
-        f"| toolkit stands | {c['toolkit_stands_twin_falls']} | {c['toolkit_stands_twin_stands']} |",
+        "## Where the two-link model fails to predict the robot",
         "",
-        f"Agreement {100 * results['agreement']:.0f} %. Overlay (0.5 N·s, combined): max |Δq1|, |Δq2| = "
-        f"{results['overlay']['max_angle_difference'][0]:.4f}, {results['overlay']['max_angle_difference'][1]:.4f}"
-        f" rad; max |CoP_twin - ZMP_toolkit| = {results['overlay']['max_cop_minus_zmp']:.4f} m.",
+        *[f"- {f}" for f in results["findings"]],
         "",
-        "Where the two-link model can differ from the twin: the twin's foot is a body on soft contact (it can",
-        "rock, slide and sink), the toolkit pins the ankle and only checks the flat-foot conditions; Coulomb",
-        "friction is exact (frictionloss) in the twin and tanh-smoothed in the toolkit; the twin's controller",
-        "runs at the DCM period. The NAO multi-body closed loop (knees, two legs) is not compared yet.",
+        "## Fall / no fall (confusion tables)",
         "",
-        "| strategy | impulse (N·s) | toolkit | twin | toolkit return (s) | peak torque toolkit / twin (N·m) |",
+        "| prediction vs model | both fall | prediction falls, model stands | prediction stands, model falls "
+        "| both stand | agreement |",
         "|---|---|---|---|---|---|",
     ]
-    for r in results["rows"]:
-        tk = "falls" if r["toolkit_falls"] else "stands"
-        tw = "falls" if r["twin_falls"] else "stands"
-        ret = "—" if r["toolkit_return_time"] is None else f"{r['toolkit_return_time']:.3f}"
+    for key, d in results["confusion"].items():
+        a, b = key.split("_vs_")
+        c = d["counts"]
         lines.append(
-            f"| {r['strategy']} | {r['impulse']:+.2f} | {tk} | {tw} | {ret} | "
-            f"{max(r['toolkit_peak_torque']):.2f} / {max(r['twin_peak_torque']):.2f} |"
+            f"| {a} vs {b} | {c[f'{a}_falls_{b}_falls']} | {c[f'{a}_falls_{b}_stands']} | "
+            f"{c[f'{a}_stands_{b}_falls']} | {c[f'{a}_stands_{b}_stands']} | {100 * d['agreement']:.0f} % |"
         )
-    lines += ["", f"Run time {results['elapsed_s']:.1f} s.", ""]
+    md = o["max_angle_difference"]
+    lines += [
+        "",
+        f"## Overlay: {o['push']} N·s push, combined LQR",
+        "",
+        "| | linear | nonlinear | twin | NAO | NAO, knees welded |",
+        "|---|---|---|---|---|---|",
+        f"| max abs(q - q_nonlinear) q1 / q2 (rad) | {_fmt(md['linear'], '.4f')} | 0 | {_fmt(md['twin'], '.4f')} | "
+        f"{_fmt(md['nao'], '.4f')} (from standing {_fmt(md['nao_from_standing'], '.4f')}) | "
+        f"{_fmt(md['nao_locked_knee_from_standing'], '.4f')} (from standing) |",
+        f"| return time (s) | {_fmt(o['return_time']['linear'])} | {_fmt(o['return_time']['nonlinear'])} | "
+        f"{_fmt(o['return_time']['twin'])} | {_fmt(o['return_time']['nao'])} | "
+        f"{_fmt(o['return_time']['nao_locked_knee'])} |",
+        f"| peak torque ankle / hip (N·m) | {_fmt(o['peak_torque']['linear'], '.2f')} | "
+        f"{_fmt(o['peak_torque']['nonlinear'], '.2f')} | {_fmt(o['peak_torque']['twin'], '.2f')} | "
+        f"{_fmt(o['peak_torque']['nao'], '.2f')} | — |",
+        "",
+        f"Contact CoP against the toolkit: twin − ZMP {o['twin_cop_minus_zmp']:.4f} m, twin − foot CoP "
+        f"{o['twin_cop_minus_toolkit_cop']:.4f} m, NAO − ZMP {o['nao_cop_minus_zmp']:.4f} m, NAO − foot CoP "
+        f"{o['nao_cop_minus_toolkit_cop']:.4f} m (max from {1000 * o['cop_from']:.0f} ms on, after the push pulse: "
+        "the toolkit's impulse is instantaneous, MuJoCo's a 10 ms force). NAO return times are to its own standing "
+        "equilibrium.",
+        "",
+    ]
+    pc = results["paper_cases"]
+    radius = ", ".join(f"{k} {v:.3g}" for k, v in pc["sampled_spectral_radius_R_1e-11"].items())
+    lines += [
+        "## The paper's four cases at the DCM period (pinned twin)",
+        "",
+        f"The paper's R = 1e-11 design cannot run at {1000 * results['period']:.0f} ms: sampled with zero-order hold "
+        f"its closed loop has spectral radius {radius} (> 1: unstable). These runs use R = 1 (Q = I, hip "
+        "actuation; LQR + PD with kp = 20, kd = 2), no torque limit, on the pinned twin (foot welded, as the "
+        f"paper's model) for {pc['duration']:g} s.",
+        "",
+        "| preset | controller | disturbance | return toolkit, sampled / continuous (s) | return twin (s) | "
+        "peak torque toolkit / twin (N·m) | max abs(Δq) q1 / q2 (rad) |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for r in pc["rows"]:
+        lines.append(
+            f"| {r['preset']} | {r['controller']} | {r['disturbance']} | {_fmt(r['return_time_toolkit'], '.2f')} / "
+            f"{_fmt(r['return_time_toolkit_continuous'], '.2f')} | {_fmt(r['return_time_twin'], '.2f')} | "
+            f"{max(r['peak_torque_toolkit']):.2f} / {max(r['peak_torque_twin']):.2f} | "
+            f"{_fmt(r['max_angle_difference'], '.2e')} |"
+        )
+    cs = results["coulomb"]
+    lines += [
+        "",
+        "## Coulomb friction: frictionloss against none (combined LQR, the push grid)",
+        "",
+        f"c = {cs['c'][0]:g}, {cs['c'][1]:g} N·m. Max abs(Δq) over the pushes where neither falls: twin "
+        f"{cs['twin_max_difference']:.2e} rad, NAO {cs['nao_max_difference']:.2e} rad; outcome flips: twin "
+        f"{cs['twin_outcome_flips']}, NAO {cs['nao_outcome_flips']}. The toolkit's tanh-smoothed Coulomb against "
+        f"none: {cs['toolkit_max_difference']:.2e} rad, {cs['toolkit_outcome_flips']} flips.",
+        "",
+        "## Push grid",
+        "",
+        "| strategy | impulse (N·s) | linear | nonlinear | twin | NAO | return nonlinear / twin / NAO (s) | "
+        "peak ankle torque nonlinear / twin / NAO (N·m) |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for r in results["rows"]:
+        lines.append(
+            f"| {r['strategy']} | {r['impulse']:+.1f} | {r['linear']['event']} | {r['nonlinear']['event']} | "
+            f"{r['twin']['event']} | {r['nao']['event']} | "
+            f"{_fmt([r[k]['return_time'] for k in ('nonlinear', 'twin', 'nao')], '.2f')} | "
+            f"{_fmt([r[k]['peak_torque'][0] for k in ('nonlinear', 'twin', 'nao')], '.2f')} |"
+        )
+    lines += ["", f"Run time {results.get('elapsed_s', 0.0):.1f} s.", ""]
     return "\n".join(lines)

@@ -159,18 +159,20 @@ def run_twin(
     period: float = 0.01,
     push: Push | None = None,
     pulse: float = 0.01,
-    delay: bool = False,
+    delay: int = 0,
     foot: Foot = NAO_FOOT,
     fall_angle: float = math.pi / 2,
     model_options: dict[str, Any] | None = None,
 ) -> TwinRun:
-    """Run ``controller`` on the floor twin at the controller ``period`` (DCM: 10 ms).
+    """Run ``controller`` on the twin at the controller ``period`` (DCM: 10 ms).
 
     The physics steps at the model's timestep; the control is held between
-    controller samples (zero-order hold), optionally one period late
-    (``delay``).  An impulse push becomes a force pulse of ``pulse`` seconds
-    with the same impulse, applied at its height on the body.  A fall is
-    |q1| or |q2| beyond ``fall_angle`` or the foot pitched more than 0.5 rad.
+    controller samples (zero-order hold); the controller sees the state of
+    ``delay`` periods earlier (the t = 0 state at first).  An impulse
+    push becomes a force pulse of ``pulse`` seconds with the same impulse,
+    applied at its height on the body.  A fall is |q1| or |q2| beyond
+    ``fall_angle`` or the foot pitched more than 0.5 rad.  ``model_options``
+    go to :func:`twin_mjcf` (``floor=False``: the pinned twin, no foot, no CoP).
     """
     mujoco = load_mujoco()
     model = mujoco.MjModel.from_xml_string(twin_mjcf(params, foot=foot, **(model_options or {})))
@@ -183,31 +185,33 @@ def run_twin(
     mujoco.mj_forward(model, data)
     steps_per = max(round(period / model.opt.timestep), 1)
     n = round(duration / period)
-    foot_id = model.body("foot").id
-    sole_id = model.geom("sole").id
+    has_foot = (model_options or {}).get("floor", True)
+    foot_id = model.body("foot").id if has_foot else -1
+    soles = {model.geom("sole").id} if has_foot else set()
     body_of = {"leg": model.body("leg").id, "trunk": model.body("trunk").id}
     ts, xs, us, cops = [], [], [], []
-    pending = np.zeros(2)
+    queue: list[FloatArray] = []
     fell, fall_time = False, None
     force = np.zeros(3)
     torque = np.zeros(3)
+    origin = np.zeros(3)
     for k in range(n + 1):
         t = k * period
-        pitch = _foot_pitch(data.xquat[foot_id])
-        foot_rate = data.qvel[4]  # free joint angular velocity about y (world frame)
+        pitch = _foot_pitch(data.qpos[3:7]) if has_foot else 0.0  # the free joint's own attitude (current)
+        foot_rate = data.qvel[4] if has_foot else 0.0  # free joint angular velocity about y
         sensed = np.array([pitch + data.qpos[ankle], data.qpos[hip], foot_rate + data.qvel[dof_a], data.qvel[dof_h]])
-        command = controller.torque(sensed)
+        queue.append(sensed)
+        # delayed measurement; the t = 0 state for the first `delay` periods (as the kernel)
+        command = controller.torque(queue.pop(0) if len(queue) > int(delay) else queue[0])
         ts.append(t)
         xs.append(sensed)
-        cops.append(_cop(mujoco, model, data, {sole_id}))
+        cops.append(_cop(mujoco, model, data, soles) if has_foot else math.nan)
         if abs(sensed[0]) > fall_angle or abs(sensed[1]) > fall_angle or abs(pitch) > 0.5:
             fell, fall_time = True, t
             us.append(command)
             break
-        applied = pending if delay else command
-        pending = command
-        data.ctrl[:] = applied
-        us.append(np.clip(applied, model.actuator_ctrlrange[:, 0], model.actuator_ctrlrange[:, 1]))
+        data.ctrl[:] = command
+        us.append(np.clip(command, model.actuator_ctrlrange[:, 0], model.actuator_ctrlrange[:, 1]))
         for _ in range(steps_per):
             data.qfrc_applied[:] = 0.0
             if push is not None:
@@ -218,7 +222,8 @@ def run_twin(
                     q = np.array([data.qpos[ankle], data.qpos[hip]])
                     local = push_point(q, push.height, params)  # in the leg frame of the foot
                     link = "leg" if push.height <= params.l1 else "trunk"
-                    point = data.xpos[foot_id] + np.array([local[0], 0.0, local[1]])
+                    base = data.xpos[foot_id] if has_foot else origin
+                    point = base + np.array([local[0], 0.0, local[1]])
                     force[:] = (amount, 0.0, 0.0)
                     mujoco.mj_applyFT(model, data, force, torque, point, body_of[link], data.qfrc_applied)
             mujoco.mj_step(model, data)
