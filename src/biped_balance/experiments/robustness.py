@@ -632,6 +632,11 @@ def run_robustness(
     )
 
 
+def _unit(spec: RobustnessSpec, family: str) -> str:
+    """The family's unit; a delay says how long its period is."""
+    return f"periods of {spec.base_period() * 1e3:g} ms" if family == "delay" else FAMILIES[family].unit
+
+
 def _counts(failures: Mapping[str, int]) -> str:
     return ", ".join(f"{k} {v}" for k, v in failures.items())
 
@@ -660,7 +665,7 @@ def render(result: RobustnessResult) -> str:
     ]
     for family in spec.families:
         fam = FAMILIES[family]
-        unit = f"periods of {spec.base_period() * 1e3:g} ms" if family == "delay" else fam.unit
+        unit = _unit(spec, family)
         lines += [
             f"## {family}: {fam.label} ({unit})",
             "",
@@ -694,7 +699,7 @@ def plot_robustness(result: RobustnessResult, ax: Any = None) -> Figure:
     if ax is None:
         cols = min(3, len(families))
         rows = math.ceil(len(families) / cols)
-        fig = Figure(figsize=(4.2 * cols, 3.2 * rows), layout="constrained")
+        fig = Figure(figsize=(3.8 * cols, 2.8 * rows), layout="constrained")
         axes = list(np.atleast_1d(fig.subplots(rows, cols, squeeze=False)).ravel())
         for extra in axes[len(families) :]:
             extra.set_visible(False)
@@ -705,11 +710,19 @@ def plot_robustness(result: RobustnessResult, ax: Any = None) -> Figure:
         fig = axes[0].get_figure()
     for a, family in zip(axes, families, strict=False):
         levels = np.asarray(result.spec.levels[family])
-        for name in result.designs:
-            a.plot(levels, result.scores(name, family), marker="o", ms=3.5, label=name)
-        fam = FAMILIES[family]
-        a.set_title(family, fontsize=9)
-        a.set_xlabel(fam.unit, fontsize=8)
+        for i, name in enumerate(result.designs):
+            # Styles differ per design so that coinciding lines (often all at 0 or 1) stay visible.
+            a.plot(
+                levels,
+                result.scores(name, family),
+                marker="osD^v<>"[i % 7],
+                ms=5.0 - 0.5 * (i % 4),
+                ls=("-", "--", "-.", ":")[i % 4],
+                lw=1.4,
+                label=name,
+            )
+        a.set_title(FAMILIES[family].label, fontsize=8.5)
+        a.set_xlabel(f"{family} ({_unit(result.spec, family)})", fontsize=8)
         a.set_ylim(-0.03, 1.03)
         a.grid(True, alpha=0.3)
         a.tick_params(labelsize=7)
