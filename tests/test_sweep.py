@@ -173,3 +173,24 @@ def test_push_limits_of_many_designs_equal_one_at_a_time():
     for (p, c), limits in zip(designs, together, strict=True):
         alone = recoverable_push(p, c, [0.2, 0.3], settings=s, grid=5, refine=3)
         assert [(x.impulse, x.bracket, x.failure) for x in limits] == [(x.impulse, x.bracket, x.failure) for x in alone]
+
+
+def test_chunks_partition_the_points_in_order():
+    axes = {"kp": {"values": [1.0, 2.0, 3.0]}, "r": {"logspace": [0.01, 1.0, 3]}, "q1": {"sample": [0.1, 1.0]}}
+    spec = spec_of(axes=axes, sampling={"n": 5}, chunk_size=7)
+    pts = sweep.points(spec)
+    samples = [{"q1": p["q1"]} for p in pts[:5]]
+    # an independent construction: the product of the grid axes, each with every sample
+    import itertools
+
+    expected = [
+        {"kp": kp, "r": r, **s}
+        for kp, r in itertools.product([1.0, 2.0, 3.0], np.geomspace(0.01, 1.0, 3).tolist())
+        for s in samples
+    ]
+    assert pts == expected
+    chunks = [sweep.chunk_points(spec, c) for c in range(spec.n_chunks)]
+    assert [i for ch in chunks for i, _ in ch] == list(range(spec.n_points))
+    assert [p for ch in chunks for _, p in ch] == pts
+    with pytest.raises(sweep.SpecError, match="chunk must lie in"):
+        sweep.chunk_points(spec, spec.n_chunks)

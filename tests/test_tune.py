@@ -112,3 +112,15 @@ def test_tune_usage_errors(tmp_path, capsys):
     assert "must be >= 1" in capsys.readouterr().err
     assert main(["tune", "--scheduler", "tcp://h:1", "--out", str(tmp_path / "x")]) == 2
     assert "needs --executor dask" in capsys.readouterr().err
+
+
+def test_designs_score_the_same_on_a_dask_local_cluster():
+    pytest.importorskip("distributed", reason="the [dask] extra is part of the test extra")
+    settings = small(chunk_size=2)
+    designs = [{"q1": q, "r": r} for q in (0.1, 10.0) for r in (0.01, 1.0)]
+    with Executor() as local:
+        a = evaluate_designs(settings, designs, local)
+    with Executor("dask", workers=2) as dask:
+        b = evaluate_designs(settings, designs, dask)
+    assert [c.knobs for c in a] == [c.knobs for c in b] == designs
+    assert [c.objective for c in a] == [c.objective for c in b]

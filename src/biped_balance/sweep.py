@@ -45,7 +45,6 @@ on.  Execution, storage and resume are in :mod:`biped_balance.runner`.
 from __future__ import annotations
 
 import hashlib
-import itertools
 import json
 import math
 import tomllib
@@ -556,12 +555,21 @@ def _samples(spec: SweepSpec) -> list[dict[str, float]]:
 
 def points(spec: SweepSpec) -> list[dict[str, Any]]:
     """Every point of the sweep: the swept knobs' values, in a fixed order."""
+    return [point for _, point in _slice(spec, 0, spec.n_points)]
+
+
+def _slice(spec: SweepSpec, lo: int, hi: int) -> list[tuple[int, dict[str, Any]]]:
+    # Point i is grid combination i // n_samples (last axis fastest) with sample i % n_samples;
+    # computed directly so that a chunk costs O(chunk), not O(sweep).
     grid_axes = [a for a in spec.axes if not a.sampled]
     samples = _samples(spec)
-    out: list[dict[str, Any]] = []
-    for combo in itertools.product(*(a.values for a in grid_axes)):
-        fixed = dict(zip((a.name for a in grid_axes), combo, strict=True))
-        out.extend({**fixed, **s} for s in samples)
+    shape = tuple(len(a.values) for a in grid_axes)
+    out = []
+    for i in range(lo, hi):
+        g, k = divmod(i, len(samples))
+        combo = np.unravel_index(g, shape) if shape else ()
+        fixed = {a.name: a.values[int(j)] for a, j in zip(grid_axes, combo, strict=True)}
+        out.append((i, {**fixed, **samples[k]}))
     return out
 
 
@@ -570,8 +578,7 @@ def chunk_points(spec: SweepSpec, chunk: int) -> list[tuple[int, dict[str, Any]]
     if not 0 <= chunk < spec.n_chunks:
         raise SpecError(f"chunk must lie in 0..{spec.n_chunks - 1} (got {chunk})")
     lo = chunk * spec.chunk_size
-    every = points(spec)
-    return list(enumerate(every))[lo : lo + spec.chunk_size]
+    return _slice(spec, lo, min(lo + spec.chunk_size, spec.n_points))
 
 
 # --- one point's design ---------------------------------------------------------------------------
