@@ -719,8 +719,10 @@ class DiscreteLQRDesign:
     spectral_radius : float
         max |z|: below 1 means asymptotically stable.
     equivalent_poles : ndarray, shape (4,), complex
-        ``log(z) / T``, rad/s: the continuous poles with the same decay and
-        frequency (compare with :attr:`LQRDesign.poles`).
+        ``log(z) / T`` (principal branch), rad/s: the continuous poles with the
+        same decay and frequency (compare with :attr:`LQRDesign.poles`); a pole
+        on the negative real axis has no continuous twin and maps to the
+        Nyquist frequency, imaginary part pi / T.
     riccati_residual : float
         ||Ad'P Ad - P - Ad'P Bd (R + Bd'P Bd)^-1 Bd'P Ad + Q||_F divided by the
         sum of the four terms' norms.
