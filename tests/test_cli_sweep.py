@@ -40,7 +40,7 @@ def test_sweep_runs_writes_and_resumes(tmp_path, capsys):
         ("preset = 'x'\n", [], "preset must be one of"),
         (SPEC, ["--executor", "slurm"], "invalid choice"),
         (SPEC, ["--scheduler", "tcp://h:1"], "needs --executor dask"),
-        (SPEC, ["--executor", "dask", "--workers", "0"], "--workers must be >= 1"),
+        (SPEC, ["--executor", "dask", "--workers", "0"], "--workers: must be >= 1"),
     ],
 )
 def test_sweep_usage_errors(tmp_path, capsys, spec_text, extra, message):

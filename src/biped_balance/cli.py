@@ -452,8 +452,6 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         spec = load_spec(args.spec)
         out = args.out or str(Path("sweep-output") / Path(args.spec).stem)
         _check_out_dir(out)
-        if args.workers is not None and args.workers < 1:
-            raise UsageError(f"--workers must be >= 1 (got {args.workers})")
         run = run_sweep(
             spec, out, executor=args.executor, scheduler=args.scheduler, workers=args.workers, progress=not args.quiet
         )
@@ -613,6 +611,15 @@ def _count0(text: str) -> int:
     if value < 0:
         raise argparse.ArgumentTypeError(f"must be >= 0 (got {text})")
     return value
+
+
+def _executor_options() -> _Parser:
+    """Where sweep and tune evaluate their points."""
+    parser = _Parser(add_help=False)
+    parser.add_argument("--executor", choices=("local", "dask"), default="local", help="where tasks run")
+    parser.add_argument("--scheduler", default=None, help="tcp://HOST:PORT of a Dask scheduler (default: LocalCluster)")
+    parser.add_argument("--workers", type=_count, default=None, help="LocalCluster worker processes (dask only)")
+    return parser
 
 
 def _common_options() -> _Parser:
@@ -807,12 +814,11 @@ def _parser() -> argparse.ArgumentParser:
     val.add_argument("--quiet", action="store_true", help="no progress bar")
     val.set_defaults(func=_cmd_validate)
 
-    swp = sub.add_parser("sweep", help="design-space sweep from a TOML spec (resumable Parquet output)")
+    swp = sub.add_parser(
+        "sweep", parents=[_executor_options()], help="design-space sweep from a TOML spec (resumable Parquet output)"
+    )
     swp.add_argument("spec", help="TOML spec file (see examples/)")
     swp.add_argument("--out", default=None, help="output folder (default ./sweep-output/<spec name>)")
-    swp.add_argument("--executor", choices=("local", "dask"), default="local", help="where chunks run (default local)")
-    swp.add_argument("--scheduler", default=None, help="tcp://HOST:PORT of a Dask scheduler (default: a LocalCluster)")
-    swp.add_argument("--workers", type=int, default=None, help="LocalCluster worker processes (dask only)")
     swp.add_argument("--resume", action="store_true", help="skip finished chunks (also the default on rerun)")
     swp.add_argument("--no-figures", action="store_true", help="write the tables only")
     swp.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -820,7 +826,11 @@ def _parser() -> argparse.ArgumentParser:
 
     from .tune import OBJECTIVES
 
-    tun = sub.add_parser("tune", help="search LQR weights, PD gains (and mass distribution) for the best design")
+    tun = sub.add_parser(
+        "tune",
+        parents=[_executor_options()],
+        help="search LQR weights, PD gains (and mass distribution) for the best design",
+    )
     tun.add_argument("--preset", choices=sorted(PRESETS), default="nao", help="robot (default nao)")
     tun.add_argument("--strategy", choices=STRATEGIES, default="lqr+pd", help="control law (default lqr+pd)")
     tun.add_argument("--objective", choices=tuple(OBJECTIVES), default="push", help="default: min recoverable push")
@@ -831,9 +841,6 @@ def _parser() -> argparse.ArgumentParser:
     tun.add_argument("--generations", type=_count, default=20, help="differential-evolution iterations (20)")
     tun.add_argument("--popsize", type=_count, default=8, help="population per variable (8)")
     tun.add_argument("--seed", type=_count0, default=0, help="random seed (0)")
-    tun.add_argument("--executor", choices=("local", "dask"), default="local", help="where designs are evaluated")
-    tun.add_argument("--scheduler", default=None, help="tcp://HOST:PORT of a Dask scheduler (default: a LocalCluster)")
-    tun.add_argument("--workers", type=_count, default=None, help="LocalCluster worker processes (dask only)")
     tun.add_argument("--out", default="tune-output", help="output directory (default ./tune-output)")
     tun.add_argument("--quiet", action="store_true", help="no progress bar")
     tun.set_defaults(func=_cmd_tune)

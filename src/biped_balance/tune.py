@@ -131,7 +131,9 @@ class TuneSettings:
     generations: int = 20
     popsize: int = 8
     seed: int = 0
-    trial: TrialSpec = field(default_factory=lambda: TrialSpec(duration=3.0, dt=4e-3, push_grid=8, push_refine=6))
+    trial: TrialSpec = field(
+        default_factory=lambda: TrialSpec(duration=3.0, dt=4e-3, max_impulse=3.0, push_grid=8, push_refine=12)
+    )
     base: tuple[tuple[str, Any], ...] = ()
     chunk_size: int = 64
 

@@ -1,8 +1,9 @@
 """``biped-balance sweep``: run a spec, then summarise and plot the table it fills.
 
-Figures (one per numeric metric): with two or more numeric grid axes, maps of
-the metric over the first two (one panel per value of the others, at most
-four); with one, the metric against it (one line per value of the others);
+Figures (one per numeric metric): with two or more numeric grid axes of at
+least three values, maps of the metric over the first two (one panel per value
+of the others, at most four); with one, the metric against it (one line per
+value of the others);
 with sampled axes only, the metric against each.  Axis ``marks`` (e.g. the
 golden section 1/(1+φ)) are drawn as dashed lines.
 """
@@ -91,7 +92,8 @@ def plot_metric(spec: SweepSpec, frame: Any, metric: str, *, ax: Any = None) -> 
     import matplotlib.pyplot as plt
 
     grid = [a for a in spec.axes if not a.sampled]
-    numeric = [a for a in grid if all(isinstance(v, float) for v in a.values)]
+    # map axes: numeric with at least 3 values; shorter axes become panels or lines
+    numeric = [a for a in grid if len(a.values) >= 3 and all(isinstance(v, float) for v in a.values)]
     marks = axis_marks(spec)
     label = _LABELS.get(metric, metric)
     if len(numeric) >= 2:
