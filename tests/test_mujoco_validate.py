@@ -13,7 +13,8 @@ from biped_balance.experiments import validate
 from biped_balance.params import preset
 
 
-def test_validate_command(tmp_path, capsys):
+def test_validate_command(tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(validate, "PAPER_DURATION", 3.0)  # long enough for the settling cases (about 2 s)
     assert main(["validate", "--duration", "1", "--impulses=-1,0.5,3", "--out", str(tmp_path), "--quiet"]) == 0
     data = json.loads((tmp_path / "validation.json").read_text())
     assert len(data["rows"]) == 9  # 3 strategies x 3 pushes
@@ -32,9 +33,10 @@ def test_validate_command(tmp_path, capsys):
     assert max(o["max_angle_difference"]["nao_from_standing"]) < 0.05
     assert o["nao_cop_minus_toolkit_cop"] < 0.01
     paper = data["paper_cases"]
-    assert len(paper["rows"]) == 8
+    assert len(paper["rows"]) == 12  # 2 presets x (hip, lqr+pd, dlqr) x 2 disturbances
     assert min(paper["sampled_spectral_radius_R_1e-11"].values()) > 1.0  # R = 1e-11 is unstable at 10 ms
     for r in paper["rows"]:
+        assert (r["toolkit_event"] != "none") == r["twin_fell"]  # the pinned twin falls where the toolkit does
         if r["controller"] == "lqr+pd" and r["disturbance"] == "upper":  # both settle: same return time
             assert_allclose(r["return_time_twin"], r["return_time_toolkit"], atol=0.05)
     assert len(data["findings"]) >= 5
@@ -73,3 +75,25 @@ def test_validate_without_mujoco_names_the_extra(monkeypatch, capsys, tmp_path):
     assert main(["validate", "--out", str(tmp_path)]) == 2
     err = capsys.readouterr().err
     assert "biped-balance[mujoco]" in err and len(err.strip().splitlines()) == 1
+
+
+def test_quick_summary_for_the_reproduction_report():
+    summary = validate.quick_summary(preset("nao"), duration=1.5)
+    assert [r["impulse"] for r in summary["rows"]] == [1.0, 2.0, 3.0]
+    small = summary["rows"][0]
+    assert (small["toolkit"], small["twin"], small["nao"]) == ("none", "none", "none")
+    assert small["twin_max_difference"] < 0.01 and small["nao_max_difference"] < 0.05
+    assert summary["rows"][2]["twin"] == "fell" and summary["rows"][2]["nao"] != "none"
+    assert summary["paper_R_sampled_spectral_radius"] > 1.0
+    text = "\n".join(validate.render_summary(summary))
+    assert "Validation in MuJoCo" in text and text.count("\n| ") == 4  # header + 3 rows
+
+
+def test_reproduction_report_without_mujoco_says_so(monkeypatch):
+    import sys
+
+    from biped_balance.experiments import reproduce
+
+    monkeypatch.setitem(sys.modules, "mujoco", None)
+    assert reproduce._validation_summary() is None
+    assert "biped-balance[mujoco]" in "\n".join(validate.render_summary(None))

@@ -205,6 +205,10 @@ def render_report(results: dict[str, Any]) -> str:
             for s in results["ablation"]["paper-mid"]
         ],
     )
+    if "validation" in results:
+        from .validate import render_summary
+
+        lines += ["", *render_summary(results["validation"])]
     lines += [
         "",
         "Figures: " + ", ".join(f"`{f}`" for f in results["figures"]),

@@ -410,6 +410,7 @@ def run(
     mass_study = _mass_distribution(cfg)
     claims = _claims(rows, sweep)
     figures = _write_figures(out, trajs, sweep)
+    validation = _validation_summary()
     results = {
         "config": cfg.__dict__ | {"r_values": list(cfg.r_values)},
         "Q": np.eye(4),
@@ -423,12 +424,25 @@ def run(
         "ablation": {name: [s.__dict__ for s in ablation(preset(name))] for name in ("paper-mid", "paper-golden")},
         "figures": [p.name for p in figures],
         "nao_torque_limit": NAO_TORQUE_LIMIT,
+        "validation": validation,
     }
     results["elapsed_s"] = time.perf_counter() - start
     write_json(out / "results.json", results)
     write_csv(out / "results.csv", CSV_COLUMNS, ([r[c] for c in CSV_COLUMNS] for r in rows))
     atomic_write_text(out / "report.md", render_report(results))
     return results
+
+
+def _validation_summary() -> dict[str, Any] | None:
+    """The MuJoCo validation summary (about a second) when the [mujoco] extra is installed, else None."""
+    from ..mujoco.twin import load_mujoco
+    from . import validate
+
+    try:
+        load_mujoco()
+    except ImportError:
+        return None
+    return validate.quick_summary(preset("nao"))
 
 
 def _write_figures(

@@ -40,7 +40,7 @@ from matplotlib.figure import Figure
 from tqdm import tqdm
 
 from ..balance import EVENTS, balance_quantities
-from ..design import closed_loop_matrix, lqr, lqr_controller, lqr_plus_pd, zoh
+from ..design import discrete_controller, lqr, lqr_controller, lqr_plus_pd, zoh
 from ..disturbance import Push
 from ..io import atomic_write_text, save_figure, write_json
 from ..kernel import Imperfections, run_batch
@@ -52,7 +52,7 @@ from ..params import TwoLinkParams, preset
 from ..simulate import simulate, simulate_batch
 from ..strategies import StrategySettings, strategy_controller
 
-__all__ = ["IMPULSES", "MODELS", "PREDICTIONS", "STRATEGIES", "render", "run"]
+__all__ = ["IMPULSES", "MODELS", "PREDICTIONS", "STRATEGIES", "quick_summary", "render", "render_summary", "run"]
 
 STRATEGIES = ("combined", "ankle", "lqr+pd")
 IMPULSES = tuple(float(v) for v in np.linspace(-3.0, 3.0, 13))
@@ -63,11 +63,12 @@ COP_FROM = 0.02  # s: CoP compared from the end of the 10 ms push pulse plus one
 PAPER_CASES = tuple(
     (name, ctrl, dist)
     for name in ("paper-mid", "paper-golden")
-    for ctrl in ("hip", "lqr+pd")
+    for ctrl in ("hip", "lqr+pd", "dlqr")
     for dist in ("lower", "upper")
 )
 PAPER_X0 = {"lower": (0.35, 0.0, 0.0, 0.0), "upper": (0.0, 0.35, 0.0, 0.0)}
 PAPER_DURATION = 10.0
+PAPER_R = 1e-11
 DT = 1e-3
 
 
@@ -87,7 +88,7 @@ def run(
     duration: float = 3.0,
     delay: int = 0,
     impulses: tuple[float, ...] = IMPULSES,
-    paper_duration: float = PAPER_DURATION,
+    paper_duration: float | None = None,
     progress: bool = True,
 ) -> dict[str, Any]:
     """Run the comparison and write ``validation.{json,md}`` and the figures into ``out``.
@@ -107,8 +108,8 @@ def run(
         prediction; the linear prediction has none).
     impulses : tuple of float, keyword-only
         Push grid, N·s at the trunk's CoM height.
-    paper_duration : float, keyword-only
-        s per run of the paper's cases.
+    paper_duration : float, optional, keyword-only
+        s per run of the paper's cases (default :data:`PAPER_DURATION`).
     progress : bool, keyword-only
     """
     start = time.perf_counter()
@@ -183,7 +184,7 @@ def run(
     confusion["twin_vs_nao"] = _confusion(rows, "twin", "nao")
     overlay = _overlay(params, height, period, duration, delay, settings, standing["combined"])
     steps.update()
-    paper = _paper_cases(period, paper_duration)
+    paper = _paper_cases(period, PAPER_DURATION if paper_duration is None else paper_duration)
     steps.update()
     coulomb = _coulomb_study(params, height, period, duration, impulses, settings)
     steps.update()
@@ -216,6 +217,79 @@ def run(
     return results
 
 
+def quick_summary(params: TwoLinkParams, *, period: float = 0.01, duration: float = 2.0) -> dict[str, Any]:
+    """A cheap subset of :func:`run` for the reproduction report (about a second).
+
+    The combined LQR under three pushes at the trunk's CoM (1, 2 and 3 N·s)
+    on the nonlinear two-link model, the twin and NAO at ``period``: falls,
+    max angle difference to the two-link model (NAO from its standing
+    equilibrium), peak torques; and the sampled spectral radius of the
+    paper's R = 1e-11 hip design.
+    """
+    settings = StrategySettings(duration=duration, dt=DT)
+    controller = strategy_controller("combined", params, settings)
+    height = params.l1 + params.lc2
+    standing = run_nao(controller, duration=duration, period=period)
+    stride = round(period / DT)
+    rows = []
+    for impulse in (1.0, 2.0, 3.0):
+        push = Push("impulse", impulse, height)
+        model = _kernel_run(params, controller, np.zeros(4), push, duration, period, settings)
+        twin = run_twin(params, controller, np.zeros(4), duration=duration, period=period, push=push)
+        nao = run_nao(controller, push=push, duration=duration, period=period)
+        # compared up to the toolkit's failure event (its state is frozen after it)
+        end = len(model.t) if model.event_time is None else round(model.event_time / DT) + 1
+        ref = model.x[:end:stride, :2]
+        n_twin, n_nao = min(len(twin.t), len(ref)), min(len(nao.t), len(ref))
+        rows.append(
+            {
+                "impulse": impulse,
+                "toolkit": model.event,
+                "twin": "fell" if twin.fell else "none",
+                "nao": nao.event,
+                "twin_max_difference": float(np.abs(twin.x[:n_twin, :2] - ref[:n_twin]).max()),
+                "nao_max_difference": float(np.abs(nao.q[:n_nao] - standing.q[-1] - ref[:n_nao]).max()),
+                "peak_torque": [max(model.peak_torque), float(np.abs(twin.u).max()), float(np.abs(nao.u).max())],
+            }
+        )
+    lin = linearize(preset("paper-mid"), model="physical", actuation="hip")
+    Ad, Bd = zoh(lin.A, lin.B, period)
+    K = lqr(lin, Q=np.eye(4), R=PAPER_R).K
+    return {
+        "period": period,
+        "duration": duration,
+        "push_height": height,
+        "standing_offset": standing.q[-1].tolist(),
+        "rows": rows,
+        "paper_R_sampled_spectral_radius": float(np.abs(np.linalg.eigvals(Ad - Bd @ K)).max()),
+    }
+
+
+def render_summary(summary: dict[str, Any] | None) -> list[str]:
+    """Markdown lines of the report's validation section (``None``: the extra is not installed)."""
+    lines = ["## Validation in MuJoCo (summary; `biped-balance validate` runs the full comparison)", ""]
+    if summary is None:
+        return [*lines, "Not run: the `[mujoco]` extra is not installed (`pip install 'biped-balance[mujoco]'`).", ""]
+    eq = summary["standing_offset"]
+    lines += [
+        f"Combined LQR on NAO's two-link model, controller every {1000 * summary['period']:.0f} ms, pushes at the "
+        f"trunk's CoM ({summary['push_height']:.4f} m), {summary['duration']:g} s. NAO (multi-body: two legs, knee "
+        f"servos, soles on a floor) stands at q = ({eq[0]:+.4f}, {eq[1]:+.4f}) rad, not 0: its link CoMs are off "
+        "the link lines. The paper's R = 1e-11 hip design sampled at this period has spectral radius "
+        f"{summary['paper_R_sampled_spectral_radius']:.3g} (unstable), so validate runs R = 1 designs.",
+        "",
+        "| impulse (N·s) | toolkit (nonlinear) | twin | NAO | max abs(Δq) twin / NAO (rad), up to the toolkit's "
+        "event | peak torque toolkit (before its event) / twin / NAO (N·m) |",
+        "|---|---|---|---|---|---|",
+    ]
+    for r in summary["rows"]:
+        lines.append(
+            f"| {r['impulse']:g} | {r['toolkit']} | {r['twin']} | {r['nao']} | "
+            f"{r['twin_max_difference']:.4f} / {r['nao_max_difference']:.4f} | {_fmt(r['peak_torque'], '.2f')} |"
+        )
+    return [*lines, ""]
+
+
 def _confusion(rows: list[dict[str, Any]], a: str, b: str) -> dict[str, Any]:
     counts = {
         f"{a}_{x}_{b}_{y}": sum(1 for r in rows if r[a]["falls"] == (x == "falls") and r[b]["falls"] == (y == "falls"))
@@ -232,6 +306,7 @@ class _KernelRun:
     def __init__(self, batch: Any, i: int) -> None:
         self.t, self.x, self.u = batch.t, batch.x[i], batch.u[i]
         self.event = EVENTS[int(batch.event[i])]
+        self.event_time = _none(batch.event_time[i])
         self.return_time = float(batch.return_time[i])
         self.peak_torque = batch.peak_torque[i].tolist()
 
@@ -340,20 +415,21 @@ def _overlay(
     fig = Figure(figsize=(9, 9), layout="constrained")
     axes = fig.subplots(5, 1, sharex=True)
     traces: tuple[tuple[str, Any, Any, Any, Any, str], ...] = (
-        ("toolkit linear", linear.t, linear.x[:, :2], linear.u, None, "-"),
-        ("toolkit nonlinear", nonlinear.t, nonlinear.x[:, :2], nonlinear.u, None, "-"),
+        # the toolkit's 1 ms samples thinned to the controller period (lighter figures)
+        ("toolkit linear", linear.t[::stride], linear.x[::stride, :2], linear.u[::stride], None, "-"),
+        ("toolkit nonlinear", nonlinear.t[::stride], nonlinear.x[::stride, :2], nonlinear.u[::stride], None, "-"),
         ("MuJoCo twin", twin.t, twin.x[:, :2], twin.u, twin.cop, "--"),
         ("MuJoCo NAO", nao.t, nao.q, nao.u, nao.cop, "--"),
         ("MuJoCo NAO, knees welded", locked.t, locked.q, locked.u, None, ":"),
     )
-    for label, t, q, u, cop, style in traces:
+    for label, t, q, u, contact, style in traces:
         for i in range(2):
             axes[i].plot(t, q[:, i], style, label=label)
             axes[2 + i].plot(t, u[:, i], style, label=label)
-        if cop is not None:
-            axes[4].plot(t, cop, style, label=f"{label} CoP (contacts)")
-    axes[4].plot(nonlinear.t, balance.zmp, label="toolkit ZMP")
-    axes[4].plot(nonlinear.t, balance.cop, label="toolkit CoP (with the foot)")
+        if contact is not None:
+            axes[4].plot(t, contact, style, label=f"{label} CoP (contacts)")
+    axes[4].plot(nonlinear.t[::stride], zmp, label="toolkit ZMP")
+    axes[4].plot(nonlinear.t[::stride], cop, label="toolkit CoP (with the foot)")
     for ax, label in zip(axes, ("q1 (rad)", "q2 (rad)", "ankle τ (N·m)", "hip τ (N·m)", "x (m)"), strict=True):
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)
@@ -367,19 +443,23 @@ def _overlay(
 def _paper_cases(period: float, duration: float) -> dict[str, Any]:
     """The paper's four cases with R = 1 on the pinned twin, against the toolkit at the same period."""
     rows = []
-    fig = Figure(figsize=(10, 7), layout="constrained")
-    axes = fig.subplots(2, 4, sharex=True).T.ravel()
+    fig = Figure(figsize=(11, 9), layout="constrained")
+    grid = fig.subplots(3, 4, sharex=True)
     radius = {}
     for name in ("paper-mid", "paper-golden"):
         lin = linearize(preset(name), model="physical", actuation="hip")
         Ad, Bd = zoh(lin.A, lin.B, period)
         # the paper's R = 1e-11 design, sampled: the spectral radius of Ad - Bd K
-        K = lqr(lin, Q=np.eye(4), R=1e-11).K
+        K = lqr(lin, Q=np.eye(4), R=PAPER_R).K
         radius[name] = float(np.abs(np.linalg.eigvals(Ad - Bd @ K)).max())
     cases = []
     for name, ctrl, _ in PAPER_CASES:
-        design = lqr(linearize(preset(name), model="physical", actuation="hip"), Q=np.eye(4), R=1.0)
-        cases.append((design, lqr_controller(design) if ctrl == "hip" else lqr_plus_pd(design, 20.0, 2.0)))
+        lin = linearize(preset(name), model="physical", actuation="hip")
+        design = lqr(lin, Q=np.eye(4), R=1.0)
+        if ctrl == "dlqr":  # the paper's own weights, designed for the sampled plant
+            cases.append((design, discrete_controller(lin, period, Q=np.eye(4), R=PAPER_R)))
+        else:
+            cases.append((design, lqr_controller(design) if ctrl == "hip" else lqr_plus_pd(design, 20.0, 2.0)))
     band = 0.02 * 0.35  # the reproduction's band: 2 % of the disturbance
     batch: dict[str, float | None] = {
         "sampled": period,
@@ -415,13 +495,16 @@ def _paper_cases(period: float, duration: float) -> dict[str, Any]:
         stride = round(period / DT)
         x_tk = sampled.x[k][::stride]
         n = min(twin.t.size, x_tk.shape[0])
-        poles = np.linalg.eigvals(closed_loop_matrix(design.linear_model, controller))
+        both = linearize(p, model="physical", actuation="both")
+        Ad, Bd = zoh(both.A, both.B, period)
         rows.append(
             {
                 "preset": name,
                 "controller": ctrl,
                 "disturbance": dist,
-                "closed_loop_abscissa": float(poles.real.max()),
+                "sampled_spectral_radius": float(np.abs(np.linalg.eigvals(Ad - Bd @ controller.K)).max()),
+                "toolkit_event": EVENTS[int(sampled.event[k])],
+                "toolkit_continuous_event": EVENTS[int(runs["continuous"].event[k])],
                 "return_time_toolkit": _none(sampled.return_time[k]),
                 "return_time_toolkit_continuous": _none(runs["continuous"].return_time[k]),
                 "return_time_twin": _return(twin.t, twin.x[:, :2], band),
@@ -431,14 +514,19 @@ def _paper_cases(period: float, duration: float) -> dict[str, Any]:
                 "twin_fell": twin.fell,
             }
         )
-        ax = axes[k]
+        ax = grid[
+            ("hip", "lqr+pd", "dlqr").index(ctrl), 2 * ("paper-mid", "paper-golden").index(name) + (dist == "upper")
+        ]
         for i in range(2):
-            ax.plot(sampled.t, sampled.x[k][:, i], label=f"toolkit q{i + 1}")
+            ax.plot(sampled.t[::stride], x_tk[:, i], label=f"toolkit q{i + 1}")
             ax.plot(twin.t, twin.x[:, i], "--", label=f"twin q{i + 1}")
         ax.set_title(f"{name}, {ctrl}, {dist}", fontsize=8)
         ax.grid(alpha=0.3)
-    axes[0].legend(fontsize=6)
-    fig.suptitle(f"The paper's cases with R = 1, controller every {1000 * period:.0f} ms, pinned twin (dashed)")
+    grid[0, 0].legend(fontsize=6)
+    fig.suptitle(
+        f"The paper's cases (LQR R = 1, discrete LQR R = 1e-11), controller every {1000 * period:.0f} ms, "
+        "pinned twin dashed"
+    )
     return {"rows": rows, "duration": duration, "R": 1.0, "sampled_spectral_radius_R_1e-11": radius, "figure": fig}
 
 
@@ -644,18 +732,27 @@ def render(results: dict[str, Any]) -> str:
         "## The paper's four cases at the DCM period (pinned twin)",
         "",
         f"The paper's R = 1e-11 design cannot run at {1000 * results['period']:.0f} ms: sampled with zero-order hold "
-        f"its closed loop has spectral radius {radius} (> 1: unstable). These runs use R = 1 (Q = I, hip "
-        "actuation; LQR + PD with kp = 20, kd = 2), no torque limit, on the pinned twin (foot welded, as the "
-        f"paper's model) for {pc['duration']:g} s.",
+        f"its closed loop has spectral radius {radius} (> 1: unstable). So 'hip' and 'lqr+pd' use R = 1 (Q = I, hip "
+        "actuation; LQR + PD with kp = 20, kd = 2); 'dlqr' is the discrete LQR with the paper's own Q = I, "
+        f"R = 1e-11 designed for the sampled plant. No torque limit; pinned twin (foot welded, as the paper's "
+        f"model) for {pc['duration']:g} s; disturbance 0.35 rad on q1 (lower) or q2 (upper). 'diverged' is "
+        "|q| > pi/2: with the ankle passive, the hip laws throw the trunk past pi/2 to move the legs (the linear "
+        "response does too); the twin falls in the same cases, and where both settle their return times agree.",
         "",
-        "| preset | controller | disturbance | return toolkit, sampled / continuous (s) | return twin (s) | "
-        "peak torque toolkit / twin (N·m) | max abs(Δq) q1 / q2 (rad) |",
-        "|---|---|---|---|---|---|---|",
+        "| preset | controller | disturbance | sampled spectral radius | toolkit at the period | toolkit continuous "
+        "| twin | peak torque toolkit / twin (N·m) | max abs(Δq) q1 / q2 (rad) |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
+
+    def outcome(event: str, ret: float | None) -> str:
+        return event if event != "none" else ("not settled" if ret is None else f"returns {ret:.2f} s")
+
     for r in pc["rows"]:
+        twin = "falls" if r["twin_fell"] else outcome("none", r["return_time_twin"])
         lines.append(
-            f"| {r['preset']} | {r['controller']} | {r['disturbance']} | {_fmt(r['return_time_toolkit'], '.2f')} / "
-            f"{_fmt(r['return_time_toolkit_continuous'], '.2f')} | {_fmt(r['return_time_twin'], '.2f')} | "
+            f"| {r['preset']} | {r['controller']} | {r['disturbance']} | {r['sampled_spectral_radius']:.4f} | "
+            f"{outcome(r['toolkit_event'], r['return_time_toolkit'])} | "
+            f"{outcome(r['toolkit_continuous_event'], r['return_time_toolkit_continuous'])} | {twin} | "
             f"{max(r['peak_torque_toolkit']):.2f} / {max(r['peak_torque_twin']):.2f} | "
             f"{_fmt(r['max_angle_difference'], '.2e')} |"
         )
