@@ -271,3 +271,22 @@ def test_mujoco_engines(engine):
     assert any("engine: MuJoCo" in note for note in result.notes)
     for r in result.rows:
         assert all(k.startswith("fall") or k == "not-settled" for k in r.failures)
+
+
+def test_default_specs_per_engine():
+    nao = rb.default_spec("mujoco")
+    assert nao.families == rb.MUJOCO_FAMILIES["mujoco"] and nao.period == 0.01 and len(nao.pushes()) == 8
+    twin = rb.default_spec("mujoco-twin", quick=True)
+    assert twin.families[0] == "model-error" and all(len(twin.levels[f]) == 2 for f in twin.families)
+    assert rb.default_spec(period=0.01).base_period() == 0.01
+    assert rb.default_spec().base_period() == StrategySettings().dt
+    # A family the engine cannot model is reported, not silently dropped.
+    spec = replace(nao, families=("model-error",), levels={"model-error": (0.0,)})
+    assert rb._batch(COMBINED, spec, "model-error", 0.0) is None
+
+
+def test_render_marks_nominal_and_not_applicable():
+    result = rb.run_robustness([COMBINED, PD], _spec(families=("period-dlqr",)))
+    text = rb.render(result)
+    assert "| 0 | **" in text and "n/a" in text
+    assert "not applicable: period-dlqr 0.02" in text
