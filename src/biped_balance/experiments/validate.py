@@ -406,6 +406,11 @@ def _overlay(
             "nao": float(np.abs(nao.q[:, 0] - eq[0]).max()),
         },
         "linear_damping": linearize(params, model="physical", actuation="both").F.diagonal().tolist(),
+        "final_q": {
+            "nonlinear": nonlinear.x[-1, :2].tolist(),
+            "twin": twin.x[-1, :2].tolist(),
+            "nao_from_standing": (nao.q[-1] - eq).tolist(),
+        },
         "peak_knee": float(np.abs(nao.knee).max()),
         "peak_knee_torque": float(np.abs(nao.joint_torque[:, 4:]).max()),
         "fell": {"twin": twin.fell, "nao": nao.fell, "nao_locked_knee": locked.fell},
@@ -622,6 +627,23 @@ def _findings(results: dict[str, Any]) -> list[str]:
             "or heel edge, slip, lift-off); on MuJoCo's soft contact the foot may rotate onto its edge and come "
             f"back, or the knee and the second leg change the load. Disagreements: {examples}."
         )
+    instant = [r for r in rows if r["nonlinear"]["falls"] and (r["nonlinear"]["event_time"] or 0.0) <= 2 * DT]
+    out.append(
+        f"{len(instant)} of the {sum(r['nonlinear']['falls'] for r in rows)} falls the nonlinear model predicts happen "
+        f"within {1000 * 2 * DT:.0f} ms of the impulse: the toolkit applies the impulse as an instant velocity jump, "
+        "and the flat-foot CoP check fails in the first steps of the answer to it; MuJoCo applies a 10 ms force "
+        "on a foot that may rock on its edge and come back."
+    )
+    fq = o["final_q"]
+    out.append(
+        f"Coulomb friction: as frictionloss (exact stiction) the twin's trunk stops short of upright, q2 = "
+        f"{fq['twin'][1]:+.4f} rad at {results['duration']:g} s after the {o['push']} N·s push, where the toolkit's "
+        f"tanh friction creeps on to {fq['nonlinear'][1]:+.4f} rad; frictionloss against no Coulomb friction changes "
+        f"the trajectories by up to {results['coulomb']['twin_max_difference']:.4f} rad (twin) and "
+        f"{results['coulomb']['nao_max_difference']:.4f} rad (NAO) and flips "
+        f"{results['coulomb']['twin_outcome_flips']} (twin) and {results['coulomb']['nao_outcome_flips']} (NAO) "
+        f"of {len(results['coulomb']['rows'])} fall outcomes."
+    )
     lin, pk = conf["linear_vs_nao"], o["peak_q1"]
     out.append(
         f"Linear prediction: {100 * lin['agreement']:.0f} % fall agreement with NAO. Its linearised tanh Coulomb "
