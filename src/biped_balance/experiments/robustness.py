@@ -108,7 +108,8 @@ REST_RATE = 0.05
 ENGINE_NOTES = {
     "two-link": "engine: compiled two-link kernel (RK4, control held per update, the toolkit's failure events)",
     "mujoco": "engine: MuJoCo NAO V5 multi-body model (biped_balance.mujoco.nao.run_nao: both legs, feet on a floor, "
-    "knee servo, torso-IMU sensing); a trial fails when it falls or ends with a joint rate above "
+    "knee servo, torso-IMU sensing; its bodies are its own, the robot parameters shape only the designs); a trial "
+    "fails when it falls or ends with a joint rate above "
     f"{REST_RATE} rad/s",
     "mujoco-twin": "engine: MuJoCo floor twin of the two-link model (biped_balance.mujoco.twin.run_twin: foot box "
     f"on a floor); a trial fails when it falls or ends with a joint rate above {REST_RATE} rad/s",
@@ -646,12 +647,15 @@ def render(result: RobustnessResult) -> str:
     spec = result.spec
     pushes = spec.pushes()
     step = f"dt {spec.settings.dt * 1e3:g} ms" if spec.engine == "two-link" else "MuJoCo timestep 1 ms"
+    runnable = FAMILIES if spec.engine == "two-link" else MUJOCO_FAMILIES[spec.engine]
+    sampled = [f for f in spec.families if FAMILIES[f].sampled and f in runnable]
     lines = [
         "# Robustness: fraction of pushes recovered",
         "",
         f"{len(pushes)} pushes: impulses {', '.join(f'{v:g}' for v in spec.impulses)} N·s forward and backward at "
-        f"{', '.join(f'{h:.4f}' for h in spec.push_heights)} m above the ankle; {spec.samples} model draws / noise "
-        f"realisations per push in the sampled families; seed {spec.seed}; control period "
+        f"{', '.join(f'{h:.4f}' for h in spec.push_heights)} m above the ankle; "
+        + (f"{spec.samples} samples per push ({', '.join(sampled)}); " if sampled else "")
+        + f"seed {spec.seed}; control period "
         f"{'every integration step' if spec.period is None else f'{spec.period * 1e3:g} ms'} "
         f"({step}, horizon {spec.settings.duration:g} s, band {spec.settings.band:g} rad).",
         "",
