@@ -462,7 +462,8 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         return 1
     sweeps.write_outputs(spec, run, figures=not args.no_figures)
     print(sweeps.summary_markdown(spec, run), end="")
-    print(f"wrote {run.folder}/chunks/*.parquet, results.csv, summary.md and figures")
+    figures = "" if args.no_figures else " and figures"
+    print(f"wrote {run.folder}/chunks/*.parquet, results.csv, summary.md{figures}")
     if run.failed:
         print(f"{PROG}: {len(run.failed)} chunks failed (rerun to retry): {run.failed}", file=sys.stderr)
         return 1
