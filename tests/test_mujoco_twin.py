@@ -100,3 +100,26 @@ def test_nao_model_mass_properties_and_two_link_equivalent():
         ("J2", 1e-4),
     ):
         assert_allclose(eq[key], getattr(NAO, key), atol=tol, err_msg=key)
+
+
+@pytest.mark.parametrize("delay", [0, 1])
+def test_pinned_twin_at_the_dcm_period_matches_the_kernel_with_delay(delay):
+    from biped_balance.kernel import Imperfections, run_batch
+
+    p = dataclasses.replace(NAO, c1=0.0, c2=0.0)  # no Coulomb: frictionloss and tanh differ by design
+    controller = strategy_controller("combined", p)
+    x0 = [0.05, 0.02, 0.0, 0.0]
+    twin = run_twin(p, controller, x0, duration=1.0, period=0.01, delay=delay, model_options={"floor": False})
+    kernel = run_batch(
+        p,
+        controller,
+        np.array([x0]),
+        duration=1.0,
+        dt=1e-3,
+        period=0.01,
+        record=True,
+        imperfections=Imperfections(delay=delay) if delay else None,
+    )
+    # same sampled law, same delayed measurement (the t = 0 state first), two integrators
+    assert_allclose(twin.x[:, :2], kernel.x[0, ::10, :2], atol=2e-4)
+    assert_allclose(twin.u[: delay + 1], np.repeat(controller.torque(np.asarray(x0))[None], delay + 1, 0), atol=1e-12)
