@@ -39,7 +39,7 @@ def spec_of(**over):
         ({"controller": {"r": 0.0}}, "controller.r must be > 0"),
         ({"trial": {"dt": 0.003, "duration": 1.0}}, "whole multiple of trial.dt"),
         ({"trial": {"basin_axes": ["q1", "q1"]}}, "trial.basin_axes must be two different"),
-        ({"trial": {"period": 0.01}}, "trial.period cannot be combined"),
+        ({"trial": {"period": 0.007, "dt": 0.002}}, "whole multiple of trial.dt"),
         ({"axes": {"speed": {"values": [1.0]}}}, "unknown knob 'speed'"),
         ({"axes": {"r": {"values": [1.0], "linspace": [1, 2, 3]}}}, "exactly one of"),
         ({"axes": {"r": {"linspace": [1, 2]}}}, "linspace must be [start, stop, num]"),
@@ -194,3 +194,19 @@ def test_chunks_partition_the_points_in_order():
     assert [p for ch in chunks for _, p in ch] == pts
     with pytest.raises(sweep.SpecError, match="chunk must lie in"):
         sweep.chunk_points(spec, spec.n_chunks)
+
+
+def test_a_controller_period_reaches_every_trial():
+    spec = spec_of(trial={**FAST, "period": 0.01}, metrics=["push_forward", "push_backward", "return_time"])
+    table = sweep.evaluate_points(spec, [(0, {})])
+    nao = preset("nao")
+    settings = StrategySettings(duration=FAST["duration"], dt=FAST["dt"])
+    ctl = strategy_controller("combined", nao, settings)
+    held = recoverable_push(nao, ctl, [nao.l1 + nao.lc2], settings=settings, grid=6, refine=4, period=0.01)
+    every = recoverable_push(nao, ctl, [nao.l1 + nao.lc2], settings=settings, grid=6, refine=4)
+    assert (table["push_forward"][0], table["push_backward"][0]) == (held[0].impulse, held[1].impulse)
+    assert [x.return_time for x in held] != [x.return_time for x in every]  # the period is applied
+    res = run_batch(
+        nao, ctl, np.array([[0.05, 0, 0, 0]]), duration=1.5, dt=0.005, criteria=settings.criteria, period=0.01
+    )
+    assert table["return_time"][0] == res.return_time[0]

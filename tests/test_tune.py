@@ -124,3 +124,13 @@ def test_designs_score_the_same_on_a_dask_local_cluster():
         b = evaluate_designs(settings, designs, dask)
     assert [c.knobs for c in a] == [c.knobs for c in b] == designs
     assert [c.objective for c in a] == [c.objective for c in b]
+
+
+def test_tune_trial_at_a_controller_period_divides_it():
+    from biped_balance.cli import _tune_trial
+
+    trial = _tune_trial(0.01)
+    assert trial.period == 0.01 and trial.dt <= TuneSettings().trial.dt
+    assert_allclose(trial.period / trial.dt, round(trial.period / trial.dt), rtol=1e-12)
+    TuneSettings(trial=trial)  # validates: the period is a whole number of steps
+    assert _tune_trial(None) == TuneSettings().trial

@@ -559,6 +559,7 @@ def _cmd_tune(args: argparse.Namespace) -> int:
             popsize=args.popsize,
             seed=args.seed,
             base=tuple(base.items()),
+            trial=_tune_trial(args.period),
         )
         executor = Executor(args.executor, scheduler=args.scheduler, workers=args.workers)
         summary = tuning.run(settings, args.out, executor=executor, progress=not args.quiet)
@@ -567,6 +568,16 @@ def _cmd_tune(args: argparse.Namespace) -> int:
     print(tuning.render(summary), end="")
     print(f"wrote {args.out}/tune.json, tune.md, best-design.json, paper-design.json, convergence.png")
     return 0
+
+
+def _tune_trial(period: float | None) -> Any:
+    from .tune import TuneSettings
+
+    trial = TuneSettings().trial
+    if period is None:
+        return trial
+    # the largest RK4 step of at most the default that divides the period
+    return replace(trial, period=period, dt=period / math.ceil(period / trial.dt - 1e-9))
 
 
 def _check_out_dir(out: str) -> None:
@@ -838,6 +849,7 @@ def _parser() -> argparse.ArgumentParser:
     tun.add_argument("--mass-distribution", action="store_true", help="also search lc1/l1, lc2/l2 and boot mass")
     tun.add_argument("--boot-height", type=_positive, default=0.04, help="boot height above the ankle, m")
     tun.add_argument("--max-abscissa", type=_finite, default=-0.1, help="spectral abscissa bound, rad/s (-0.1)")
+    tun.add_argument("--period", type=_positive, default=None, help="controller period, s (default: every 4 ms step)")
     tun.add_argument("--max-peak-torque", type=_positive, default=None, help="peak torque bound, N·m (none)")
     tun.add_argument("--generations", type=_count, default=20, help="differential-evolution iterations (20)")
     tun.add_argument("--popsize", type=_count, default=8, help="population per variable (8)")

@@ -167,6 +167,7 @@ def _trials(
     impulses: FloatArray,
     heights: FloatArray,
     settings: StrategySettings,
+    period: float | None = None,
 ) -> tuple[FloatArray, FloatArray]:
     """Outcome code and return time per (impulse, height) trial (one design, or one per trial)."""
     pushes: list[Push | None] = [Push("impulse", float(m), float(h)) for m, h in zip(impulses, heights, strict=True)]
@@ -179,6 +180,7 @@ def _trials(
         pushes=pushes,
         criteria=settings.criteria,
         band=settings.band,
+        period=period,
     )
     return outcome_codes(result.event, result.recovered), np.where(result.recovered, result.return_time, np.nan)
 
@@ -220,6 +222,7 @@ def recoverable_push(
     max_impulse: float = 4.0,
     grid: int = 16,
     refine: int = 12,
+    period: float | None = None,
 ) -> list[PushLimit]:
     """Largest recoverable impulse, forward and backward, at each height.
 
@@ -236,7 +239,14 @@ def recoverable_push(
         ``[h0 forward, h0 backward, h1 forward, ...]``.
     """
     return push_limits(
-        [params], [controller], heights, settings=settings, max_impulse=max_impulse, grid=grid, refine=refine
+        [params],
+        [controller],
+        heights,
+        settings=settings,
+        max_impulse=max_impulse,
+        grid=grid,
+        refine=refine,
+        period=period,
     )[0]
 
 
@@ -249,6 +259,7 @@ def push_limits(
     max_impulse: float = 4.0,
     grid: int = 16,
     refine: int = 12,
+    period: float | None = None,
 ) -> list[list[PushLimit]]:
     """:func:`recoverable_push` for many designs at once, all in the same two batches.
 
@@ -258,6 +269,9 @@ def push_limits(
         Design ``i`` is ``controllers[i]`` on ``params[i]``.
     heights : array_like (nh,)
         Push heights above the ankle, m (the same for every design).
+    period : float, optional
+        Controller period with zero-order hold, s (a multiple of ``settings.dt``);
+        default: the control is updated every step.
 
     Returns
     -------
@@ -286,7 +300,7 @@ def push_limits(
         heights_rep = np.repeat([h for _, h, _ in combos], n)
         members = np.repeat([i for i, _, _ in combos], n)
         codes, ret = _trials(
-            [params[i] for i in members], [controllers[i] for i in members], signs * mags, heights_rep, s
+            [params[i] for i in members], [controllers[i] for i in members], signs * mags, heights_rep, s, period
         )
         for c in range(nc):
             cc, r, m = codes[c * n : (c + 1) * n], ret[c * n : (c + 1) * n], mags[c * n : (c + 1) * n]

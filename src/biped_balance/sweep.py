@@ -487,9 +487,6 @@ def parse_spec(data: Mapping[str, Any]) -> SweepSpec:
     for m in metrics:
         if m not in METRICS:
             raise SpecError(f"metrics: unknown metric {m!r}; choose from {', '.join(METRICS)}")
-    if trial.period is not None and {"push_forward", "push_backward"} & set(metrics):
-        # the push search runs the control every step; refuse rather than silently ignore the period
-        raise SpecError("trial.period cannot be combined with the push_forward/push_backward metrics")
     chunk_size = _integer("chunk_size", top.get("chunk_size", 16), minimum=1)
     spec = SweepSpec(
         name=name,
@@ -739,6 +736,7 @@ def _push(b: _Batch, settings: StrategySettings) -> dict[str, np.ndarray]:
             max_impulse=t.max_impulse,
             grid=t.push_grid,
             refine=t.push_refine,
+            period=t.period,
         )
         for i, lim in zip(idx, limits, strict=True):
             fwd[i], bwd[i] = lim[0].impulse, lim[1].impulse
