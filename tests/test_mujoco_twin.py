@@ -123,3 +123,23 @@ def test_pinned_twin_at_the_dcm_period_matches_the_kernel_with_delay(delay):
     # same sampled law, same delayed measurement (the t = 0 state first), two integrators
     assert_allclose(twin.x[:, :2], kernel.x[0, ::10, :2], atol=2e-4)
     assert_allclose(twin.u[: delay + 1], np.repeat(controller.torque(np.asarray(x0))[None], delay + 1, 0), atol=1e-12)
+
+
+def test_tanh_coulomb_on_the_twin_reproduces_the_toolkit_and_frictionloss_does_not():
+    from biped_balance.kernel import run_batch
+
+    controller = strategy_controller("combined", NAO)
+    push = Push("force", 100.0, NAO.l1 + NAO.lc2, duration=0.01)  # MuJoCo's pulse on both sides
+    kernel = run_batch(
+        NAO, controller, np.zeros((1, 4)), duration=2.0, dt=1e-3, pushes=[push], period=0.01, record=True
+    )
+    ref = kernel.x[0, ::10, :2]
+
+    def worst(**options):
+        twin = run_twin(NAO, controller, np.zeros(4), duration=2.0, push=push, **options)
+        return np.abs(twin.x[:, :2] - ref).max(axis=0)
+
+    tanh = worst(tanh_coulomb=True, model_options={"floor": False})
+    exact = worst(model_options={"floor": False})
+    assert tanh.max() < 2e-3  # the same law; what is left is the stiff tanh under two integrators
+    assert exact[1] > 2 * tanh.max()  # stiction holds the trunk where the tanh lets it creep

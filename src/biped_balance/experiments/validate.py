@@ -59,6 +59,7 @@ IMPULSES = tuple(float(v) for v in np.linspace(-3.0, 3.0, 13))
 MODELS = ("twin", "nao")
 PREDICTIONS = ("linear", "nonlinear")
 OVERLAY_PUSH = 1.0  # N·s, recovered by every model with the combined LQR
+PULSE = 0.01  # s: MuJoCo's force pulse for an impulse push (run_twin/run_nao default)
 COP_FROM = 0.02  # s: CoP compared from the end of the 10 ms push pulse plus one period
 PAPER_CASES = tuple(
     (name, ctrl, dist)
@@ -581,6 +582,7 @@ def _coulomb_study(
     assert on.x is not None and off.x is not None
     return {
         "rows": rows,
+        "representation": _coulomb_representation(params, controller, height, period, duration),
         "c": [params.c1, params.c2],
         "toolkit_max_difference": float(np.abs(on.x[:, :, :2] - off.x[:, :, :2]).max()),
         "toolkit_outcome_flips": int(np.sum((on.event != 0) != (off.event != 0))),
@@ -589,6 +591,55 @@ def _coulomb_study(
         "twin_max_difference": max(r["twin_max_difference"] for r in rows if not any(r["twin_falls"])),
         "nao_max_difference": max(r["nao_max_difference"] for r in rows if not any(r["nao_falls"])),
     }
+
+
+COULOMB_MODES = ("frictionloss", "tanh", "none")
+
+
+def _coulomb_representation(
+    params: TwoLinkParams, controller: Any, height: float, period: float, duration: float
+) -> list[dict[str, Any]]:
+    """Twin against the kernel for the three Coulomb representations, pinned and on the floor.
+
+    ``tanh`` is the toolkit's own law applied to the MuJoCo joints, so what is
+    left is the integrator, the contact and the push representation; a 10 ms
+    force pulse (the MuJoCo push) removes the last.
+    """
+    out = []
+    for kind in ("impulse", "force"):
+        push = (
+            Push("impulse", OVERLAY_PUSH, height)
+            if kind == "impulse"
+            else Push("force", OVERLAY_PUSH / PULSE, height, duration=PULSE)
+        )
+        kernel = run_batch(
+            params, controller, np.zeros((1, 4)), duration=duration, dt=DT, pushes=[push], period=period, record=True
+        )
+        assert kernel.x is not None
+        ref = kernel.x[0, :: round(period / DT), :2]
+        for floor in (False, True):
+            for mode in COULOMB_MODES:
+                twin = run_twin(
+                    params,
+                    controller,
+                    np.zeros(4),
+                    duration=duration,
+                    period=period,
+                    push=push,
+                    tanh_coulomb=mode == "tanh",
+                    model_options={"floor": floor, "coulomb": mode == "frictionloss"},
+                )
+                n = min(len(twin.t), len(ref))
+                out.append(
+                    {
+                        "push": kind,
+                        "floor": floor,
+                        "coulomb": mode,
+                        "max_difference": np.abs(twin.x[:n, :2] - ref[:n]).max(axis=0).tolist(),
+                        "final_q2": float(twin.x[-1, 1]),
+                    }
+                )
+    return out
 
 
 def _findings(results: dict[str, Any]) -> list[str]:
@@ -643,6 +694,14 @@ def _findings(results: dict[str, Any]) -> list[str]:
         f"{results['coulomb']['nao_max_difference']:.4f} rad (NAO) and flips "
         f"{results['coulomb']['twin_outcome_flips']} (twin) and {results['coulomb']['nao_outcome_flips']} (NAO) "
         f"of {len(results['coulomb']['rows'])} fall outcomes."
+    )
+    rep = {(r["push"], r["floor"], r["coulomb"]): r["max_difference"] for r in results["coulomb"]["representation"]}
+    out.append(
+        "Coulomb representation explains most of the twin's q2 difference from the toolkit: pinned twin against the "
+        f"kernel, {o['push']} N·s as MuJoCo's 10 ms force pulse on both, max abs(Δq1), abs(Δq2) = "
+        + "; ".join(f"{m} {_fmt(rep[('force', False, m)], '.4f')}" for m in COULOMB_MODES)
+        + " rad; with the toolkit's instant impulse instead, tanh leaves "
+        f"{_fmt(rep[('impulse', False, 'tanh')], '.4f')} rad (the push representation)."
     )
     lin, pk = conf["linear_vs_nao"], o["peak_q1"]
     out.append(
@@ -787,6 +846,19 @@ def render(results: dict[str, Any]) -> str:
         f"{cs['twin_max_difference']:.2e} rad, NAO {cs['nao_max_difference']:.2e} rad; outcome flips: twin "
         f"{cs['twin_outcome_flips']}, NAO {cs['nao_outcome_flips']}. The toolkit's tanh-smoothed Coulomb against "
         f"none: {cs['toolkit_max_difference']:.2e} rad, {cs['toolkit_outcome_flips']} flips.",
+        "",
+        f"Twin against the toolkit's nonlinear kernel ({o['push']} N·s at the trunk's CoM, combined LQR), by Coulomb "
+        "representation: MuJoCo `frictionloss` (exact stiction), the toolkit's `c tanh(alpha dq)` applied to the "
+        "MuJoCo joints, or none.",
+        "",
+        "| push | twin | Coulomb | max abs(Δq1) / abs(Δq2) (rad) | twin q2 at the end (rad) |",
+        "|---|---|---|---|---|",
+        *[
+            f"| {'toolkit instant, twin 10 ms pulse' if r['push'] == 'impulse' else '10 ms force on both'} | "
+            f"{'on the floor' if r['floor'] else 'pinned'} | {r['coulomb']} | {_fmt(r['max_difference'], '.4f')} | "
+            f"{r['final_q2']:+.4f} |"
+            for r in cs["representation"]
+        ],
         "",
         "## Push grid",
         "",

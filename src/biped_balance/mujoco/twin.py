@@ -27,7 +27,7 @@ from numpy.typing import ArrayLike
 from ..balance import NAO_FOOT, NAO_JOINT_RANGE, Foot
 from ..design import Controller
 from ..disturbance import Push, push_point
-from ..dynamics import FloatArray
+from ..dynamics import FloatArray, smooth_sign
 from ..params import NAO_TORQUE_LIMIT, TwoLinkParams
 
 __all__ = ["TwinRun", "load_mujoco", "run_twin", "twin_mjcf", "twin_model"]
@@ -162,6 +162,7 @@ def run_twin(
     delay: int = 0,
     foot: Foot = NAO_FOOT,
     fall_angle: float = math.pi / 2,
+    tanh_coulomb: bool = False,
     model_options: dict[str, Any] | None = None,
 ) -> TwinRun:
     """Run ``controller`` on the twin at the controller ``period`` (DCM: 10 ms).
@@ -173,9 +174,12 @@ def run_twin(
     applied at its height on the body.  A fall is |q1| or |q2| beyond
     ``fall_angle`` or the foot pitched more than 0.5 rad.  ``model_options``
     go to :func:`twin_mjcf` (``floor=False``: the pinned twin, no foot, no CoP).
+    ``tanh_coulomb`` replaces ``frictionloss`` by the toolkit's smoothed law
+    ``c tanh(alpha dq)`` on the joint velocities, applied every physics step.
     """
     mujoco = load_mujoco()
-    model = mujoco.MjModel.from_xml_string(twin_mjcf(params, foot=foot, **(model_options or {})))
+    options = dict(model_options or {}, coulomb=False) if tanh_coulomb else (model_options or {})
+    model = mujoco.MjModel.from_xml_string(twin_mjcf(params, foot=foot, **options))
     data = mujoco.MjData(model)
     x0 = np.asarray(x0, dtype=np.float64)
     ankle, hip = model.jnt_qposadr[model.joint("ankle").id], model.jnt_qposadr[model.joint("hip").id]
@@ -185,7 +189,8 @@ def run_twin(
     mujoco.mj_forward(model, data)
     steps_per = max(round(period / model.opt.timestep), 1)
     n = round(duration / period)
-    has_foot = (model_options or {}).get("floor", True)
+    has_foot = options.get("floor", True)
+    coulomb = np.array([params.c1, params.c2]) if tanh_coulomb else np.zeros(2)
     foot_id = model.body("foot").id if has_foot else -1
     soles = {model.geom("sole").id} if has_foot else set()
     body_of = {"leg": model.body("leg").id, "trunk": model.body("trunk").id}
@@ -214,6 +219,9 @@ def run_twin(
         us.append(np.clip(command, model.actuator_ctrlrange[:, 0], model.actuator_ctrlrange[:, 1]))
         for _ in range(steps_per):
             data.qfrc_applied[:] = 0.0
+            if tanh_coulomb:
+                rates = params.alpha * np.array([data.qvel[dof_a], data.qvel[dof_h]])
+                data.qfrc_applied[[dof_a, dof_h]] = -coulomb * smooth_sign(rates)
             if push is not None:
                 tt = data.time
                 width = pulse if push.kind == "impulse" else push.duration
