@@ -415,13 +415,18 @@ def _trial(data: dict[str, Any]) -> TrialSpec:
     if "basin_axes" in data:
         axes = data["basin_axes"]
         if not (
-            isinstance(axes, list) and len(axes) == 2 and all(a in BASIN_AXES for a in axes) and axes[0] != axes[1]
+            isinstance(axes, list | tuple)
+            and len(axes) == 2
+            and all(a in BASIN_AXES for a in axes)
+            and axes[0] != axes[1]
         ):
             raise SpecError(f"trial.basin_axes must be two different of {', '.join(BASIN_AXES)} (got {axes!r})")
         out["basin_axes"] = tuple(axes)
     if "basin_ranges" in data:
         r = data["basin_ranges"]
-        if not (isinstance(r, list) and len(r) == 2 and all(isinstance(x, list) and len(x) == 2 for x in r)):
+        if not (
+            isinstance(r, list | tuple) and len(r) == 2 and all(isinstance(x, list | tuple) and len(x) == 2 for x in r)
+        ):
             raise SpecError(f"trial.basin_ranges must be [[min, max], [min, max]] (got {r!r})")
         ranges = tuple((_number("trial.basin_ranges", x[0]), _number("trial.basin_ranges", x[1])) for x in r)
         if any(lo >= hi for lo, hi in ranges):
@@ -429,7 +434,7 @@ def _trial(data: dict[str, Any]) -> TrialSpec:
         out["basin_ranges"] = ranges
     if "basin_grid" in data:
         g = data["basin_grid"]
-        if not (isinstance(g, list) and len(g) == 2):
+        if not (isinstance(g, list | tuple) and len(g) == 2):
             raise SpecError(f"trial.basin_grid must be [nx, ny] (got {g!r})")
         out["basin_grid"] = tuple(_integer("trial.basin_grid", v, minimum=2) for v in g)
     t = replace(t, **out)

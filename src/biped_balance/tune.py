@@ -27,14 +27,15 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from contextlib import nullcontext
+from dataclasses import asdict, dataclass, field
 from typing import Any
 
 import numpy as np
 
 from .params import GOLDEN_RATIO
 from .runner import Executor, evaluate_task
-from .sweep import SpecError, SweepSpec, TrialSpec, parse_spec, point_design
+from .sweep import KNOBS, SpecError, SweepSpec, TrialSpec, parse_spec, point_design
 
 __all__ = [
     "OBJECTIVES",
@@ -158,24 +159,15 @@ class TuneSettings:
         """The sweep spec whose base the candidates vary (no axes: points are given explicitly)."""
         metrics = ["return_time", "event", "peak_torque", "spectral_abscissa", "spectral_radius"]
         metrics += [m for m in OBJECTIVES[self.objective] if m not in metrics]
-        t = self.trial
         data: dict[str, Any] = {
             "name": f"tune-{self.objective}",
             "preset": self.preset,
             "strategy": self.strategy,
             "metrics": metrics,
             "chunk_size": self.chunk_size,
-            "trial": {
-                k: (list(map(list, v)) if k == "basin_ranges" else list(v) if isinstance(v, tuple) else v)
-                for k, v in t.__dict__.items()
-                if v is not None
-            },
+            "trial": {k: v for k, v in asdict(self.trial).items() if v is not None},
         }
-        knobs = dict(self.base)
-        # tomllib-like layout: each knob in its section
-        from .sweep import KNOBS
-
-        for key, value in knobs.items():
+        for key, value in self.base:  # each knob in its section, as in a TOML spec
             if key not in KNOBS:
                 raise SpecError(f"unknown knob {key!r} in base; choose from {', '.join(KNOBS)}")
             data.setdefault(KNOBS[key], {})[key] = value
@@ -324,7 +316,7 @@ def tune(
         bar.set_postfix(best=f"{-best.objective:.4g}" if best.feasible else "infeasible")
         bar.update(1)
 
-    with bar, pool if executor is None else _Nothing():
+    with bar, pool if executor is None else nullcontext():
         differential_evolution(
             objective,
             [v.bounds for v in variables],
@@ -350,14 +342,6 @@ def tune(
         elapsed=time.perf_counter() - began,
         settings=settings,
     )
-
-
-class _Nothing:
-    def __enter__(self) -> None:
-        return None
-
-    def __exit__(self, *exc: object) -> None:
-        return None
 
 
 def paper_knobs() -> dict[str, float]:
