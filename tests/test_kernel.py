@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
+from biped_balance import kernel
 from biped_balance.balance import FailureCriteria
 from biped_balance.disturbance import Push
 from biped_balance.kernel import Imperfections, run_batch
@@ -271,3 +272,57 @@ def test_imperfection_validation():
     ):
         with pytest.raises(SimulationError):
             Imperfections(**bad)
+
+
+# --- the kernel's vectorisable arithmetic against the library's elementwise functions ------------
+
+EPS = np.finfo(float).eps
+
+
+def test_polynomial_sin_cos_and_exp_match_libm():
+    rng = np.random.default_rng(11)
+    x = np.concatenate([np.linspace(-7.0, 7.0, 20001), rng.uniform(-50.0, 50.0, 20000), [0.0, -0.0, np.pi / 4]])
+    got = np.array([kernel._sincos(v) for v in x])
+    assert_allclose(got[:, 0], np.sin(x), rtol=0, atol=2.5 * EPS)
+    assert_allclose(got[:, 1], np.cos(x), rtol=0, atol=2.5 * EPS)
+    small = np.abs(x) < 0.5  # near 0 sin is accurate in relative terms too
+    assert_allclose(got[small, 0], np.sin(x[small]), rtol=2 * EPS, atol=0)
+    z = np.concatenate([np.linspace(-40.0, 0.0, 40001), -rng.exponential(3.0, 10000).clip(0, 40)])
+    assert_allclose([kernel._exp_neg(v) for v in z], np.exp(z), rtol=2.5 * EPS, atol=0)
+    assert kernel._exp_neg(-300.0) == np.exp(-40.0)  # the documented clamp (tanh is 1 there)
+
+
+def _lane_table(params, crit):
+    from biped_balance.dynamics import param_vector
+
+    P = param_vector(params)[None]
+    C = np.zeros((kernel._NCONST, 1))
+    C[:16, 0] = kernel._lane_constants(P, crit)[0]
+    return P[0], C
+
+
+@pytest.mark.parametrize("height", [0.1, 0.3])
+def test_kernel_dynamics_and_events_match_the_library(height):
+    from biped_balance.balance import failure_code
+    from biped_balance.disturbance import push_terms
+    from biped_balance.dynamics import accel_terms
+
+    params = dataclasses.replace(NAO, c1=0.05, c2=0.03)  # Coulomb friction on, so the tanh matters
+    crit = FailureCriteria().vector()
+    p, C = _lane_table(params, crit)
+    C[kernel._LEAD, 0], C[kernel._TRUNK, 0] = kernel._push_levers(height, params.l1)
+    rng = np.random.default_rng(12)
+    codes = []
+    for _ in range(3000):
+        q1, q2 = rng.uniform(-2.0, 2.0, 2)
+        w1, w2 = rng.normal(0.0, 2.0, 2) * rng.choice([1e-4, 1.0, 10.0])
+        u1, u2, f = rng.normal(0.0, 2.0, 3)
+        e1, e2 = push_terms(q1, q2, height, f, p)
+        ref = accel_terms(q1, q2, w1, w2, u1 + e1, u2 + e2, p)
+        got = kernel._accel(q1, q2, w1, w2, u1, u2, f, C, 0)
+        scale = 1.0 + np.abs(ref).max()
+        assert_allclose(got[:2], ref, rtol=0, atol=1e-13 * scale)
+        code = kernel._event(q1, q2, w1, w2, *got[:2], u1, f, *got[2:], C, 0, crit)
+        assert code == failure_code(q1, q2, w1, w2, *got[:2], u1, f, p, crit)
+        codes.append(code)
+    assert {0.0, 1.0, 2.0, 4.0, 6.0} <= set(codes)  # the states reach the different events
