@@ -821,7 +821,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     val.add_argument("--duration", type=_positive, default=3.0, help="s per trial (default 3)")
     val.add_argument("--delay", type=int, default=0, help="measurement delay, controller periods (default 0)")
-    val.add_argument("--impulses", help="push grid, comma-separated N·s at the trunk CoM (default -3 … 3 by 0.5)")
+    val.add_argument("--impulses", help="push grid, comma-separated N·s at the trunk CoM (default -3 … 3 by 0.25)")
     val.add_argument("--out", default="validate-output", help="output directory")
     val.add_argument("--quiet", action="store_true", help="no progress bar")
     val.set_defaults(func=_cmd_validate)

@@ -24,7 +24,14 @@ criteria), both with the same period.  Four parts:
    and LQR + ankle PD; lower- and upper-body disturbance) on the pinned twin
    at the DCM period.  The paper's R = 1e-11 cannot run at 10 ms (its
    sampled closed loop is unstable, spectral radius reported), so R = 1;
-4. the Coulomb study: frictionloss against no Coulomb friction on both models.
+4. the Coulomb study: frictionloss against no Coulomb friction on both models
+   over the grid, and the twin with frictionloss, the toolkit's own tanh law
+   on the MuJoCo joints, or none, against the kernel (pinned and on the floor).
+
+Results: ``validation.json``, ``validation.md`` (with the findings: where and
+why the two-link model fails to predict NAO, with this run's numbers) and the
+figures ``validation_overlay``, ``validation_paper_cases``,
+``validation_outcomes`` (PNG and SVG).
 """
 
 from __future__ import annotations
@@ -55,7 +62,7 @@ from ..strategies import StrategySettings, strategy_controller
 __all__ = ["IMPULSES", "MODELS", "PREDICTIONS", "STRATEGIES", "quick_summary", "render", "render_summary", "run"]
 
 STRATEGIES = ("combined", "ankle", "lqr+pd")
-IMPULSES = tuple(float(v) for v in np.linspace(-3.0, 3.0, 13))
+IMPULSES = tuple(float(v) for v in np.linspace(-3.0, 3.0, 25))
 MODELS = ("twin", "nao")
 PREDICTIONS = ("linear", "nonlinear")
 OVERLAY_PUSH = 1.0  # N·s, recovered by every model with the combined LQR
@@ -658,8 +665,11 @@ def _findings(results: dict[str, Any]) -> list[str]:
         f"torque) in the {o['push']} N·s overlay push; servo against welded knees differs by up to "
         f"{max(o['max_angle_difference']['nao_servo_minus_locked']):.4f} rad; the two-link model has no knee."
     )
-    knee_max = max(r["nao"]["peak_knee"] for r in rows)
-    out.append(f"Largest knee bend over the push grid (before any fall): {knee_max:.3f} rad.")
+    standing_knee = [r["nao"]["peak_knee"] for r in rows if not r["nao"]["falls"]]
+    out.append(
+        f"Largest knee bend over the push grid: {max(standing_knee, default=0.0):.3f} rad in the pushes NAO "
+        f"survives, {max(r['nao']['peak_knee'] for r in rows):.3f} rad in all (up to the fall detection)."
+    )
     d = conf["nonlinear_vs_nao"]
     c = d["counts"]
     wrong = [r for r in rows if r["nonlinear"]["falls"] != r["nao"]["falls"]]
@@ -670,7 +680,7 @@ def _findings(results: dict[str, Any]) -> list[str]:
     )
     if wrong:
         examples = ", ".join(
-            f"{r['strategy']} {r['impulse']:+.1f} N·s (toolkit {r['nonlinear']['event']}, NAO {r['nao']['event']})"
+            f"{r['strategy']} {r['impulse']:+.2f} N·s (toolkit {r['nonlinear']['event']}, NAO {r['nao']['event']})"
             for r in wrong[:6]
         )
         out.append(
@@ -868,7 +878,7 @@ def render(results: dict[str, Any]) -> str:
     ]
     for r in results["rows"]:
         lines.append(
-            f"| {r['strategy']} | {r['impulse']:+.1f} | {r['linear']['event']} | {r['nonlinear']['event']} | "
+            f"| {r['strategy']} | {r['impulse']:+.2f} | {r['linear']['event']} | {r['nonlinear']['event']} | "
             f"{r['twin']['event']} | {r['nao']['event']} | "
             f"{_fmt([r[k]['return_time'] for k in ('nonlinear', 'twin', 'nao')], '.2f')} | "
             f"{_fmt([r[k]['peak_torque'][0] for k in ('nonlinear', 'twin', 'nao')], '.2f')} |"
