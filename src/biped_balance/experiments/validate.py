@@ -774,7 +774,10 @@ def render(results: dict[str, Any]) -> str:
         f"{results['delay']} period(s). Toolkit: linear and nonlinear two-link model (pinned ankle, flat-foot checks "
         "as failure criteria). Twin: the two-link body on a foot box on a floor (soft contact, μ = 0.7, Coulomb as "
         "frictionloss). NAO: the V5 multi-body model, lumped torques split over both legs, knees held by a "
-        "3.023 N·m-saturated position servo, lumped state from the torso IMU and the leg encoders.",
+        "3.023 N·m-saturated position servo, lumped state from the torso IMU and the leg encoders. The NAO model is "
+        "always NAO V5; the predictions, the twin and the designs use the given two-link parameters (m1 = "
+        f"{results['params']['m1']:g}, m2 = {results['params']['m2']:g} kg, l1 = {results['params']['l1']:g}, "
+        f"lc1 = {results['params']['lc1']:g}, lc2 = {results['params']['lc2']:g} m).",
         "",
         "## Where the two-link model fails to predict the robot",
         "",
