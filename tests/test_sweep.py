@@ -210,3 +210,28 @@ def test_a_controller_period_reaches_every_trial():
         nao, ctl, np.array([[0.05, 0, 0, 0]]), duration=1.5, dt=0.005, criteria=settings.criteria, period=0.01
     )
     assert table["return_time"][0] == res.return_time[0]
+
+
+def test_model_error_records_the_worst_case_over_perturbed_robots():
+    from biped_balance.params import model_error_draws, perturbed_params
+
+    trial = {**FAST, "model_draws": 3, "model_seed": 5}
+    metrics = ["push_forward", "push_backward", "return_time", "event", "spectral_abscissa"]
+    spec = spec_of(trial=trial, metrics=metrics, axes={"model_error": {"values": [0.0, 0.3]}})
+    table = sweep.evaluate_points(spec, list(enumerate(sweep.points(spec))))
+    nao = preset("nao")
+    settings = StrategySettings(duration=FAST["duration"], dt=FAST["dt"])
+    ctl = strategy_controller("combined", nao, settings)  # designed on the nominal robot
+    robots = [perturbed_params(nao, 0.3, u) for u in model_error_draws(3, 5, stream=2)]
+    limits = push_limits(robots, [ctl] * 3, [nao.l1 + nao.lc2], settings=settings, grid=6, refine=4)
+    assert table["push_forward"][1] == min(lim[0].impulse for lim in limits)
+    assert table["push_backward"][1] == min(lim[1].impulse for lim in limits)
+    nominal = recoverable_push(nao, ctl, [nao.l1 + nao.lc2], settings=settings, grid=6, refine=4)
+    assert table["push_forward"][0] == nominal[0].impulse
+    absc = []
+    for p in robots:
+        lin = linearize(p, model="physical", actuation="both")
+        absc.append(spectral_measures(np.linalg.eigvals(lin.A - lin.B_torque @ ctl.K))[1])
+    assert_allclose(table["spectral_abscissa"][1], max(absc), rtol=1e-12)
+    with pytest.raises(sweep.SpecError, match="0 <= model_error < 1"):
+        spec_of(trial={**FAST, "model_error": 1.0})

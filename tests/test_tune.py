@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import itertools
 import json
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -134,3 +135,16 @@ def test_tune_trial_at_a_controller_period_divides_it():
     assert_allclose(trial.period / trial.dt, round(trial.period / trial.dt), rtol=1e-12)
     TuneSettings(trial=trial)  # validates: the period is a whole number of steps
     assert _tune_trial(None) == TuneSettings().trial
+
+
+def test_tune_model_error_option(tmp_path, capsys):
+    assert main(["tune", "--model-error", "1.5", "--out", str(tmp_path / "x")]) == 2
+    assert "--model-error must satisfy 0 <= fraction < 1" in capsys.readouterr().err
+    settings = small(base=(("model_error", 0.2),), trial=replace(SMALL, model_draws=2))
+    with Executor() as ex:
+        (robust,) = evaluate_designs(settings, [{"q1": 1.0, "r": 1.0}], ex)
+        (plain,) = evaluate_designs(small(), [{"q1": 1.0, "r": 1.0}], ex)
+    spec = settings.spec()
+    assert spec.base["model_error"] == 0.2 and spec.trial.model_draws == 2
+    # for these seeded draws the worst perturbed robot is strictly harder than the nominal one
+    assert robust.metrics["push_backward"] < plain.metrics["push_backward"]

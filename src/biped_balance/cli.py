@@ -546,7 +546,11 @@ def _cmd_tune(args: argparse.Namespace) -> int:
     from .tune import TuneSettings, default_variables
 
     _check_out_dir(args.out)
-    base = {"boot_height": args.boot_height} if args.mass_distribution else {}
+    base: dict[str, float] = {"boot_height": args.boot_height} if args.mass_distribution else {}
+    if not 0.0 <= args.model_error < 1.0:
+        raise UsageError(f"--model-error must satisfy 0 <= fraction < 1 (got {args.model_error})")
+    if args.model_error:
+        base["model_error"] = args.model_error
     try:
         settings = TuneSettings(
             preset=args.preset,
@@ -559,7 +563,7 @@ def _cmd_tune(args: argparse.Namespace) -> int:
             popsize=args.popsize,
             seed=args.seed,
             base=tuple(base.items()),
-            trial=_tune_trial(args.period),
+            trial=replace(_tune_trial(args.period), model_draws=args.model_draws),
         )
         executor = Executor(args.executor, scheduler=args.scheduler, workers=args.workers)
         summary = tuning.run(settings, args.out, executor=executor, progress=not args.quiet)
@@ -850,6 +854,10 @@ def _parser() -> argparse.ArgumentParser:
     tun.add_argument("--boot-height", type=_positive, default=0.04, help="boot height above the ankle, m")
     tun.add_argument("--max-abscissa", type=_finite, default=-0.1, help="spectral abscissa bound, rad/s (-0.1)")
     tun.add_argument("--period", type=_positive, default=None, help="controller period, s (default: every 4 ms step)")
+    tun.add_argument(
+        "--model-error", type=_finite, default=0.0, help="score each design on robots off by ±this fraction (0)"
+    )
+    tun.add_argument("--model-draws", type=_count, default=8, help="perturbed robots per design (8)")
     tun.add_argument("--max-peak-torque", type=_positive, default=None, help="peak torque bound, N·m (none)")
     tun.add_argument("--generations", type=_count, default=20, help="differential-evolution iterations (20)")
     tun.add_argument("--popsize", type=_count, default=8, help="population per variable (8)")

@@ -19,6 +19,7 @@ velocity limit.  Change them with ``dataclasses.replace`` or ``--param``.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, fields, replace
 
 __all__ = [
@@ -26,10 +27,13 @@ __all__ = [
     "NAO_STALL_TORQUE_LIMIT",
     "NAO_TORQUE_LIMIT",
     "PRESETS",
+    "SCALED_FIELDS",
     "ParameterError",
     "TwoLinkParams",
     "add_boots",
     "golden_section",
+    "model_error_draws",
+    "perturbed_params",
     "preset",
 ]
 
@@ -228,3 +232,44 @@ def add_boots(params: TwoLinkParams, mass: float, height: float) -> TwoLinkParam
     lc1 = (params.m1 * params.lc1 + mass * height) / m1
     J1 = params.J1 + params.m1 * (params.lc1 - lc1) ** 2 + mass * (height - lc1) ** 2
     return replace(params, m1=m1, lc1=lc1, J1=J1)
+
+
+SCALED_FIELDS: tuple[str, ...] = ("m1", "m2", "l1", "l2", "lc1", "lc2", "J1", "J2", "c1", "c2", "v1", "v2")
+"""The parameters a model error scales (not alpha, the tanh sharpness, nor g)."""
+
+
+def perturbed_params(robot: TwoLinkParams, level: float, draw: Sequence[float]) -> TwoLinkParams:
+    """``robot`` with each of :data:`SCALED_FIELDS` scaled by ``1 + level * draw``.
+
+    Parameters
+    ----------
+    robot : TwoLinkParams
+    level : float
+        ±fraction, 0 <= level < 1; 0 returns ``robot`` unchanged.
+    draw : sequence of 12 floats
+        Values in [-1, 1], one per scaled field.
+    """
+    if not (math.isfinite(level) and 0.0 <= level < 1.0):
+        raise ParameterError(f"model error level must satisfy 0 <= level < 1 (got {level})")
+    if level == 0:
+        return robot
+    values = {
+        name: getattr(robot, name) * (1.0 + level * float(u)) for name, u in zip(SCALED_FIELDS, draw, strict=True)
+    }
+    # A CoM must stay inside its link; the bound binds only at large levels.
+    values["lc1"] = min(values["lc1"], 0.95 * values["l1"])
+    values["lc2"] = min(values["lc2"], 0.95 * values["l2"])
+    return replace(robot, **values)
+
+
+def model_error_draws(n: int, seed: int, *, stream: int = 1) -> list[list[float]]:
+    """``n`` seeded draws in [-1, 1]^12 for :func:`perturbed_params`.
+
+    ``stream`` separates users of the same seed: the robustness benchmark
+    draws from stream 1, sweeps and tuning from stream 2, so that a design
+    tuned on its draws is scored on others.
+    """
+    import numpy as np
+
+    rng = np.random.default_rng([seed, stream])
+    return rng.uniform(-1.0, 1.0, size=(n, len(SCALED_FIELDS))).tolist()

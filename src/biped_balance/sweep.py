@@ -5,7 +5,10 @@ a derived one (``lc1_ratio`` = lc1/l1, ``lc_ratio`` for both links,
 ``leg_trunk_ratio`` = l1/l2 at fixed l1 + l2, ``boot_mass``/``boot_height``),
 a controller setting (``strategy``, ``q1`` … ``q4`` the diagonal of Q, ``r``,
 ``kp``, ``kd``, torque limits) or the disturbance of the nominal trial
-(``push_impulse``, ``push_height``, ``x0_q1`` … ``x0_dq2``).  A spec gives
+(``push_impulse``, ``push_height``, ``x0_q1`` … ``x0_dq2``), and
+``model_error`` (±fraction: the point's controller, designed on the nominal
+robot, is then tried on ``trial.model_draws`` perturbed robots and every metric
+records the worst case).  A spec gives
 base values for knobs in ``[model]``, ``[controller]`` and ``[trial]`` and
 varies some of them in ``[axes.<knob>]``:
 
@@ -59,7 +62,16 @@ from .design import DesignError, closed_loop_matrix, spectral_measures
 from .disturbance import Push
 from .kernel import run_batch
 from .linearize import linearize
-from .params import GOLDEN_RATIO, PRESETS, ParameterError, TwoLinkParams, add_boots, preset
+from .params import (
+    GOLDEN_RATIO,
+    PRESETS,
+    ParameterError,
+    TwoLinkParams,
+    add_boots,
+    model_error_draws,
+    perturbed_params,
+    preset,
+)
 from .strategies import OUTCOMES, STRATEGIES, StrategySettings, outcome_codes, push_limits, strategy_controller
 
 __all__ = [
@@ -93,7 +105,7 @@ CONTROLLER_KNOBS = (
     "ankle_torque_limit",
     "hip_torque_limit",
 )
-TRIAL_KNOBS = ("push_impulse", "push_height", "x0_q1", "x0_q2", "x0_dq1", "x0_dq2")
+TRIAL_KNOBS = ("push_impulse", "push_height", "x0_q1", "x0_q2", "x0_dq1", "x0_dq2", "model_error")
 KNOBS: dict[str, str] = {
     **dict.fromkeys(MODEL_FIELDS, "model"),
     **dict.fromkeys(DERIVED_MODEL, "model"),
@@ -186,6 +198,10 @@ class TrialSpec:
     basin_ranges : ((float, float), (float, float))
         rad or rad/s.
     basin_grid : (int, int)
+    model_draws, model_seed : int
+        With a ``model_error`` knob > 0: how many perturbed robots each point
+        is tried on, and their seed (:func:`biped_balance.params.model_error_draws`,
+        stream 2; the robustness benchmark draws from stream 1).
     """
 
     duration: float = 4.0
@@ -199,6 +215,8 @@ class TrialSpec:
     basin_axes: tuple[str, str] = ("q1", "q2")
     basin_ranges: tuple[tuple[float, float], tuple[float, float]] = ((-0.3, 0.3), (-0.5, 0.5))
     basin_grid: tuple[int, int] = (15, 15)
+    model_draws: int = 8
+    model_seed: int = 0
 
 
 @dataclass(frozen=True)
@@ -299,6 +317,7 @@ def _base_defaults(params: TwoLinkParams) -> dict[str, Any]:
         "hip_torque_limit": s.torque_limit[1],
         "push_impulse": 0.0,
         "push_height": None,
+        "model_error": 0.0,
         "x0_q1": 0.05,
         "x0_q2": 0.0,
         "x0_dq1": 0.0,
@@ -348,6 +367,11 @@ def _knob_value(name: str, value: Any, where: str) -> Any:
         return _number(where, value, nonnegative=True)
     if name in ("push_impulse", "x0_q1", "x0_q2", "x0_dq1", "x0_dq2"):
         return _number(where, value)
+    if name == "model_error":
+        v = _number(where, value, nonnegative=True)
+        if v >= 1.0:
+            raise SpecError(f"{where} must satisfy 0 <= model_error < 1 (got {value!r})")
+        return v
     if name == "push_height":
         return _number(where, value, nonnegative=True)
     return _number(where, value, positive=True)  # the remaining model fields are all > 0
@@ -409,7 +433,9 @@ def _trial(data: dict[str, Any]) -> TrialSpec:
         out["period"] = _number("trial.period", data["period"], positive=True)
     if "limit_height" in data:
         out["limit_height"] = _number("trial.limit_height", data["limit_height"], positive=True)
-    for key in ("push_grid", "push_refine"):
+    if "model_seed" in data:
+        out["model_seed"] = _integer("trial.model_seed", data["model_seed"], minimum=0)
+    for key in ("push_grid", "push_refine", "model_draws"):
         if key in data:
             out[key] = _integer(f"trial.{key}", data[key], minimum=1)
     if "basin_axes" in data:
@@ -597,6 +623,7 @@ class PointDesign:
     x0: tuple[float, float, float, float]
     push: Push | None
     limit_height: float
+    model_error: float = 0.0
 
 
 def _model(knobs: Mapping[str, Any]) -> TwoLinkParams:
@@ -656,7 +683,7 @@ def point_design(spec: SweepSpec, point: Mapping[str, Any]) -> PointDesign:
     if not 0.0 < limit_height <= top:
         raise ParameterError(f"trial.limit_height must lie within (0, {top:g}] m (got {limit_height})")
     x0 = (knobs["x0_q1"], knobs["x0_q2"], knobs["x0_dq1"], knobs["x0_dq2"])
-    return PointDesign(params, knobs["strategy"], settings, controller, x0, push, limit_height)
+    return PointDesign(params, knobs["strategy"], settings, controller, x0, push, limit_height, knobs["model_error"])
 
 
 # --- evaluation -----------------------------------------------------------------------------------
@@ -762,6 +789,8 @@ DESIGN_ERRORS = (ParameterError, DesignError, SpecError, ValueError, ArithmeticE
 
 
 def _evaluate_designs(spec: SweepSpec, designs: list[PointDesign]) -> dict[str, np.ndarray]:
+    if any(d.model_error > 0 for d in designs):
+        return _worst_case(spec, designs)
     b = _Batch(designs, spec.trial)
     settings = designs[0].settings  # the trial settings (criteria, dt, band) are the same for all points
     m = set(spec.metrics)
@@ -774,6 +803,43 @@ def _evaluate_designs(spec: SweepSpec, designs: list[PointDesign]) -> dict[str, 
         out.update(_basin(b, settings))
     if m & {"spectral_abscissa", "spectral_radius"}:
         out.update(_spectral(b))
+    return out
+
+
+# How the draws of one point combine: the worst case of each metric.
+_WORST = {
+    "push_forward": np.min,
+    "push_backward": np.min,
+    "basin_area": np.min,
+    "basin_fraction": np.min,
+    "peak_ankle_torque": np.max,
+    "peak_hip_torque": np.max,
+    "return_time": np.max,  # NaN (not recovered) in any draw propagates
+    "spectral_abscissa": np.max,
+    "spectral_radius": np.max,
+}
+
+
+def _worst_case(spec: SweepSpec, designs: list[PointDesign]) -> dict[str, np.ndarray]:
+    """Each design's controller on ``model_draws`` perturbed robots; the worst case of each metric.
+
+    The gains stay those designed for the nominal robot (as on a real robot
+    whose model is wrong); draws are common to every point (common random numbers).
+    """
+    draws = model_error_draws(spec.trial.model_draws, spec.trial.model_seed, stream=2)
+    n = len(draws)
+    expanded = [
+        replace(d, params=perturbed_params(d.params, d.model_error, u), model_error=0.0) for d in designs for u in draws
+    ]
+    values = _evaluate_designs(spec, expanded)
+    out: dict[str, np.ndarray] = {}
+    for name, v in values.items():
+        per = v.reshape(len(designs), n)
+        if name == "event":
+            # recovered only if every draw recovered; else the first failure among the draws
+            out[name] = np.array([next((e for e in row if e != "recovered"), "recovered") for row in per], dtype=object)
+        else:
+            out[name] = _WORST[name](per, axis=1)
     return out
 
 

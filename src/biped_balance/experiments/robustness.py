@@ -80,7 +80,15 @@ from ..dynamics import FloatArray
 from ..io import atomic_write_text, save_figure, write_csv, write_json
 from ..kernel import BatchMetrics, Imperfections, run_batch
 from ..mujoco.nao import PITCH_TORQUE
-from ..params import NAO_TORQUE_LIMIT, ParameterError, TwoLinkParams, preset
+from ..params import (
+    NAO_TORQUE_LIMIT,
+    SCALED_FIELDS,
+    ParameterError,
+    TwoLinkParams,
+    model_error_draws,
+    perturbed_params,
+    preset,
+)
 from ..strategies import OUTCOMES, StrategySettings, outcome_codes
 
 if TYPE_CHECKING:
@@ -89,6 +97,7 @@ if TYPE_CHECKING:
 __all__ = [
     "ENGINES",
     "FAMILIES",
+    "SCALED_FIELDS",
     "Family",
     "RobustnessResult",
     "RobustnessSpec",
@@ -118,8 +127,6 @@ JOINT_TORQUE_CONTINUOUS = 3.023
 """N·m per pitch joint (NAO V5 URDF effort limit); the two-link limit is 2x this."""
 JOINT_TORQUE_STALL = 7.78
 """N·m per pitch joint (RE-Max 24 stall torque through the 130.85 gear)."""
-SCALED_FIELDS: tuple[str, ...] = ("m1", "m2", "l1", "l2", "lc1", "lc2", "J1", "J2", "c1", "c2", "v1", "v2")
-"""The parameters that ``model-error`` scales (not alpha, the tanh sharpness, nor g)."""
 CSV_COLUMNS = ("design", "strategy", "family", "level", "unit", "score", "recovered", "trials", "nominal", "failure")
 
 
@@ -375,28 +382,6 @@ class RobustnessResult:
         return np.array([r.score for r in self.rows if r.design == design and r.family == family])
 
 
-def perturbed_params(robot: TwoLinkParams, level: float, draw: FloatArray) -> TwoLinkParams:
-    """``robot`` with each of :data:`SCALED_FIELDS` scaled by ``1 + level * draw``.
-
-    Parameters
-    ----------
-    robot : TwoLinkParams
-    level : float
-        ±fraction, 0 <= level < 1; 0 returns ``robot`` unchanged.
-    draw : ndarray (12,)
-        Values in [-1, 1], one per scaled field.
-    """
-    if level == 0:
-        return robot
-    values = {
-        name: getattr(robot, name) * (1.0 + level * float(u)) for name, u in zip(SCALED_FIELDS, draw, strict=True)
-    }
-    # A CoM must stay inside its link; the bound binds only at large levels.
-    values["lc1"] = min(values["lc1"], 0.95 * values["l1"])
-    values["lc2"] = min(values["lc2"], 0.95 * values["l2"])
-    return replace(robot, **values)
-
-
 @dataclass(frozen=True, eq=False)
 class _Batch:
     """The trials of one (design, family, level)."""
@@ -412,8 +397,7 @@ class _Batch:
 
 def _draws(spec: RobustnessSpec) -> FloatArray:
     # One draw per sample, shared by every level and design (common random numbers).
-    rng = np.random.default_rng([spec.seed, 1])
-    return rng.uniform(-1.0, 1.0, size=(spec.samples, len(SCALED_FIELDS)))
+    return np.array(model_error_draws(spec.samples, spec.seed, stream=1))
 
 
 def _nominal_limit(controller: Controller) -> float | None:
