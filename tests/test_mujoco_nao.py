@@ -10,7 +10,7 @@ mujoco = pytest.importorskip("mujoco")
 
 from biped_balance.disturbance import Push  # noqa: E402
 from biped_balance.dynamics import mass_matrix  # noqa: E402
-from biped_balance.mujoco.nao import _Nao, nao_model, run_nao  # noqa: E402
+from biped_balance.mujoco.nao import _Nao, lumped_acceleration, nao_model, run_nao  # noqa: E402
 from biped_balance.params import preset  # noqa: E402
 from biped_balance.strategies import strategy_controller  # noqa: E402
 
@@ -48,10 +48,17 @@ def test_lumped_torques_reach_both_legs_with_the_two_link_response(u):
 
 
 def test_positive_hip_torque_has_the_two_link_sign_with_the_knee_servo():
-    model, data, nao = _robot()
-    response = _accel(model, data, nao, (0.0, 1.0)) - _accel(model, data, nao, (0.0, 0.0))
+    response = lumped_acceleration([0.0, 1.0])
     expected = np.linalg.solve(mass_matrix([0.0, 0.0], NAO), [0.0, 1.0])
     assert np.all(np.sign(response) == np.sign(expected))
+    # the public helper is the same computation as the locked-knee check above
+    model, data, nao = _robot(knee="locked")
+    assert_allclose(
+        lumped_acceleration([0.7, -0.4], knee="locked"),
+        _accel(model, data, nao, (0.7, -0.4)) - _accel(model, data, nao, (0.0, 0.0)),
+        rtol=1e-12,
+        atol=1e-12,
+    )
 
 
 def test_sensing_is_the_leg_line_and_the_torso_relative_to_it():

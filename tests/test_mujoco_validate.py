@@ -39,6 +39,9 @@ def test_validate_command(tmp_path, capsys, monkeypatch):
         assert (r["toolkit_event"] != "none") == r["twin_fell"]  # the pinned twin falls where the toolkit does
         if r["controller"] == "lqr+pd" and r["disturbance"] == "upper":  # both settle: same return time
             assert_allclose(r["return_time_twin"], r["return_time_toolkit"], atol=0.05)
+    for joint in ("ankle", "hip"):  # welded knees: the rigid-leg response within the soft contact's give
+        ir = data["instant_response"][joint]
+        assert_allclose(ir["nao_locked_knee"], ir["two_link"], rtol=0.12)
     assert len(data["findings"]) >= 5
     for name in ("validation.md", "validation_overlay.png", "validation_paper_cases.png", "validation_outcomes.png"):
         assert (tmp_path / name).exists()

@@ -49,11 +49,12 @@ from tqdm import tqdm
 from ..balance import EVENTS, balance_quantities
 from ..design import discrete_controller, lqr, lqr_controller, lqr_plus_pd, zoh
 from ..disturbance import Push
+from ..dynamics import mass_matrix
 from ..io import atomic_write_text, save_figure, write_json
 from ..kernel import Imperfections, run_batch
 from ..linearize import linearize
 from ..metrics import return_time
-from ..mujoco.nao import NaoRun, run_nao
+from ..mujoco.nao import NaoRun, lumped_acceleration, run_nao
 from ..mujoco.twin import run_twin
 from ..params import TwoLinkParams, preset
 from ..simulate import simulate, simulate_batch
@@ -198,6 +199,7 @@ def run(
     steps.update()
     steps.close()
     results = {
+        "instant_response": _instant_response(),
         "params": params.as_dict(),
         "period": period,
         "delay": delay,
@@ -296,6 +298,19 @@ def render_summary(summary: dict[str, Any] | None) -> list[str]:
             f"{r['twin_max_difference']:.4f} / {r['nao_max_difference']:.4f} | {_fmt(r['peak_torque'], '.2f')} |"
         )
     return [*lines, ""]
+
+
+def _instant_response() -> dict[str, Any]:
+    """Lumped accelerations of NAO at rest per unit lumped torque against the two-link model's M(0)^-1."""
+    nao = preset("nao")
+    out: dict[str, Any] = {}
+    for name, u in (("ankle", (1.0, 0.0)), ("hip", (0.0, 1.0))):
+        out[name] = {
+            "two_link": np.linalg.solve(mass_matrix([0.0, 0.0], nao), u).tolist(),
+            "nao_locked_knee": lumped_acceleration(u, knee="locked").tolist(),
+            "nao_knee_servo": lumped_acceleration(u).tolist(),
+        }
+    return out
 
 
 def _confusion(rows: list[dict[str, Any]], a: str, b: str) -> dict[str, Any]:
@@ -664,6 +679,18 @@ def _findings(results: dict[str, Any]) -> list[str]:
         f"Knee: the servo-held knee bends up to {o['peak_knee']:.4f} rad ({o['peak_knee_torque']:.2f} N·m servo "
         f"torque) in the {o['push']} N·s overlay push; servo against welded knees differs by up to "
         f"{max(o['max_angle_difference']['nao_servo_minus_locked']):.4f} rad; the two-link model has no knee."
+    )
+    ir = results["instant_response"]
+    out.append(
+        "Knee, instantly: per N·m of lumped torque at rest, ddq1, ddq2 (rad/s²) are "
+        + "; ".join(
+            f"{j}: two-link {_fmt(ir[j]['two_link'], '+.1f')}, NAO welded knees "
+            f"{_fmt(ir[j]['nao_locked_knee'], '+.1f')}, NAO knee servo {_fmt(ir[j]['nao_knee_servo'], '+.1f')}"
+            for j in ("ankle", "hip")
+        )
+        + ". With servo-held knees a torque step first bends the knee (the servo acts through its stiffness, not "
+        "as a constraint), so the leg line's first response departs from the rigid-leg model until the servo "
+        "takes the load."
     )
     standing_knee = [r["nao"]["peak_knee"] for r in rows if not r["nao"]["falls"]]
     out.append(

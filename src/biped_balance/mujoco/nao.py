@@ -34,6 +34,7 @@ __all__ = [
     "NAO_V5_MASS",
     "LumpedLink",
     "NaoRun",
+    "lumped_acceleration",
     "nao_mjcf",
     "nao_model",
     "run_nao",
@@ -440,6 +441,30 @@ class _Nao:
 def _pitch(quat: FloatArray) -> float:
     w, x, y, z = (float(v) for v in quat)
     return math.atan2(2.0 * (w * y - z * x), 1.0 - 2.0 * (x * x + y * y))
+
+
+def lumped_acceleration(u: ArrayLike, *, knee: str = "servo", coulomb: bool = False) -> FloatArray:
+    """Lumped [ddq1, ddq2] of NAO standing upright at rest under lumped torques ``u`` [ankle, hip], rad/s².
+
+    The response to the torque alone (the acceleration under ``u`` minus that
+    under zero torque, which the off-axis CoMs make non-zero), from one
+    ``mj_forward`` with the soles in contact: the sensing Jacobian applied to
+    ``qacc`` (at rest the lumped rates are linear in ``qvel``).  Compare with
+    ``M(0)^-1 u`` of the two-link model.
+    """
+    mujoco = load_mujoco()
+    model = nao_model(knee=knee, coulomb=coulomb)
+    data = mujoco.MjData(model)
+    nao = _Nao(mujoco, model)
+
+    def accel(torque: FloatArray) -> FloatArray:
+        nao.place(data, np.zeros(4))
+        nao.apply(data, torque)
+        mujoco.mj_forward(model, data)
+        data.qvel[:] = data.qacc
+        return nao.sense(data)[2:]
+
+    return accel(np.asarray(u, dtype=np.float64)) - accel(np.zeros(2))
 
 
 def run_nao(
