@@ -21,6 +21,7 @@ import time
 from pathlib import Path
 
 import numba
+import numba.extending
 import numpy as np
 import scipy
 import scipy.integrate
@@ -29,9 +30,13 @@ import scipy.linalg
 import biped_balance as bb
 from biped_balance import kernel
 from biped_balance.design import lqr_batch
-from biped_balance.dynamics import accel_terms, param_vector
+from biped_balance.dynamics import accel_terms, bias_terms, mass_terms, param_vector, smooth_sign
 from biped_balance.io import write_json
 from biped_balance.strategies import strategy_controller
+
+# The naive baseline compiles the library's elementwise dynamics as they are (libm calls).
+for _fn in (smooth_sign, mass_terms, bias_terms, accel_terms):
+    numba.extending.register_jitable(_fn)
 
 HORIZON = 10.0
 DT = 1e-3
@@ -115,6 +120,32 @@ def _fma_rate(x):  # type: ignore[no-untyped-def]
     return a0 + a1 + a2 + a3 + a4 + a5 + a6 + a7
 
 
+@numba.njit(cache=True, fastmath={"contract"})
+def _vector_fma_rate(x, reps):  # type: ignore[no-untyped-def]
+    # Two chains of 16 multiply-adds per element of an L1-resident array, vectorised across
+    # elements like the kernel across members (and allowed 512-bit vectors like it): 64 flops each.
+    kernel._prefer_wide_vectors()
+    for _ in range(reps):
+        for i in range(x.size):
+            a = x[i]
+            b = a + 0.5
+            for _k in range(16):
+                a = a * 0.9999 + 1e-4
+                b = b * 0.9998 + 2e-4
+            x[i] = a + b
+    return x
+
+
+@numba.njit(cache=True)
+def _vector_div_rate(x, reps):  # type: ignore[no-untyped-def]
+    # 4 divisions per element, vectorised across elements
+    kernel._prefer_wide_vectors()
+    for _ in range(reps):
+        for i in range(x.size):
+            x[i] = 1.0 / (1.0 / (1.0 / (1.0 / (x[i] + 1.5) + 1.5) + 1.5) + 1.5)
+    return x
+
+
 def bench_kernel(sizes: list[int]) -> list[dict]:
     rows = []
     kernel.run_batch(PARAMS, CONTROLLER, x0_batch(2), duration=0.01, dt=DT)  # load the cached code
@@ -147,7 +178,7 @@ def bench_naive(n: int) -> dict:
     }
 
 
-def bench_mujoco(n: int) -> dict:
+def _mujoco_model():  # type: ignore[no-untyped-def]
     import mujoco
 
     p = PARAMS
@@ -159,7 +190,13 @@ def bench_mujoco(n: int) -> dict:
       </worldbody>
       <actuator><motor joint="ankle" ctrlrange="-{float(LIM[0])!r} {float(LIM[0])!r}"/>
         <motor joint="hip" ctrlrange="-{float(LIM[1])!r} {float(LIM[1])!r}"/></actuator></mujoco>"""
-    model = mujoco.MjModel.from_xml_string(xml)
+    return mujoco.MjModel.from_xml_string(xml)
+
+
+def bench_mujoco(n: int) -> dict:
+    import mujoco
+
+    model = _mujoco_model()
     data = mujoco.MjData(model)
     Kmat = CONTROLLER.K
     x0 = x0_batch(n)
@@ -178,7 +215,92 @@ def bench_mujoco(n: int) -> dict:
         "members": n,
         "wall_s": wall,
         "steps_per_s": n * STEPS / wall,
-        "note": "no compiled control callback (see README); viscous friction only (no tanh Coulomb term)",
+        "note": "viscous friction only (no tanh Coulomb term)",
+    }
+
+
+def _field_offsets(data) -> tuple[int, int, int]:  # type: ignore[no-untyped-def]
+    # Byte offsets of the qpos, qvel, ctrl pointers inside mjData, found by their values (the
+    # callback gets a bare mjData*; the layout is the same for every MjData of a build).
+    import ctypes
+
+    words = np.ctypeslib.as_array((ctypes.c_uint64 * 40_000).from_address(data._address))
+    found = [np.flatnonzero(words == arr.ctypes.data) for arr in (data.qpos, data.qvel, data.ctrl)]
+    if any(f.size == 0 for f in found):
+        raise RuntimeError("mjData layout not recognised")
+    return int(found[0][0]) * 8, int(found[1][0]) * 8, int(found[2][0]) * 8
+
+
+def _lqr_callback(offsets: tuple[int, int, int]):  # type: ignore[no-untyped-def]
+    """The same saturated LQR as a native ``mjcb_control`` (numba cfunc, no Python per step)."""
+    from llvmlite import ir
+    from numba import types
+    from numba.extending import intrinsic
+
+    @intrinsic
+    def address(typingctx, ptr):  # type: ignore[no-untyped-def]
+        def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+            return builder.ptrtoint(args[0], ir.IntType(64))
+
+        return types.intp(types.voidptr), codegen
+
+    @intrinsic
+    def field(typingctx, addr):  # type: ignore[no-untyped-def]
+        # the double* stored at byte address addr
+        def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+            slot = builder.inttoptr(args[0], ir.IntType(64).as_pointer())
+            return builder.inttoptr(builder.load(slot), context.get_value_type(signature.return_type))
+
+        return types.CPointer(types.float64)(types.intp), codegen
+
+    k, (oq, ov, oc), l0, l1 = CONTROLLER.K.copy(), offsets, float(LIM[0]), float(LIM[1])
+
+    @numba.cfunc(types.void(types.voidptr, types.voidptr))
+    def callback(m, d):  # type: ignore[no-untyped-def]
+        a = address(d)
+        q = numba.carray(field(a + oq), 2)
+        v = numba.carray(field(a + ov), 2)
+        c = numba.carray(field(a + oc), 2)
+        u1 = -(k[0, 0] * q[0] + k[0, 1] * q[1] + k[0, 2] * v[0] + k[0, 3] * v[1])
+        u2 = -(k[1, 0] * q[0] + k[1, 1] * q[1] + k[1, 2] * v[0] + k[1, 3] * v[1])
+        c[0] = min(max(u1, -l0), l0)
+        c[1] = min(max(u2, -l1), l1)
+
+    return callback
+
+
+def bench_mujoco_rollout(n: int, threads: int) -> dict:
+    """MuJoCo's fastest batch route: ``mujoco.rollout`` on a thread pool, control by a native callback."""
+    import mujoco
+    import mujoco.rollout
+
+    model = _mujoco_model()
+    datas = [mujoco.MjData(model) for _ in range(threads)]
+    callback = _lqr_callback(_field_offsets(datas[0]))
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    init = np.zeros((n, mujoco.mj_stateSize(model, spec)))
+    x0 = x0_batch(n)
+    for i in range(n):
+        mujoco.mj_resetData(model, datas[0])
+        datas[0].qpos[:], datas[0].qvel[:] = x0[i, :2], x0[i, 2:]
+        mujoco.mj_getState(model, datas[0], init[i], spec)
+    ctrl = np.zeros((1, 1, model.nu))  # overwritten by the callback inside every mj_step
+    mujoco.set_mjcb_control(callback.ctypes)
+    try:
+        mujoco.rollout.rollout(model, datas, init[:threads], ctrl, nstep=10)
+        start = time.perf_counter()
+        state, _ = mujoco.rollout.rollout(model, datas, init, ctrl, nstep=STEPS)
+        wall = time.perf_counter() - start
+    finally:
+        mujoco.set_mjcb_control(None)
+    drift = float(np.abs(state[:, -1, 1:3]).max())  # the closed loop holds (open loop falls)
+    return {
+        "name": f"MuJoCo rollout, {threads} threads, native (cfunc) LQR callback, {n} trajectories",
+        "members": n,
+        "wall_s": wall,
+        "steps_per_s": n * STEPS / wall,
+        "final_max_angle_rad": drift,
+        "note": "control recomputed at each RK4 stage (mjcb_control); viscous friction only",
     }
 
 
@@ -246,16 +368,27 @@ def bench_lqr(n: int) -> list[dict]:
 
 
 def ceiling() -> dict:
+    """Ceilings for one RK4 step: the old scalar libm route and the vector route of the kernel."""
     x = np.linspace(-1.0, 1.0, 2_000_000)
     _sin_rate(x[:10]), _exp_rate(x[:10]), _fma_rate(x[:10])
     t_sin = timed(lambda: _sin_rate(x), repeat=3) / x.size
     t_exp = timed(lambda: _exp_rate(x), repeat=3) / x.size
     t_fma = timed(lambda: _fma_rate(x), repeat=3) / (16 * x.size)
-    # Per RK4 step without foot checks (as benchmarked): 4 stages x (sin q1, sin q2, cos q2,
-    # sin(q1+q2), 2 exp for the friction's tanh) and ~90 flops per stage, ~60 for the
-    # control law and the update.
+    # Scalar: 4 stages x (sin q1, sin q2, cos q2, sin(q1+q2), 2 exp for the friction's tanh) and
+    # ~90 flops per stage, ~60 for the control law and the update.
     trig, exps, flops = 4 * 4, 4 * 2, 4 * 90 + 60
     per_step = trig * t_sin + exps * t_exp + flops * t_fma
+    # Vector (the kernel): sin/cos/exp are polynomials, so the step is flops and divisions only.
+    # Counted from kernel.py, per stage: 2 sincos x ~30 (reduction, two degree-6 polynomials,
+    # quadrant selects), 2 exp x ~22 (reduction, degree 13, 2**k), dynamics and tanh ~50;
+    # per step 4 stages + event test ~35 + RK4 update ~30 + control and bookkeeping ~25
+    # = ~750 operations, and 5 divisions (one per stage, one for the CoP).
+    y = np.linspace(0.1, 1.0, 2048)
+    _vector_fma_rate(y.copy(), 1), _vector_div_rate(y.copy(), 1)
+    reps = 2000
+    t_vflop = timed(lambda: _vector_fma_rate(y.copy(), reps), repeat=3) / (64 * y.size * reps)
+    t_vdiv = timed(lambda: _vector_div_rate(y.copy(), reps), repeat=3) / (4 * y.size * reps)
+    vflops, vdivs = 750, 5
     cores = os.cpu_count() or 1
     return {
         "t_sin_ns": t_sin * 1e9,
@@ -265,7 +398,13 @@ def ceiling() -> dict:
         "flops_per_step": flops,
         "cores": cores,
         "scalar_ceiling_steps_per_s": cores / per_step,
-        "note": "scalar libm calls; SIMD transcendentals (SVML) would raise the ceiling by the vector width",
+        "vector_flop_ns": t_vflop * 1e9,
+        "vector_div_ns": t_vdiv * 1e9,
+        "vector_ops_per_step": vflops,
+        "vector_divs_per_step": vdivs,
+        "vector_ceiling_steps_per_s": cores / (vflops * t_vflop + vdivs * t_vdiv),
+        "note": "scalar: libm calls (the previous kernel); vector: per-element cost of vectorised "
+        "multiply-adds and divisions at the kernel's vector width, all operations counted as one",
     }
 
 
@@ -303,6 +442,7 @@ def main() -> int:
     ref = rows[-2 if not args.quick else -1]  # the 10^4 (quick: 10^3) batch is the reference
     rows.append(bench_naive(1000 if args.quick else 10_000))
     rows.append(bench_mujoco(2 if args.quick else 5))
+    rows.append(bench_mujoco_rollout(8 if args.quick else 64, os.cpu_count() or 1))
     rows.append(bench_solve_ivp("RK45"))
     rows.append(bench_solve_ivp("LSODA"))
     rows.append(bench_control())
@@ -316,11 +456,13 @@ def main() -> int:
         print(f"{r['name']:62s} {r['wall_s']:10.3f} {r['steps_per_s'] / 1e6:10.3f} {ratio:12.2f}")
     for r in lqr_rows:
         print(f"{r['name']:62s} {r['wall_s']:10.3f} {'':>10s} {r['per_design_s'] * 1e6:9.1f} µs/design")
-    frac = ref["steps_per_s"] / roof["scalar_ceiling_steps_per_s"]
+    frac = ref["steps_per_s"] / roof["vector_ceiling_steps_per_s"]
     print(
-        f"scalar ceiling {roof['scalar_ceiling_steps_per_s'] / 1e6:.1f} M steps/s on {roof['cores']} cores "
+        f"scalar libm ceiling {roof['scalar_ceiling_steps_per_s'] / 1e6:.1f} M steps/s on {roof['cores']} cores "
         f"(sin {roof['t_sin_ns']:.1f} ns, exp {roof['t_exp_ns']:.1f} ns, flop {roof['t_flop_ns']:.2f} ns); "
-        f"kernel at {100 * frac:.0f} %"
+        f"vector ceiling {roof['vector_ceiling_steps_per_s'] / 1e6:.1f} M steps/s "
+        f"({roof['vector_flop_ns']:.3f} ns/op, {roof['vector_div_ns']:.2f} ns/div per element); "
+        f"kernel at {100 * frac:.0f} % of the vector ceiling"
     )
     print(f"accuracy: max angle error {acc['max_angle_error_rad']:.2e} rad over {acc['trajectories']} trajectories")
     results = {
