@@ -57,12 +57,22 @@ def x0_batch(n: int, seed: int = 0) -> np.ndarray:
 
 
 def timed(fn, repeat: int = 1) -> float:  # type: ignore[no-untyped-def]
-    best = math.inf
+    return timed_cpu(fn, repeat)[0]
+
+
+def timed_cpu(fn, repeat: int = 1) -> tuple[float, float]:  # type: ignore[no-untyped-def]
+    """Best wall time and the process CPU time (all threads) of that run, s.
+
+    On a shared machine the CPU time shows how much of the cores the run got.
+    """
+    best, cpu = math.inf, math.inf
     for _ in range(repeat):
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), time.process_time()
         fn()
-        best = min(best, time.perf_counter() - start)
-    return best
+        wall = time.perf_counter() - start
+        if wall < best:
+            best, cpu = wall, time.process_time() - start_cpu
+    return best, cpu
 
 
 @numba.njit(parallel=True, cache=True)
@@ -151,7 +161,7 @@ def bench_kernel(sizes: list[int]) -> list[dict]:
     kernel.run_batch(PARAMS, CONTROLLER, x0_batch(2), duration=0.01, dt=DT)  # load the cached code
     for n in sizes:
         x0 = x0_batch(n)
-        wall = timed(
+        wall, cpu = timed_cpu(
             lambda x0=x0: kernel.run_batch(PARAMS, CONTROLLER, x0, duration=HORIZON, dt=DT), repeat=3 if n <= 100 else 1
         )
         rows.append(
@@ -159,7 +169,9 @@ def bench_kernel(sizes: list[int]) -> list[dict]:
                 "name": f"batch kernel, metrics only, batch {n}",
                 "members": n,
                 "wall_s": wall,
+                "cpu_s": cpu,
                 "steps_per_s": n * STEPS / wall,
+                "steps_per_cpu_s": n * STEPS / cpu,
             }
         )
     return rows
@@ -169,12 +181,14 @@ def bench_naive(n: int) -> dict:
     x0 = x0_batch(n)
     out = np.empty_like(x0)
     naive_numba(x0[:2], PV, K, LIM, DT, 10, out[:2])
-    wall = timed(lambda: naive_numba(x0, PV, K, LIM, DT, STEPS, out))
+    wall, cpu = timed_cpu(lambda: naive_numba(x0, PV, K, LIM, DT, STEPS, out))
     return {
         "name": f"naive numba loop (prange), batch {n}",
         "members": n,
         "wall_s": wall,
+        "cpu_s": cpu,
         "steps_per_s": n * STEPS / wall,
+        "steps_per_cpu_s": n * STEPS / cpu,
     }
 
 
@@ -449,11 +463,12 @@ def main() -> int:
     lqr_rows = bench_lqr(1000 if args.quick else 10_000)
     roof = ceiling()
     acc = accuracy(1 if args.quick else 3)
-    print(f"{'row':62s} {'wall (s)':>10s} {'M steps/s':>10s} {'kernel / row':>12s}")
+    print(f"{'row':62s} {'wall (s)':>10s} {'M steps/s':>10s} {'kernel / row':>12s} {'M steps/CPU-s':>14s}")
     for r in rows:
         ratio = ref["steps_per_s"] / r["steps_per_s"]
         r["kernel_over_row"] = ratio
-        print(f"{r['name']:62s} {r['wall_s']:10.3f} {r['steps_per_s'] / 1e6:10.3f} {ratio:12.2f}")
+        per_cpu = f"{r['steps_per_cpu_s'] / 1e6:14.2f}" if "steps_per_cpu_s" in r else ""
+        print(f"{r['name'][:62]:62s} {r['wall_s']:10.3f} {r['steps_per_s'] / 1e6:10.3f} {ratio:12.2f} {per_cpu}")
     for r in lqr_rows:
         print(f"{r['name']:62s} {r['wall_s']:10.3f} {'':>10s} {r['per_design_s'] * 1e6:9.1f} µs/design")
     frac = ref["steps_per_s"] / roof["vector_ceiling_steps_per_s"]
