@@ -54,3 +54,18 @@ def test_sweep_usage_errors(tmp_path, capsys, spec_text, extra, message):
 def test_missing_spec_file(tmp_path, capsys):
     assert main(["sweep", str(tmp_path / "none.toml")]) == 2
     assert "cannot read spec" in capsys.readouterr().err
+
+
+def test_unreachable_scheduler_and_bad_out(tmp_path, capsys):
+    spec = tmp_path / "s.toml"
+    spec.write_text(SPEC)
+    assert (
+        main(["sweep", str(spec), "--executor", "dask", "--scheduler", "notanaddress", "--out", str(tmp_path / "o")])
+        == 2
+    )
+    err = capsys.readouterr().err
+    assert "cannot connect to the Dask scheduler" in err and err.count("\n") == 1
+    assert main(["sweep", str(spec), "--out", "/proc/forbidden/x"]) == 2
+    assert "cannot use output folder" in capsys.readouterr().err
+    assert main(["tune", "--seed", str(2**32), "--out", str(tmp_path / "t")]) == 2
+    assert "seed < 2**32" in capsys.readouterr().err

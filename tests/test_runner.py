@@ -103,3 +103,57 @@ def test_unknown_executor_and_stray_scheduler(tmp_path):
         runner.run_sweep(spec, tmp_path / "a", executor="slurm", progress=False)
     with pytest.raises(sweep.SpecError, match="needs --executor dask"):
         runner.run_sweep(spec, tmp_path / "a", scheduler="tcp://localhost:1", progress=False)
+
+
+def test_corrupt_or_short_chunks_are_recomputed_and_a_bare_chunks_folder_is_accepted(tmp_path):
+    spec = sweep.load_spec(write_spec(tmp_path))
+    reference = runner.run_sweep(spec, tmp_path / "ref", progress=False).frame
+    out = tmp_path / "out"
+    (out / "chunks").mkdir(parents=True)  # as left by a run killed before spec.json existed
+    runner.run_sweep(spec, out, progress=False)
+    (out / "chunks" / "chunk-000001.parquet").write_bytes(b"not parquet")
+    (out / "chunks" / ".chunk-000002.parquet.x.tmp").write_bytes(b"half")
+    with pytest.raises(sweep.SpecError, match="unreadable"):
+        runner.read_sweep(out)
+    again = runner.run_sweep(spec, out, progress=False)
+    assert (again.skipped, again.computed) == (5, 1)
+    assert not list((out / "chunks").glob(".chunk-*.tmp"))
+    pd.testing.assert_frame_equal(again.frame, reference)
+
+
+def test_a_folder_from_another_toolkit_version_is_refused(tmp_path):
+    import json
+
+    spec = sweep.load_spec(write_spec(tmp_path))
+    runner.run_sweep(spec, tmp_path / "out", progress=False)
+    meta = tmp_path / "out" / "spec.json"
+    data = json.loads(meta.read_text())
+    meta.write_text(json.dumps({**data, "toolkit": "0.0.1"}))
+    with pytest.raises(sweep.SpecError, match=r"written by biped-balance 0\.0\.1"):
+        runner.run_sweep(spec, tmp_path / "out", progress=False)
+
+
+def test_a_transient_failure_fails_the_chunk_and_a_rerun_retries_it(tmp_path, monkeypatch):
+    spec = sweep.load_spec(write_spec(tmp_path))
+    real = sweep._evaluate_designs
+    calls = {"n": 0}
+
+    def flaky(spec_, designs):
+        calls["n"] += 1
+        if calls["n"] <= 3:  # the batch and both one-at-a-time retries of the first chunk
+            raise MemoryError("transient")
+        return real(spec_, designs)
+
+    monkeypatch.setattr(sweep, "_evaluate_designs", flaky)
+    first = runner.run_sweep(spec, tmp_path / "out", progress=False)
+    assert list(first.failed) == [0] and "MemoryError" in first.failed[0]
+    monkeypatch.setattr(sweep, "_evaluate_designs", real)
+    second = runner.run_sweep(spec, tmp_path / "out", progress=False)
+    assert (second.skipped, second.computed, second.failed) == (5, 1, {})
+    assert (second.frame["error"] == "").all()
+
+
+def test_workers_need_the_dask_executor(tmp_path):
+    spec = sweep.load_spec(write_spec(tmp_path))
+    with pytest.raises(sweep.SpecError, match="needs --executor dask"):
+        runner.run_sweep(spec, tmp_path / "a", workers=2, progress=False)

@@ -49,7 +49,20 @@ def spec_of(**over):
         ({"axes": {"r": {"values": [1.0, 1.0]}}}, "must not repeat"),
         ({"axes": {"r": {"sample": [2.0, 1.0]}}}, "low < high"),
         ({"axes": {"r": {"values": [1.0], "log": True}}}, "log applies to sample only"),
-        ({"axes": {"lc_ratio": {"values": [0.3]}, "lc1_ratio": {"values": [0.3]}}}, "do not combine"),
+        ({"axes": {"lc_ratio": {"values": [0.3]}, "lc1_ratio": {"values": [0.3]}}}, "lc_ratio sets both links"),
+        ({"model": {"lc_ratio": 0.4}, "axes": {"lc1_ratio": {"values": [0.2, 0.8]}}}, "would have no effect"),
+        ({"controller": {"torque_limit": 5.0}, "axes": {"hip_torque_limit": {"values": [1.0]}}}, "sets both joints"),
+        ({"model": {"lc1_ratio": 0.4}, "axes": {"lc1": {"values": [0.05]}}}, "an lc ratio sets lc1"),
+        ({"axes": {"boot_height": {"values": [0.01, 0.02]}}}, "boot_mass is 0"),
+        ({"axes": {"push_height": {"values": [0.1, 0.2]}}}, "push_impulse is 0"),
+        ({"axes": {"r": {"values": [1.0], "marks": 0.3}}}, "marks must be a list"),
+        ({"preset": ["nao"]}, "preset must be one of"),
+        ({"metrics": [["return_time"]]}, "unknown metric"),
+        ({"axes": {"r": {"linspace": [1.0, 1.0, 3]}}}, "start != stop"),
+        ({"axes": {"r": {"linspace": [1.0, 2.0, 20_000_000]}}}, "at most 10000000"),
+        ({"strategy": "hip", "controller": {"strategy": "ankle"}}, "give strategy once"),
+        ({"trial": {"basin_grid": [400, 400]}, "metrics": ["basin_area"]}, "trials"),
+        ({"trial": {"dt": 1e-7, "duration": 1.0}}, "at most 1e6 steps"),
         ({"sampling": {"n": 4}}, "no axis uses sample"),
         ({"axes": {"r": {"sample": [1.0, 2.0]}}, "sampling": {"method": "grid"}}, "sobol or random"),
     ],
@@ -62,6 +75,10 @@ def test_spec_errors_name_the_key(data, message):
 
 
 def test_toml_file_errors(tmp_path):
+    binary = tmp_path / "binary.toml"
+    binary.write_bytes(b'name = "\xff"\n')
+    with pytest.raises(sweep.SpecError, match="not UTF-8"):
+        sweep.load_spec(binary)
     bad = tmp_path / "bad.toml"
     bad.write_text("preset = \n")
     with pytest.raises(sweep.SpecError, match="not valid TOML"):

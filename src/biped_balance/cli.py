@@ -445,7 +445,7 @@ def _cmd_validate(args: argparse.Namespace) -> int:
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
     from .experiments import sweeps
-    from .runner import ExtraMissing, run_sweep
+    from .runner import ExecutorError, ExtraMissing, run_sweep
     from .sweep import SpecError, load_spec
 
     try:
@@ -455,7 +455,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         run = run_sweep(
             spec, out, executor=args.executor, scheduler=args.scheduler, workers=args.workers, progress=not args.quiet
         )
-    except (SpecError, ExtraMissing) as exc:
+    except (SpecError, ExtraMissing, ExecutorError) as exc:
         raise UsageError(str(exc)) from None
     if run.frame is None:
         print(f"{PROG}: no chunk finished; failures: {run.failed}", file=sys.stderr)
@@ -541,7 +541,7 @@ def _positive_arg(text: str, name: str) -> float:
 
 def _cmd_tune(args: argparse.Namespace) -> int:
     from .experiments import tuning
-    from .runner import Executor, ExtraMissing
+    from .runner import Executor, ExecutorError, ExtraMissing
     from .sweep import SpecError
     from .tune import TuneSettings, default_variables
 
@@ -567,7 +567,7 @@ def _cmd_tune(args: argparse.Namespace) -> int:
         )
         executor = Executor(args.executor, scheduler=args.scheduler, workers=args.workers)
         summary = tuning.run(settings, args.out, executor=executor, progress=not args.quiet)
-    except (SpecError, ExtraMissing) as exc:
+    except (SpecError, ExtraMissing, ExecutorError) as exc:
         raise UsageError(str(exc)) from None
     print(tuning.render(summary), end="")
     print(f"wrote {args.out}/tune.json, tune.md, best-design.json, paper-design.json, convergence.png")
@@ -619,13 +619,13 @@ def _count(text: str) -> int:
     return value
 
 
-def _count0(text: str) -> int:
+def _seed(text: str) -> int:
     try:
         value = int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0 (got {text})")
+    if not 0 <= value < 2**32:
+        raise argparse.ArgumentTypeError(f"must satisfy 0 <= seed < 2**32 (got {text})")
     return value
 
 
@@ -834,7 +834,7 @@ def _parser() -> argparse.ArgumentParser:
         "sweep", parents=[_executor_options()], help="design-space sweep from a TOML spec (resumable Parquet output)"
     )
     swp.add_argument("spec", help="TOML spec file (see examples/)")
-    swp.add_argument("--out", default=None, help="output folder (default ./sweep-output/<spec name>)")
+    swp.add_argument("--out", default=None, help="output folder (default ./sweep-output/<spec file stem>)")
     swp.add_argument("--resume", action="store_true", help="skip finished chunks (also the default on rerun)")
     swp.add_argument("--no-figures", action="store_true", help="write the tables only")
     swp.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -861,7 +861,7 @@ def _parser() -> argparse.ArgumentParser:
     tun.add_argument("--max-peak-torque", type=_positive, default=None, help="peak torque bound, N·m (none)")
     tun.add_argument("--generations", type=_count, default=20, help="differential-evolution iterations (20)")
     tun.add_argument("--popsize", type=_count, default=8, help="population per variable (8)")
-    tun.add_argument("--seed", type=_count0, default=0, help="random seed (0)")
+    tun.add_argument("--seed", type=_seed, default=0, help="random seed, 0 … 2**32-1 (0)")
     tun.add_argument("--out", default="tune-output", help="output directory (default ./tune-output)")
     tun.add_argument("--quiet", action="store_true", help="no progress bar")
     tun.set_defaults(func=_cmd_tune)

@@ -37,6 +37,7 @@ from .sweep import SpecError, SweepSpec, chunk_points, evaluate_points
 __all__ = [
     "EXECUTORS",
     "Executor",
+    "ExecutorError",
     "ExtraMissing",
     "SweepRun",
     "SweepStore",
@@ -51,6 +52,10 @@ EXECUTORS = ("local", "dask")
 
 class ExtraMissing(ImportError):
     """An optional dependency is not installed (the message names the extra)."""
+
+
+class ExecutorError(RuntimeError):
+    """The executor cannot start (e.g. no Dask scheduler at the address)."""
 
 
 def _pyarrow() -> Any:
@@ -77,46 +82,67 @@ class SweepStore:
         self.chunks = self.folder / "chunks"
 
     def open(self) -> None:
-        """Create the folder, or check that it holds this spec."""
+        """Create the folder, or check that it holds this spec (written by this toolkit version)."""
         meta = self.folder / "spec.json"
-        if meta.exists():
-            try:
-                stored = json.loads(meta.read_text(encoding="utf-8"))
-                stored_hash = stored["hash"]
-            except (OSError, ValueError, KeyError):
-                raise SpecError(f"{meta} is not a sweep's spec.json; use another --out") from None
-            if stored_hash != self.spec.hash:
-                raise SpecError(
-                    f"{self.folder} holds results of a different spec (hash {stored_hash[:12]} != "
-                    f"{self.spec.hash[:12]}); use another --out or delete the folder"
+        try:
+            if meta.exists():
+                try:
+                    stored = json.loads(meta.read_text(encoding="utf-8"))
+                    stored_hash, stored_version = stored["hash"], stored["toolkit"]
+                except (OSError, ValueError, KeyError):
+                    raise SpecError(f"{meta} is not a sweep's spec.json; use another --out") from None
+                if stored_hash != self.spec.hash:
+                    raise SpecError(
+                        f"{self.folder} holds results of a different spec (hash {stored_hash[:12]} != "
+                        f"{self.spec.hash[:12]}); use another --out or delete the folder"
+                    )
+                if stored_version != __version__:
+                    raise SpecError(
+                        f"{self.folder} was written by biped-balance {stored_version}, this is {__version__}; "
+                        "results could differ: use another --out"
+                    )
+            elif self.folder.exists() and any(p.name != "chunks" for p in self.folder.iterdir()):
+                raise SpecError(f"{self.folder} exists and is not a sweep folder; use another --out")
+            else:
+                # spec.json first: a folder never holds chunks without the spec they belong to
+                self.folder.mkdir(parents=True, exist_ok=True)
+                write_json(
+                    meta,
+                    {
+                        "hash": self.spec.hash,
+                        "toolkit": __version__,
+                        "n_points": self.spec.n_points,
+                        "n_chunks": self.spec.n_chunks,
+                        "spec": self.spec.as_dict(),
+                    },
                 )
-        elif self.folder.exists() and any(self.folder.iterdir()):
-            raise SpecError(f"{self.folder} exists and is not a sweep folder; use another --out")
-        self.chunks.mkdir(parents=True, exist_ok=True)
-        if not meta.exists():
-            write_json(
-                meta,
-                {
-                    "hash": self.spec.hash,
-                    "toolkit": __version__,
-                    "n_points": self.spec.n_points,
-                    "n_chunks": self.spec.n_chunks,
-                    "spec": self.spec.as_dict(),
-                },
-            )
+            self.chunks.mkdir(exist_ok=True)
+            for stale in self.chunks.glob(".chunk-*.tmp"):  # left by a run killed mid-write
+                stale.unlink(missing_ok=True)
+        except OSError as exc:
+            raise SpecError(f"cannot use output folder {self.folder}: {exc.strerror or exc}") from None
 
     def path(self, chunk: int) -> Path:
         return self.chunks / f"chunk-{chunk:06d}.parquet"
 
+    def _expected(self, chunk: int) -> int:
+        return min(self.spec.chunk_size, self.spec.n_points - chunk * self.spec.chunk_size)
+
     def done(self) -> set[int]:
-        """Chunks already written (whole files only: partial writes never get the final name)."""
+        """Chunks already written and readable with the right number of rows (others are recomputed)."""
+        pa = _pyarrow()
         out = set()
-        for p in self.chunks.glob("chunk-*.parquet"):
-            try:
-                out.add(int(p.stem.split("-")[1]))
-            except ValueError:
+        for chunk in range(self.spec.n_chunks):
+            p = self.path(chunk)
+            if not p.exists():
                 continue
-        return {c for c in out if c < self.spec.n_chunks}
+            try:
+                rows = pa.parquet.read_metadata(p).num_rows
+            except (OSError, pa.ArrowException):
+                continue  # unreadable: rewritten (atomically) by this run
+            if rows == self._expected(chunk):
+                out.add(chunk)
+        return out
 
     def write(self, chunk: int, columns: dict[str, list[Any]]) -> Path:
         pa = _pyarrow()
@@ -132,7 +158,11 @@ def read_sweep(folder: str | Path) -> Any:
     chunks = sorted((Path(folder) / "chunks").glob("chunk-*.parquet"))
     if not chunks:
         raise SpecError(f"{folder} holds no finished chunks")
-    table = pa.concat_tables([pa.parquet.read_table(p) for p in chunks], promote_options="default")
+    try:
+        tables = [pa.parquet.read_table(p) for p in chunks]
+    except (OSError, pa.ArrowException) as exc:
+        raise SpecError(f"{folder}: a chunk file is unreadable ({exc}); rerun the sweep to recompute it") from None
+    table = pa.concat_tables(tables, promote_options="default")
     frame = table.to_pandas().sort_values("point", kind="stable").reset_index(drop=True)
     if frame["point"].duplicated().any():
         raise SpecError(f"{folder} holds duplicate points; the folder was edited by hand")
@@ -184,6 +214,8 @@ class Executor:
             raise SpecError("a scheduler address needs --executor dask")
         if workers is not None and workers < 1:
             raise SpecError(f"workers must be >= 1 (got {workers})")
+        if workers is not None and kind != "dask":
+            raise SpecError("a number of workers needs --executor dask (local runs use every core)")
         self.kind = kind
         self.scheduler = scheduler
         self.workers = workers
@@ -205,7 +237,12 @@ class Executor:
                     processes=True,
                     dashboard_address=None,
                 )
-            self._client = Client(self._cluster if self._cluster is not None else self.scheduler, timeout="30s")
+            try:
+                self._client = Client(self._cluster if self._cluster is not None else self.scheduler, timeout="30s")
+            except (OSError, ValueError, TimeoutError) as exc:
+                if self._cluster is not None:
+                    self._cluster.close()
+                raise ExecutorError(f"cannot connect to the Dask scheduler {self.scheduler!r}: {exc}") from None
         return self
 
     def __exit__(self, *exc: object) -> None:
@@ -292,7 +329,7 @@ def run_sweep(
         dynamic_ncols=True,
     )
     data = spec.as_dict()
-    with bar, pool:
+    with pool, bar:
         for i, result in pool.stream(evaluate_chunk, [(data, c) for c in pending]):
             chunk = pending[i]
             if isinstance(result, Exception):

@@ -127,6 +127,8 @@ METRICS: dict[str, str] = {
 """Metric names and what each records."""
 
 BASIN_AXES = ("q1", "q2", "dq1", "dq2")
+MAX_POINTS = 10_000_000
+MAX_TRIALS_PER_POINT = 100_000
 GOLDEN_LC_RATIO = 1.0 / (1.0 + GOLDEN_RATIO)
 
 
@@ -255,7 +257,10 @@ class SweepSpec:
 
     @property
     def hash(self) -> str:
-        """SHA-256 of the canonical form: two specs that sweep the same points agree."""
+        """SHA-256 of the canonical form (every field, so name, metrics and chunk size count too).
+
+        Comments and layout of the TOML file do not change it.
+        """
         text = json.dumps(self.as_dict(), sort_keys=True, separators=(",", ":"))
         return hashlib.sha256(text.encode()).hexdigest()
 
@@ -387,7 +392,10 @@ def _axis(name: str, data: Any) -> Axis:
         raise SpecError(f"{where} needs exactly one of values, linspace, logspace, sample (got {kinds or 'none'})")
     kind = kinds[0]
     raw = table[kind]
-    marks = tuple(_number(f"{where}.marks", m) for m in table.get("marks", []))
+    raw_marks = table.get("marks", [])
+    if not isinstance(raw_marks, list):
+        raise SpecError(f"{where}.marks must be a list of numbers (got {raw_marks!r})")
+    marks = tuple(_number(f"{where}.marks", m) for m in raw_marks)
     log = table.get("log", False)
     if not isinstance(log, bool):
         raise SpecError(f"{where}.log must be true or false (got {log!r})")
@@ -416,6 +424,10 @@ def _axis(name: str, data: Any) -> Axis:
             _knob_value(name, v, f"{where}.sample")
         return Axis(name, kind, (), lo, hi, log, marks)
     num = _integer(f"{where}.{kind}[2]", raw[2], minimum=2)
+    if num > MAX_POINTS:
+        raise SpecError(f"{where}.{kind}[2] must be at most {MAX_POINTS} (got {num})")
+    if lo == hi:
+        raise SpecError(f"{where}.{kind} needs start != stop (got {raw!r})")
     if kind == "logspace" and (lo <= 0 or hi <= 0):
         raise SpecError(f"{where}.logspace takes the end values (> 0), not exponents (got {raw!r})")
     grid = np.geomspace(lo, hi, num) if kind == "logspace" else np.linspace(lo, hi, num)
@@ -465,6 +477,8 @@ def _trial(data: dict[str, Any]) -> TrialSpec:
         out["basin_grid"] = tuple(_integer("trial.basin_grid", v, minimum=2) for v in g)
     t = replace(t, **out)
     steps = t.duration / t.dt
+    if steps > 1e6:
+        raise SpecError(f"trial.duration / trial.dt must be at most 1e6 steps (got {steps:.3g})")
     if abs(steps - round(steps)) > 1e-9 * steps:
         raise SpecError(f"trial.duration ({t.duration} s) must be a whole multiple of trial.dt ({t.dt} s)")
     if t.period is not None:
@@ -481,10 +495,12 @@ def parse_spec(data: Mapping[str, Any]) -> SweepSpec:
     if not isinstance(name, str) or not name:
         raise SpecError(f"name must be a non-empty string (got {name!r})")
     preset_name = top.get("preset", "nao")
-    if preset_name not in PRESETS:
+    if not isinstance(preset_name, str) or preset_name not in PRESETS:
         raise SpecError(f"preset must be one of {', '.join(PRESETS)} (got {preset_name!r})")
     base = _base_defaults(preset(preset_name))
     if "strategy" in top:
+        if "strategy" in top.get("controller", {}):
+            raise SpecError("give strategy once: at the top or in [controller], not both")
         base["strategy"] = _knob_value("strategy", top["strategy"], "strategy")
     for section in ("model", "controller", "trial"):
         allowed = [k for k, s in KNOBS.items() if s == section]
@@ -499,8 +515,6 @@ def parse_spec(data: Mapping[str, Any]) -> SweepSpec:
     if not isinstance(axes_table, dict):
         raise SpecError(f"axes must be a table of [axes.<knob>] tables (got {axes_table!r})")
     axes = tuple(_axis(k, v) for k, v in axes_table.items())
-    if "lc_ratio" in axes_table and ({"lc1_ratio", "lc2_ratio"} & set(axes_table)):
-        raise SpecError("axes: lc_ratio sets both links; do not combine it with lc1_ratio or lc2_ratio")
     sampling_table = _table("sampling", top.get("sampling", {}), ("method", "n", "seed"))
     method = sampling_table.get("method", "sobol")
     if method not in ("sobol", "random"):
@@ -516,7 +530,7 @@ def parse_spec(data: Mapping[str, Any]) -> SweepSpec:
     if not isinstance(metrics, list) or not metrics:
         raise SpecError(f"metrics must be a non-empty list (got {metrics!r})")
     for m in metrics:
-        if m not in METRICS:
+        if not isinstance(m, str) or m not in METRICS:
             raise SpecError(f"metrics: unknown metric {m!r}; choose from {', '.join(METRICS)}")
     chunk_size = _integer("chunk_size", top.get("chunk_size", 16), minimum=1)
     spec = SweepSpec(
@@ -529,9 +543,42 @@ def parse_spec(data: Mapping[str, Any]) -> SweepSpec:
         metrics=tuple(dict.fromkeys(metrics)),
         chunk_size=chunk_size,
     )
-    if spec.n_points > 10_000_000:
-        raise SpecError(f"the spec has {spec.n_points} points; at most 10000000 are allowed")
+    _check_conflicts(base, axes)
+    grid = math.prod(len(a.values) for a in axes if not a.sampled)
+    n_points = grid * (sampling.n if any(a.sampled for a in axes) else 1)
+    if n_points > MAX_POINTS:
+        raise SpecError(f"the spec has {n_points} points; at most {MAX_POINTS} are allowed")
+    used = set(metrics)
+    trials = 1 + (math.prod(trial.basin_grid) if "basin_area" in used else 0)
+    trials += 2 * (trial.push_grid + trial.push_refine) if used & {"push_forward", "push_backward"} else 0
+    if trials * trial.model_draws > MAX_TRIALS_PER_POINT:
+        raise SpecError(
+            f"a point would run {trials * trial.model_draws} trials (basin grid, push search, model draws); "
+            f"at most {MAX_TRIALS_PER_POINT} are allowed"
+        )
     return spec
+
+
+def _check_conflicts(base: Mapping[str, Any], axes: Sequence[Axis]) -> None:
+    """Refuse a swept knob that another knob overrides or disables (the axis would do nothing)."""
+    swept = {a.name for a in axes}
+
+    def given(name: str) -> bool:
+        return name in swept or base.get(name) is not None
+
+    rules = [
+        ("lc1_ratio", given("lc_ratio"), "lc_ratio sets both links"),
+        ("lc2_ratio", given("lc_ratio"), "lc_ratio sets both links"),
+        ("lc1", given("lc_ratio") or given("lc1_ratio"), "an lc ratio sets lc1"),
+        ("lc2", given("lc_ratio") or given("lc2_ratio"), "an lc ratio sets lc2"),
+        ("ankle_torque_limit", given("torque_limit"), "torque_limit sets both joints"),
+        ("hip_torque_limit", given("torque_limit"), "torque_limit sets both joints"),
+        ("boot_height", "boot_mass" not in swept and base["boot_mass"] == 0, "boot_mass is 0"),
+        ("push_height", "push_impulse" not in swept and base["push_impulse"] == 0, "push_impulse is 0"),
+    ]
+    for name, overridden, why in rules:
+        if name in swept and overridden:
+            raise SpecError(f"axes.{name} would have no effect: {why}")
 
 
 def load_spec(path: str | Path) -> SweepSpec:
@@ -541,6 +588,8 @@ def load_spec(path: str | Path) -> SweepSpec:
         text = p.read_text(encoding="utf-8")
     except OSError as exc:
         raise SpecError(f"cannot read spec {p}: {exc.strerror or exc}") from None
+    except UnicodeDecodeError:
+        raise SpecError(f"{p}: not UTF-8 text (a TOML spec must be)") from None
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -551,7 +600,20 @@ def load_spec(path: str | Path) -> SweepSpec:
 # --- points --------------------------------------------------------------------------------------
 
 
+_SAMPLE_CACHE: dict[str, list[dict[str, float]]] = {}
+
+
 def _samples(spec: SweepSpec) -> list[dict[str, float]]:
+    # Drawn once per spec and process: every chunk of a sampled sweep reads the same rows.
+    key = spec.hash
+    if key not in _SAMPLE_CACHE:
+        if len(_SAMPLE_CACHE) >= 4:
+            _SAMPLE_CACHE.pop(next(iter(_SAMPLE_CACHE)))
+        _SAMPLE_CACHE[key] = _draw_samples(spec)
+    return _SAMPLE_CACHE[key]
+
+
+def _draw_samples(spec: SweepSpec) -> list[dict[str, float]]:
     sampled = [a for a in spec.axes if a.sampled]
     if not sampled:
         return [{}]
@@ -874,8 +936,9 @@ def evaluate_points(spec: SweepSpec, pts: Sequence[tuple[int, Mapping[str, Any]]
                     single = _evaluate_designs(spec, [d])
                     for c in cols:
                         rows[index][c] = single[c][0]
-                except Exception as exc:  # a point's failure is data, not a crash of the sweep
+                except DESIGN_ERRORS as exc:  # a point's own failure is data, not a crash of the sweep
                     rows[index]["error"] = f"{type(exc).__name__}: {exc}"
+                # anything else (memory, a compile error) fails the chunk, which a rerun retries
     order = [rows[i] for i, _ in pts]
     names = ["point", *(a.name for a in spec.axes), *cols, "error"]
     table: dict[str, list[Any]] = {n: [r[n] for r in order] for n in names}
