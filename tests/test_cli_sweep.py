@@ -69,3 +69,18 @@ def test_unreachable_scheduler_and_bad_out(tmp_path, capsys):
     assert "cannot use output folder" in capsys.readouterr().err
     assert main(["tune", "--seed", str(2**32), "--out", str(tmp_path / "t")]) == 2
     assert "seed < 2**32" in capsys.readouterr().err
+
+
+def test_a_spec_without_axes_is_one_point(tmp_path, capsys):
+    spec = tmp_path / "one.toml"
+    spec.write_text('metrics = ["return_time"]\n[trial]\nduration = 1.0\ndt = 0.005\n')
+    assert main(["sweep", str(spec), "--out", str(tmp_path / "o"), "--quiet"]) == 0
+    assert "1 of 1 points" in capsys.readouterr().out
+
+
+def test_an_output_path_that_cannot_be_created_is_one_line(tmp_path, capsys):
+    blocker = tmp_path / "afile"
+    blocker.write_text("x")
+    assert main(["simulate", "--out", str(blocker / "run.csv"), "--duration", "0.1"]) == 2
+    err = capsys.readouterr().err
+    assert "cannot write output" in err and err.count("\n") == 1

@@ -881,6 +881,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (UsageError, ParameterError, DesignError, SimulationError) as exc:
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         return 2
+    except OSError as exc:  # e.g. an output path that cannot be created: say which, no traceback
+        where = f": {exc.filename}" if exc.filename else ""
+        print(f"{PROG}: error: cannot write output ({exc.strerror or exc}){where}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":  # pragma: no cover

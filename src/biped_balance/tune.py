@@ -331,6 +331,10 @@ def tune(
             x0=x0,
             callback=callback,
         )
+        if len(history) < settings.generations:  # converged early: the whole population ties
+            bar.total = len(history)
+            bar.set_description(f"tune (converged after {len(history)} generations)")
+            bar.refresh()
         if start is not None:
             start_candidate = evaluate_designs(settings, [dict(start)], pool)[0]
     best = min(seen, key=lambda c: c.objective)

@@ -182,7 +182,7 @@ def write_outputs(spec: SweepSpec, run: SweepRun, *, figures: bool = True) -> li
     folder = run.folder
     written = [atomic_write_text(folder / "results.csv", run.frame.to_csv(index=False))]
     written.append(atomic_write_text(folder / "summary.md", summary_markdown(spec, run)))
-    if figures and len(run.frame) == spec.n_points:
+    if figures and spec.axes and len(run.frame) == spec.n_points:  # a spec without axes is one point: no figure
         for col in numeric_columns(spec):
             values = run.frame[col].to_numpy(dtype=float)
             if not np.isfinite(values).any():
