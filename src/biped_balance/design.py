@@ -22,7 +22,6 @@ from typing import Any
 
 import numpy as np
 import scipy.linalg
-import scipy.signal
 from numpy.typing import ArrayLike, NDArray
 
 from .dynamics import ComplexArray, FloatArray
@@ -596,6 +595,8 @@ def zoh(A: ArrayLike, B: ArrayLike, period: float) -> tuple[FloatArray, FloatArr
     A = np.asarray(A, dtype=np.float64)
     B = np.asarray(B, dtype=np.float64)
     n, m = B.shape
+    import scipy.signal  # lazily: importing scipy.signal costs ~1 s, most commands never need it
+
     Ad, Bd, *_ = scipy.signal.cont2discrete((A, B, np.eye(n), np.zeros((n, m))), period, method="zoh")
     return np.asarray(Ad, dtype=np.float64), np.asarray(Bd, dtype=np.float64)
 

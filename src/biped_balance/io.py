@@ -15,9 +15,10 @@ import os
 import tempfile
 from collections.abc import Iterable, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from matplotlib.figure import Figure
+if TYPE_CHECKING:  # matplotlib is imported by whoever makes the figure, not by every writer
+    from matplotlib.figure import Figure
 
 __all__ = ["FILE_MODE", "atomic_write_bytes", "atomic_write_text", "jsonable", "save_figure", "write_csv", "write_json"]
 

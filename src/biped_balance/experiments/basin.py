@@ -156,7 +156,8 @@ def plot_basin(basin: BasinMap, *, ax: Any = None) -> Figure:
     cmap = ListedColormap(COLORS[: len(OUTCOMES)])
     norm = BoundaryNorm(np.arange(len(OUTCOMES) + 1) - 0.5, cmap.N)
     x, y = basin.x_values, basin.y_values
-    ax.pcolormesh(x, y, basin.outcome, cmap=cmap, norm=norm, shading="nearest")
+    # rasterized: a 100x100 map written as 10^4 SVG paths takes seconds
+    ax.pcolormesh(x, y, basin.outcome, cmap=cmap, norm=norm, shading="nearest", rasterized=True)
     present = sorted(set(np.unique(basin.outcome).tolist()))
     from matplotlib.patches import Patch
 
