@@ -104,7 +104,7 @@ def test_tune_command_writes_designs_that_load(tmp_path, capsys):
     assert paper.R == 1e-11 and paper.strategy == "lqr+pd"
     assert_allclose(paper.params.lc1 / paper.params.l1, paper_knobs()["lc_ratio"], rtol=1e-12)
     assert summary["best"]["objective"] >= summary["paper_golden"]["objective"]
-    assert (out / "convergence.png").is_file()
+    assert (out / "convergence.png").is_file() and (out / "convergence.svg").is_file()
     assert np.isfinite(summary["elapsed_s"])
 
 

@@ -570,7 +570,7 @@ def _cmd_tune(args: argparse.Namespace) -> int:
     except (SpecError, ExtraMissing, ExecutorError) as exc:
         raise UsageError(str(exc)) from None
     print(tuning.render(summary), end="")
-    print(f"wrote {args.out}/tune.json, tune.md, best-design.json, paper-design.json, convergence.png")
+    print(f"wrote {args.out}/tune.json, tune.md, best-design.json, paper-design.json, convergence.png/.svg")
     return 0
 
 
@@ -734,7 +734,11 @@ def _parser() -> argparse.ArgumentParser:
     sim.set_defaults(func=_cmd_simulate)
 
     anim = sub.add_parser(
-        "animate", parents=[_common_options(), _run_options()], help="stick-figure GIF/MP4 and key-frame strip"
+        "animate",
+        parents=[_common_options(), _run_options()],
+        help="stick-figure GIF/MP4 and key-frame strip",
+        description="Defaults differ from simulate's (the option list shows simulate's): the combined LQR "
+        "(--actuation both, --r 1) on NAO's torque and velocity limits, x0 = 0, a 1 N·s push at the trunk's CoM, 3 s.",
     )
     anim.add_argument("--out", default="animate-output", help="output directory (default ./animate-output)")
     anim.add_argument("--fps", type=_positive, default=30.0, help="frames per second (default 30)")

@@ -113,7 +113,8 @@ class TuneSettings:
     max_peak_torque : float or None
         Upper bound on the nominal trial's peak torques, N·m.
     generations, popsize : int
-        Differential evolution: iterations and population multiplier (population = popsize × variables).
+        Differential evolution: iterations and population multiplier (population = popsize ×
+        variables, rounded up to a power of two by scipy's Sobol initialisation).
     seed : int
     trial : TrialSpec
         Trial settings (horizon, step, push search).

@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from matplotlib.figure import Figure
+from matplotlib.ticker import MaxNLocator
 
 from ..io import atomic_write_text, save_figure, write_json
 from ..runner import Executor
@@ -64,6 +65,7 @@ def plot_convergence(result: TuneResult, *, paper: float | None = None, ax: Any 
     ax.plot(gens, best, marker="o", ms=3, label="best so far")
     if paper is not None:
         ax.axhline(paper, color="k", ls="--", lw=1, label="paper's design")
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     ax.set_xlabel("generation")
     ax.set_ylabel(f"objective ({result.settings.objective})")
     ax.grid(alpha=0.3)
@@ -120,7 +122,7 @@ def run(
     write_json(out / "tune.json", summary)
     atomic_write_text(out / "tune.md", render(summary))
     fig = plot_convergence(result, paper=summary["paper_golden"]["objective"])
-    save_figure(fig, out / "convergence", formats=("png",))
+    save_figure(fig, out / "convergence")
     plt.close(fig)
     return summary
 
