@@ -68,7 +68,7 @@ def test_unreachable_scheduler_and_bad_out(tmp_path, capsys):
     assert main(["sweep", str(spec), "--out", "/proc/forbidden/x"]) == 2
     assert "cannot use output folder" in capsys.readouterr().err
     assert main(["tune", "--seed", str(2**32), "--out", str(tmp_path / "t")]) == 2
-    assert "seed < 2**32" in capsys.readouterr().err
+    assert "0 <= value < 4294967296" in capsys.readouterr().err
 
 
 def test_a_spec_without_axes_is_one_point(tmp_path, capsys):

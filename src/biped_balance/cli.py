@@ -10,7 +10,7 @@ import argparse
 import json
 import math
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import replace
 from pathlib import Path
 from typing import Any, NoReturn
@@ -609,24 +609,24 @@ def _finite(text: str) -> float:
     return value
 
 
-def _count(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1 (got {text})")
-    return value
+def _integer_in(low: int, high: int | None = None) -> Callable[[str], int]:
+    """An argparse type: an integer with low <= value (< high)."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+        if value < low or (high is not None and value >= high):
+            allowed = f">= {low}" if high is None else f"satisfy {low} <= value < {high}"
+            raise argparse.ArgumentTypeError(f"must {'be ' if high is None else ''}{allowed} (got {text})")
+        return value
+
+    return parse
 
 
-def _seed(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-    if not 0 <= value < 2**32:
-        raise argparse.ArgumentTypeError(f"must satisfy 0 <= seed < 2**32 (got {text})")
-    return value
+_count = _integer_in(1)
+_seed = _integer_in(0, 2**32)
 
 
 def _executor_options() -> _Parser:
