@@ -40,7 +40,7 @@ from .dynamics import FloatArray
 from .io import atomic_write_text, jsonable
 from .linearize import linearize
 from .params import TwoLinkParams
-from .strategies import STRATEGIES, StrategySettings, strategy_controller
+from .strategies import STRATEGIES, StrategySettings, locked_hip_plant, strategy_controller
 
 EXPORT_FORMATS: tuple[str, ...] = ("json", "c", "yaml")
 """Formats of :func:`export_text`."""
@@ -290,17 +290,6 @@ def paper_design(params: TwoLinkParams, settings: StrategySettings | None = None
     )
 
 
-def _locked_hip_plant(params: TwoLinkParams) -> tuple[FloatArray, FloatArray]:
-    # The single inverted pendulum of the ankle strategy (hip locked at q2 = 0), in (q1, dq1);
-    # the same model as biped_balance.strategies' locked-hip LQR.
-    lin = linearize(params, model="physical", actuation="ankle")
-    inertia = lin.M[0, 0]
-    stiffness = -lin.G.sum(axis=1)[0]
-    A = np.array([[0.0, 1.0], [stiffness / inertia, -lin.F[0, 0] / inertia]])
-    B = np.array([[0.0], [1.0 / inertia]])
-    return A, B
-
-
 def _check_gain(design: ControllerDesign, rows: list[int], cols: list[int], K_c: FloatArray) -> None:
     own = design.controller.K[np.ix_(rows, cols)]
     if not np.allclose(own, K_c, rtol=_GAIN_CONSISTENCY, atol=_GAIN_CONSISTENCY * np.abs(K_c).max()):
@@ -332,7 +321,7 @@ def discrete_gain(design: ControllerDesign, period: float) -> FloatArray:
     assert design.Q is not None and design.R is not None  # validated: LQR strategies carry weights
     Q = np.diag(design.Q)
     if design.strategy == "ankle":
-        A, B = _locked_hip_plant(design.params)
+        A, B = locked_hip_plant(design.params)
         Qa, Ra = np.diag([design.Q[0], design.Q[2]]), np.array([[design.R]])
         P = scipy.linalg.solve_continuous_are(A, B, Qa, Ra)
         _check_gain(design, [0], [0, 2], (B.T @ P / design.R)[None, 0])

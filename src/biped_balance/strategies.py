@@ -48,6 +48,7 @@ __all__ = [
     "PushLimit",
     "StrategySettings",
     "lip_push_limit",
+    "locked_hip_plant",
     "outcome_codes",
     "push_limits",
     "recoverable_push",
@@ -142,14 +143,24 @@ def strategy_controller(name: str, params: TwoLinkParams, settings: StrategySett
     return controller
 
 
-def _locked_hip_gain(params: TwoLinkParams, q: tuple[float, float], r: float) -> FloatArray:
-    """LQR gain [k_q1, k_dq1] of the single inverted pendulum with the hip locked at q2 = 0."""
+def locked_hip_plant(params: TwoLinkParams) -> tuple[FloatArray, FloatArray]:
+    """(A (2, 2), B (2, 1)) of the single inverted pendulum with the hip locked at q2 = 0, state (q1, dq1).
+
+    The model of the ``ankle`` strategy: the whole body about the ankle
+    (inertia M11(0)), gravity stiffness and viscous slope from the physical
+    linearisation.
+    """
     lin = linearize(params, model="physical", actuation="ankle")
     inertia = lin.M[0, 0]  # the whole body about the ankle
     stiffness = -lin.G.sum(axis=1)[0]  # gravity torque per rad of q1 with q2 = 0 held
-    slope = lin.F[0, 0]
-    A = np.array([[0.0, 1.0], [stiffness / inertia, -slope / inertia]])
+    A = np.array([[0.0, 1.0], [stiffness / inertia, -lin.F[0, 0] / inertia]])
     B = np.array([[0.0], [1.0 / inertia]])
+    return A, B
+
+
+def _locked_hip_gain(params: TwoLinkParams, q: tuple[float, float], r: float) -> FloatArray:
+    """LQR gain [k_q1, k_dq1] of the single inverted pendulum with the hip locked at q2 = 0."""
+    A, B = locked_hip_plant(params)
     P = scipy.linalg.solve_continuous_are(A, B, np.diag(q), np.array([[r]]))
     return (B.T @ P / r)[0]
 
