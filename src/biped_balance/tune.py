@@ -28,12 +28,12 @@ import math
 import time
 from collections.abc import Sequence
 from contextlib import nullcontext
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
 import numpy as np
 
-from .params import GOLDEN_RATIO
+from .params import GOLDEN_RATIO, PRESETS, preset
 from .runner import Executor, evaluate_task
 from .sweep import KNOBS, SpecError, SweepSpec, TrialSpec, parse_spec, point_design
 
@@ -156,6 +156,14 @@ class TuneSettings:
             raise SpecError(f"variables repeat a knob: {names}")
         self.spec()  # validates the preset, strategy, knobs and trial
 
+    def _trial(self) -> TrialSpec:
+        # Pushes at a fixed height (the preset's trunk CoM): a candidate that moves its CoM
+        # must not also move the point where it is pushed.
+        if self.trial.limit_height is not None:
+            return self.trial
+        robot = preset(self.preset) if self.preset in PRESETS else None
+        return self.trial if robot is None else replace(self.trial, limit_height=robot.l1 + robot.lc2)
+
     def spec(self) -> SweepSpec:
         """The sweep spec whose base the candidates vary (no axes: points are given explicitly)."""
         metrics = ["return_time", "event", "peak_torque", "spectral_abscissa", "spectral_radius"]
@@ -166,7 +174,7 @@ class TuneSettings:
             "strategy": self.strategy,
             "metrics": metrics,
             "chunk_size": self.chunk_size,
-            "trial": {k: v for k, v in asdict(self.trial).items() if v is not None},
+            "trial": {k: v for k, v in asdict(self._trial()).items() if v is not None},
         }
         for key, value in self.base:  # each knob in its section, as in a TOML spec
             if key not in KNOBS:

@@ -156,10 +156,12 @@ def render(summary: dict[str, Any]) -> str:
     knobs = sorted({k for _, c in cols for k in c["knobs"]})
     for key in knobs:
         lines.append(f"| {key} | " + " | ".join(_fmt(c["knobs"].get(key)) for _, c in cols) + " |")
-    best, paper = summary["best"]["objective"], summary["paper_golden"]["objective"]
-    if best is not None and paper is not None:
-        verdict = "beats" if best > paper else "does not beat"
-        lines += ["", f"The tuned design {verdict} the paper's on this objective ({best:.4g} vs {paper:.4g})."]
+    best = summary["best"]["objective"]
+    for key, where in (("paper_golden", "on the golden-section robot"), ("paper_on_robot", "on the same robot")):
+        paper = summary[key]["objective"]
+        if best is not None and paper is not None:
+            verdict = "beats" if best > paper else "does not beat"
+            lines += ["", f"The tuned design {verdict} the paper's {where} ({best:.4g} vs {paper:.4g})."]
     lines += [
         "",
         "The paper's design is Q = I, R = 1e-11 I (hip LQR) plus the ankle PD kp = 20, kd = 2 (the paper prints no "
