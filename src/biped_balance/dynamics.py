@@ -36,6 +36,7 @@ from numpy.typing import ArrayLike, NDArray
 from .params import TwoLinkParams
 
 __all__ = [
+    "STATE_NAMES",
     "accel_terms",
     "bias",
     "bias_terms",
@@ -49,6 +50,9 @@ __all__ = [
 ]
 
 FloatArray = NDArray[np.float64]
+
+STATE_NAMES: tuple[str, str, str, str] = ("q1", "q2", "dq1", "dq2")
+"""The state x, in order: rad, rad, rad/s, rad/s."""
 ComplexArray = NDArray[np.complexfloating[Any, Any]]
 
 

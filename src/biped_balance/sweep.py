@@ -60,6 +60,7 @@ import numpy as np
 
 from .design import DesignError, closed_loop_matrix, spectral_measures
 from .disturbance import Push
+from .dynamics import STATE_NAMES
 from .kernel import run_batch
 from .linearize import linearize
 from .params import (
@@ -129,7 +130,7 @@ METRICS: dict[str, str] = {
 }
 """Metric names and what each records."""
 
-BASIN_AXES = ("q1", "q2", "dq1", "dq2")
+BASIN_AXES = STATE_NAMES
 MAX_POINTS = 10_000_000
 MAX_TRIALS_PER_POINT = 100_000
 GOLDEN_LC_RATIO = 1.0 / (1.0 + GOLDEN_RATIO)

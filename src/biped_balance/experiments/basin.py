@@ -18,7 +18,7 @@ from matplotlib.colors import BoundaryNorm, ListedColormap
 from matplotlib.figure import Figure
 
 from ..disturbance import Push
-from ..dynamics import FloatArray
+from ..dynamics import STATE_NAMES, FloatArray
 from ..io import atomic_write_bytes, save_figure, write_csv, write_json
 from ..kernel import run_batch
 from ..params import ParameterError, TwoLinkParams
@@ -26,7 +26,7 @@ from ..strategies import OUTCOMES, StrategySettings, outcome_codes, strategy_con
 
 __all__ = ["AXES", "BasinMap", "compute", "plot_basin", "write"]
 
-STATE_AXES = ("q1", "q2", "dq1", "dq2")
+STATE_AXES = STATE_NAMES
 AXES: tuple[tuple[str, str], ...] = (
     *((a, b) for i, a in enumerate(STATE_AXES) for b in STATE_AXES[i + 1 :]),
     ("impulse", "height"),

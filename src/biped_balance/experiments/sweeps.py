@@ -74,7 +74,7 @@ def summary_markdown(spec: SweepSpec, run: SweepRun) -> str:
         if not np.isfinite(v).any():
             lines.append(f"| {col} | - | - | - | - |")
             continue
-        where = ", ".join(f"{k}={_fmt(val)}" for k, val in best[col].items() if k not in ("metric", "value"))
+        where = ", ".join(f"{k}={fmt_value(val)}" for k, val in best[col].items() if k not in ("metric", "value"))
         lines.append(f"| {col} | {np.nanmin(v):.4g} | {np.nanmedian(v):.4g} | {np.nanmax(v):.4g} | {where} |")
     if "event" in frame:
         counts = frame["event"].value_counts()
@@ -83,7 +83,10 @@ def summary_markdown(spec: SweepSpec, run: SweepRun) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _fmt(value: Any) -> str:
+def fmt_value(value: Any) -> str:
+    """A table cell: floats to 4 significant digits, None as "-"."""
+    if value is None:
+        return "-"
     return f"{value:.4g}" if isinstance(value, float) else str(value)
 
 
@@ -137,7 +140,7 @@ def plot_metric(spec: SweepSpec, frame: Any, metric: str, *, ax: Any = None) -> 
             a.set_xlabel(xa.name)
             a.set_ylabel(ya.name)
             a.set_title(
-                ", ".join(f"{x.name}={_fmt(v)}" for x, v in zip(rest, combo, strict=True)) or spec.name, fontsize=9
+                ", ".join(f"{x.name}={fmt_value(v)}" for x, v in zip(rest, combo, strict=True)) or spec.name, fontsize=9
             )
         fig.colorbar(mesh, ax=axes_list, label=label)
         return fig
@@ -153,7 +156,7 @@ def plot_metric(spec: SweepSpec, frame: Any, metric: str, *, ax: Any = None) -> 
             for axis, v in zip(rest, combo, strict=True):
                 sel &= (frame[axis.name] == v).to_numpy()
             sub = frame[sel].sort_values(xa.name)
-            name = ", ".join(f"{x.name}={_fmt(v)}" for x, v in zip(rest, combo, strict=True)) or metric
+            name = ", ".join(f"{x.name}={fmt_value(v)}" for x, v in zip(rest, combo, strict=True)) or metric
             ax.plot(sub[xa.name], sub[metric], marker="o", ms=3, label=name)
         if xa.kind == "logspace":
             ax.set_xscale("log")

@@ -27,6 +27,7 @@ from ..tune import (
     paper_knobs,
     tune,
 )
+from .sweeps import fmt_value
 
 __all__ = ["plot_convergence", "render", "run"]
 
@@ -127,12 +128,6 @@ def run(
     return summary
 
 
-def _fmt(v: Any) -> str:
-    if v is None:
-        return "-"
-    return f"{v:.4g}" if isinstance(v, float) else str(v)
-
-
 def render(summary: dict[str, Any]) -> str:
     """Markdown: the tuned design against the paper's, metric by metric."""
     cols = [
@@ -148,14 +143,14 @@ def render(summary: dict[str, Any]) -> str:
         "| | " + " | ".join(name for name, _ in cols) + " |",
         "|---|" + "---|" * len(cols),
         "| objective | "
-        + " | ".join(_fmt(c["objective"]) if c["feasible"] else f"infeasible ({c['violation']})" for _, c in cols)
+        + " | ".join(fmt_value(c["objective"]) if c["feasible"] else f"infeasible ({c['violation']})" for _, c in cols)
         + " |",
     ]
     for key in _SHOWN:
-        lines.append(f"| {key} | " + " | ".join(_fmt(c["metrics"].get(key)) for _, c in cols) + " |")
+        lines.append(f"| {key} | " + " | ".join(fmt_value(c["metrics"].get(key)) for _, c in cols) + " |")
     knobs = sorted({k for _, c in cols for k in c["knobs"]})
     for key in knobs:
-        lines.append(f"| {key} | " + " | ".join(_fmt(c["knobs"].get(key)) for _, c in cols) + " |")
+        lines.append(f"| {key} | " + " | ".join(fmt_value(c["knobs"].get(key)) for _, c in cols) + " |")
     best = summary["best"]["objective"]
     for key, where in (("paper_golden", "on the golden-section robot"), ("paper_on_robot", "on the same robot")):
         paper = summary[key]["objective"]
