@@ -34,7 +34,9 @@ import numpy as np
 import scipy.sparse
 
 import biped_balance as bb
-from biped_balance.control.mpc import MPCPolicy, MPCSettings, MPCSolver, MPCStep, build_mpc
+from biped_balance.control.mpc import build_mpc
+from biped_balance.control.mpc_policy import MPCPolicy, MPCSolver, MPCStep
+from biped_balance.control.mpc_settings import MPCSettings
 from biped_balance.control.strategies import StrategySettings, strategy_controller, strategy_law
 from biped_balance.io.files import write_json
 from biped_balance.model.pushes import Push

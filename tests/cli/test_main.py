@@ -45,12 +45,12 @@ def test_version_is_the_package_version(capsys):
 
 def test_a_missing_optional_dependency_is_one_line_naming_the_extra(run_cli, monkeypatch):
     # As without DAQP installed: the MPC's lazy import fails with the extra's name.
-    import biped_balance.control.mpc as mpc
+    import biped_balance.control.qp as qp
 
     def missing():
         raise ImportError("the MPC needs the QP solver DAQP: pip install 'biped-balance[mpc]'")
 
-    monkeypatch.setattr(mpc, "_import_daqp", missing)
+    monkeypatch.setattr(qp, "import_daqp", missing)
     code, out, err = run_cli("simulate", "--controller", "mpc", "--duration", "0.1")
     assert code == 2 and out == ""
     assert err.strip().count("\n") == 0 and "biped-balance[mpc]" in err and "Traceback" not in err

@@ -46,7 +46,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from biped_balance.control.mpc import _import_daqp
+from biped_balance.control import qp
 from biped_balance.model.contact import Stance, com_state, foot_wrench_terms
 from biped_balance.model.dynamics import FloatArray, accel_terms, param_vector
 from biped_balance.model.foot import Foot
@@ -130,7 +130,7 @@ class MomentumPolicy:
         stance: Stance | None = None,
         name: str = "capture-momentum",
     ) -> None:
-        self._daqp = _import_daqp()
+        self._daqp = qp.import_daqp()
         self.params = params
         self.settings = settings or MomentumSettings()
         self.foot = foot

@@ -198,7 +198,9 @@ def strategy_law(
     elif not (math.isfinite(period) and period > 0):
         raise ParameterError(f"period must be finite and > 0 s (got {period})")
     if name == "mpc":
-        from biped_balance.control.mpc import MPCPolicy, MPCSettings, build_mpc
+        from biped_balance.control.mpc import build_mpc
+        from biped_balance.control.mpc_policy import MPCPolicy
+        from biped_balance.control.mpc_settings import MPCSettings
 
         mpc_settings = MPCSettings(
             period=period,

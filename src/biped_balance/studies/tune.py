@@ -26,7 +26,7 @@ Only the fixed-gain LQR strategies are tuned.  The policies ``mpc`` and
 ``capture-point`` are refused (:data:`POLICY_NOT_TUNED`): their weights are
 their own (not the Q, R, kp, kd knobs searched here) and they have no fixed
 closed-loop spectrum for the abscissa constraint; the MPC's defaults were
-chosen by measured push limits (:class:`biped_balance.control.mpc.MPCSettings`).
+chosen by measured push limits (:class:`biped_balance.control.mpc_settings.MPCSettings`).
 """
 
 from __future__ import annotations
