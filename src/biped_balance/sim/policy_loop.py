@@ -22,7 +22,8 @@ member and period for the MPC, where its constraints bind).
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
@@ -34,6 +35,7 @@ from biped_balance.model.events import Event, FailureCriteria, failure_codes
 from biped_balance.model.params import TwoLinkParams
 from biped_balance.model.pushes import Push, apply_impulse, push_terms
 from biped_balance.sim.grid import SimulationError, hold_steps, time_grid
+from biped_balance.sim.integrators import Pushes, rk4_update
 from biped_balance.sim.kernel import BatchMetrics, Imperfections, run_batch
 from biped_balance.sim.result import Trajectory, cut
 
@@ -130,6 +132,13 @@ def _deriv(x: FloatArray, u: FloatArray, p: tuple[float, ...], height: FloatArra
     return np.stack([x[:, 2], x[:, 3], a1, a2], axis=1)
 
 
+def _slope(
+    u: FloatArray, p: tuple[float, ...], height: FloatArray, force: FloatArray
+) -> Callable[[FloatArray], FloatArray]:
+    """``x -> dx`` with the torques ``u`` and push forces ``force`` held (one RK4 stage's)."""
+    return lambda x: _deriv(x, u, p, height, force)
+
+
 def run_policy_batch(
     params: TwoLinkParams,
     policy: Policy,
@@ -167,12 +176,7 @@ def run_policy_batch(
     record : bool
         Keep the full trajectories.
     """
-
-    x = np.array(x0, dtype=np.float64)
-    if x.ndim != 2 or x.shape[1] != 4 or not np.all(np.isfinite(x)):
-        raise SimulationError(f"x0 must be a finite (batch, 4) array (got shape {x.shape})")
-    if isinstance(delay, bool) or not isinstance(delay, int) or not 0 <= delay <= 100:
-        raise SimulationError(f"delay must be an integer within 0 … 100 periods (got {delay!r})")
+    x = _start_states(x0, delay)
     nb = x.shape[0]
     t = time_grid(duration, dt)
     hold = hold_steps(period, dt) or 1
@@ -180,87 +184,136 @@ def run_policy_batch(
     n_steps = t.size - 1
     crit = criteria or FailureCriteria(foot=None, joint_range=None)
     p = tuple(param_vector(params).tolist())
+    push = _push_arrays(pushes, nb)
+    kick_step = np.where(~push.is_force & (push.magnitude != 0), np.floor(push.start / h + 0.5), -1).astype(np.int64)
+    lim = policy.limit_vector()
+    policy.start(nb)
+    out = _Outcome.empty(nb)
+    u = np.zeros((nb, 2))
+    sensor = _Sensor(x, delay)
+    xs = np.zeros((nb, t.size, 4)) if record else None
+    us = np.zeros((nb, t.size, 2)) if record else None
+
+    for step in range(n_steps + 1):
+        tk = step * h
+        due = (kick_step == step) & out.active
+        if due.any():
+            x[due] = apply_impulse(x[due], push.height[due], push.magnitude[due], params)
+        if step % hold == 0:
+            measured = sensor.measure(x, step // hold)
+            members = np.flatnonzero(out.active)
+            if members.size:
+                cmd = policy.torque(measured[members], members)
+                u1, u2 = limit_terms(cmd[:, 0], cmd[:, 1], x[members, 2], x[members, 3], lim)
+                u[members] = np.stack([u1, u2], axis=1)
+        f0 = push.force(tk)
+        k1 = _deriv(x, u, p, push.height, f0)
+        code = failure_codes(x, u, k1[:, 2:], params, crit, push_force=f0)
+        out.update(step, tk, code, x, u, band)
+        if record:
+            xs[:, step], us[:, step] = x, u  # type: ignore[index]
+        if step == n_steps or not out.active.any():
+            if record and step < n_steps:
+                xs[:, step + 1 :], us[:, step + 1 :] = x[:, None], u[:, None]  # type: ignore[index]
+            break
+        fm, fe = push.force(tk + 0.5 * h), push.force(tk + h)
+        new = rk4_update(x, k1, h, _slope(u, p, push.height, fm), _slope(u, p, push.height, fe))
+        x = out.advance(x, new, (step + 1) * h)
+    return BatchMetrics(
+        event=out.event,
+        event_time=out.event_time,
+        return_time=np.where((out.event == 0) & (out.last < n_steps), (out.last + 1) * h, math.nan),
+        peak_torque=out.peak,
+        t=t if record else None,
+        x=xs,
+        u=us,
+    )
+
+
+def _start_states(x0: ArrayLike, delay: int) -> FloatArray:
+    """``x0`` as a fresh (batch, 4) array, after checking it and the delay."""
+    x = np.array(x0, dtype=np.float64)
+    if x.ndim != 2 or x.shape[1] != 4 or not np.all(np.isfinite(x)):
+        raise SimulationError(f"x0 must be a finite (batch, 4) array (got shape {x.shape})")
+    if isinstance(delay, bool) or not isinstance(delay, int) or not 0 <= delay <= 100:
+        raise SimulationError(f"delay must be an integer within 0 … 100 periods (got {delay!r})")
+    return x
+
+
+def _push_arrays(pushes: Sequence[Push | None] | None, nb: int) -> Pushes:
+    """One push per member as arrays (a member without one: a zero impulse)."""
     given = list(pushes) if pushes is not None else [None] * nb
     if len(given) != nb:
         raise SimulationError(f"pushes must give one entry per member ({nb}), got {len(given)}")
     none = Push("impulse", 0.0, 0.0)
     items = [none if q is None else q for q in given]
-    is_force = np.array([q.kind == "force" for q in items])
-    mag = np.array([q.magnitude for q in items])
-    height = np.array([q.height for q in items])
     start = np.array([q.start for q in items])
-    stop = start + np.array([q.duration for q in items])
-    kick_step = np.where(~is_force & (mag != 0), np.floor(start / h + 0.5), -1).astype(np.int64)
-    lim = policy.limit_vector()
-    policy.start(nb)
-    event = np.zeros(nb, dtype=np.int64)
-    event_time = np.full(nb, np.nan)
-    last = np.full(nb, -1, dtype=np.int64)
-    peak = np.zeros((nb, 2))
-    active = np.ones(nb, dtype=bool)
-    u = np.zeros((nb, 2))
-    history = [x.copy()]  # measured states per tick, for the delay
-    xs = np.zeros((nb, t.size, 4)) if record else None
-    us = np.zeros((nb, t.size, 2)) if record else None
-
-    def force_at(time: float) -> FloatArray:
-        return np.where(is_force & (start <= time) & (time < stop), mag, 0.0)
-
-    for step in range(n_steps + 1):
-        tk = step * h
-        due = (kick_step == step) & active
-        if due.any():
-            x[due] = apply_impulse(x[due], height[due], mag[due], params)
-        if step % hold == 0:
-            tick = step // hold
-            if delay:
-                history.append(x.copy())
-                measured = history[-1 - delay] if tick >= delay else history[0]
-                del history[: max(len(history) - delay - 1, 0)]  # keep the last delay + 1 ticks
-            else:
-                measured = x
-            members = np.flatnonzero(active)
-            if members.size:
-                cmd = policy.torque(measured[members], members)
-                u1, u2 = limit_terms(cmd[:, 0], cmd[:, 1], x[members, 2], x[members, 3], lim)
-                u[members] = np.stack([u1, u2], axis=1)
-        f0 = force_at(tk)
-        k1 = _deriv(x, u, p, height, f0)
-        code = np.where(active, failure_codes(x, u, k1[:, 2:], params, crit, push_force=f0), 0)
-        fell = code > 0
-        event[fell], event_time[fell] = code[fell], tk
-        active &= ~fell
-        ok = active
-        counted = ok | fell  # the failing step's torque counts, as in the kernel
-        peak[counted] = np.maximum(peak[counted], np.abs(u[counted]))
-        away = ok & ((np.abs(x[:, 0]) > band) | (np.abs(x[:, 1]) > band))
-        last[away] = step
-        if record:
-            xs[:, step], us[:, step] = x, u  # type: ignore[index]
-        if step == n_steps or not active.any():
-            if record and step < n_steps:
-                xs[:, step + 1 :], us[:, step + 1 :] = x[:, None], u[:, None]  # type: ignore[index]
-            break
-        fm, fe = force_at(tk + 0.5 * h), force_at(tk + h)
-        k2 = _deriv(x + 0.5 * h * k1, u, p, height, fm)
-        k3 = _deriv(x + 0.5 * h * k2, u, p, height, fm)
-        k4 = _deriv(x + h * k3, u, p, height, fe)
-        new = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-        finite = np.all(np.isfinite(new), axis=1)
-        blew = active & ~finite
-        event[blew], event_time[blew] = int(Event.DIVERGED), (step + 1) * h
-        active &= finite
-        x = np.where(active[:, None], new, x)
-    ret = np.where((event == 0) & (last < n_steps), (last + 1) * h, math.nan)
-    return BatchMetrics(
-        event=event,
-        event_time=event_time,
-        return_time=ret,
-        peak_torque=peak,
-        t=t if record else None,
-        x=xs,
-        u=us,
+    return Pushes(
+        is_force=np.array([q.kind == "force" for q in items]),
+        magnitude=np.array([q.magnitude for q in items]),
+        height=np.array([q.height for q in items]),
+        start=start,
+        end=start + np.array([q.duration for q in items]),
     )
+
+
+class _Sensor:
+    """The measured states: the true ones, or those of ``delay`` control ticks earlier (the t = 0 state before)."""
+
+    def __init__(self, x: FloatArray, delay: int) -> None:
+        self.delay = delay
+        self.history = [x.copy()]
+
+    def measure(self, x: FloatArray, tick: int) -> FloatArray:
+        """The state the policy sees at control tick ``tick``, for the true state ``x`` (batch, 4)."""
+        if not self.delay:
+            return x
+        self.history.append(x.copy())
+        measured = self.history[-1 - self.delay] if tick >= self.delay else self.history[0]
+        del self.history[: max(len(self.history) - self.delay - 1, 0)]  # keep the last delay + 1 ticks
+        return measured
+
+
+@dataclass(eq=False)
+class _Outcome:
+    """Per-member outcome, updated at every step: event code and time, last step out of the band, peak torque."""
+
+    event: NDArray[np.int64]
+    event_time: FloatArray
+    last: NDArray[np.int64]
+    peak: FloatArray
+    active: NDArray[np.bool_]
+
+    @classmethod
+    def empty(cls, nb: int) -> _Outcome:
+        """No event, never out of the band, no torque, every member alive."""
+        return cls(
+            event=np.zeros(nb, dtype=np.int64),
+            event_time=np.full(nb, np.nan),
+            last=np.full(nb, -1, dtype=np.int64),
+            peak=np.zeros((nb, 2)),
+            active=np.ones(nb, dtype=bool),
+        )
+
+    def update(self, step: int, tk: float, code: NDArray[np.int64], x: FloatArray, u: FloatArray, band: float) -> None:
+        """Record the failure ``code`` of step ``step`` (at ``tk`` s), the torque peaks and the return band."""
+        code = np.where(self.active, code, 0)
+        fell = code > 0
+        self.event[fell], self.event_time[fell] = code[fell], tk
+        self.active &= ~fell
+        ok = self.active
+        counted = ok | fell  # the failing step's torque counts, as in the kernel
+        self.peak[counted] = np.maximum(self.peak[counted], np.abs(u[counted]))
+        away = ok & ((np.abs(x[:, 0]) > band) | (np.abs(x[:, 1]) > band))
+        self.last[away] = step
+
+    def advance(self, x: FloatArray, new: FloatArray, t_new: float) -> FloatArray:
+        """The states after a step: ``new`` for the members alive, a non-finite ``new`` a divergence at ``t_new``."""
+        finite = np.all(np.isfinite(new), axis=1)
+        blew = self.active & ~finite
+        self.event[blew], self.event_time[blew] = int(Event.DIVERGED), t_new
+        self.active &= finite
+        return np.where(self.active[:, None], new, x)
 
 
 def run_closed_loop(
