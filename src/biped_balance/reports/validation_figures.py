@@ -6,7 +6,7 @@ from typing import Any
 
 from matplotlib.figure import Figure
 
-from biped_balance.studies.validation import GridRow
+from biped_balance.studies.validation_grid import GridRow
 from biped_balance.studies.validation_parts import (
     DT,
     MODELS,

@@ -17,7 +17,7 @@ criteria), both with the same period.  Four parts (:func:`run_validation`):
 
 1. a push grid (strategies x impulses at the trunk's CoM): fall / no fall on
    every model and prediction (confusion tables), return times, peak torques
-   (:func:`push_grid`, :func:`confusion`);
+   (:mod:`biped_balance.studies.validation_grid`);
 2. one recovering push overlaid on all of them, plus NAO with the knees
    welded to isolate the knee (:func:`overlay`);
 3. the paper's four cases on the pinned twin at the DCM period; the paper's
@@ -33,7 +33,8 @@ MuJoCo loops calling the same policy every period
 (:func:`biped_balance.studies.validation_policies.policy_grid`).
 
 Each MuJoCo model variant is compiled once per validation (:class:`~biped_balance.mujoco.cache.ModelCache`).
-The figures and the prose are in :mod:`biped_balance.reports.validate`.
+The figures and the prose are in :mod:`biped_balance.reports.validate`; a cheap
+subset for the reproduction report is :mod:`biped_balance.studies.validation_quick`.
 """
 
 from __future__ import annotations
@@ -43,23 +44,15 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-import numpy as np
 from tqdm import tqdm
 
-from biped_balance.control.law import Controller
 from biped_balance.control.strategies import Strategy, StrategySettings, strategy_controller
-from biped_balance.model.events import Event
 from biped_balance.model.params import TwoLinkParams
-from biped_balance.model.pushes import Push
 from biped_balance.mujoco.cache import ModelCache
 from biped_balance.mujoco.multibody import NaoRun
 from biped_balance.mujoco.nao import run_nao
-from biped_balance.mujoco.twin import TwinRun, run_twin
-from biped_balance.sim.kernel import BatchMetrics, Imperfections, run_batch
-from biped_balance.sim.policy_loop import Policy
-from biped_balance.sim.result import Trajectory
-from biped_balance.sim.simulate import simulate_batch
 from biped_balance.studies.validation_coulomb import CoulombStudy, coulomb_study
+from biped_balance.studies.validation_grid import Confusion, GridRow, confusion, push_grid
 from biped_balance.studies.validation_parts import (
     DT,
     IMPULSES,
@@ -68,216 +61,16 @@ from biped_balance.studies.validation_parts import (
     VALIDATED_STRATEGIES,
     Overlay,
     PaperCases,
-    finite_or_none,
     instant_response,
-    kernel_run,
     overlay,
     paper_cases,
-    paper_r_radius,
-    peak_torque,
-    return_to,
 )
 from biped_balance.studies.validation_policies import PolicyGrid, policy_grid
 
-__all__ = [
-    "PAPER_DURATION",
-    "Confusion",
-    "GridRow",
-    "QuickRow",
-    "QuickSummary",
-    "TrialResult",
-    "Validation",
-    "confusion",
-    "model_runs",
-    "push_grid",
-    "quick_summary",
-    "run_validation",
-]
+__all__ = ["PAPER_DURATION", "Validation", "run_validation"]
 
 PAPER_DURATION = 10.0
 """s per run of the paper's cases (default)."""
-
-
-@dataclass(frozen=True)
-class TrialResult:
-    """One push on one model or prediction.
-
-    Attributes
-    ----------
-    falls : bool
-    event : str
-        :class:`~biped_balance.model.events.Event` label.
-    event_time, return_time : float or None
-        s.
-    peak_torque : list of 2 floats
-        N·m, [ankle, hip].
-    peak_knee, peak_foot_pitch : float or None
-        rad, NAO only.
-    """
-
-    falls: bool
-    event: str
-    event_time: float | None
-    return_time: float | None
-    peak_torque: list[float]
-    peak_knee: float | None = None
-    peak_foot_pitch: float | None = None
-
-    @classmethod
-    def of(cls, run: Trajectory, band: float, reference: Any = 0.0) -> TrialResult:
-        """The outcome of a recorded run (return time to ``reference``)."""
-        back = None if run.failed else return_to(run.t, run.q, band, reference)
-        knee = float(np.abs(run.knee).max()) if isinstance(run, NaoRun) else None
-        foot = float(np.abs(run.foot_pitch).max()) if isinstance(run, NaoRun) else None
-        return cls(
-            falls=run.failed,
-            event=run.event.label,
-            event_time=run.event_time,
-            return_time=back,
-            peak_torque=peak_torque(run.u),
-            peak_knee=knee,
-            peak_foot_pitch=foot,
-        )
-
-    @classmethod
-    def of_batch(cls, batch: BatchMetrics, i: int) -> TrialResult:
-        """The outcome of member ``i`` of a two-link batch (kernel or policy loop)."""
-        return cls(
-            falls=bool(batch.event[i] != 0),
-            event=Event(int(batch.event[i])).label,
-            event_time=finite_or_none(batch.event_time[i]),
-            return_time=finite_or_none(batch.return_time[i]),
-            peak_torque=batch.peak_torque[i].tolist(),
-        )
-
-    def as_dict(self) -> dict[str, Any]:
-        """JSON-ready mapping (the NAO fields only on NAO)."""
-        out: dict[str, Any] = {
-            "falls": self.falls,
-            "event": self.event,
-            "event_time": self.event_time,
-            "return_time": self.return_time,
-            "peak_torque": self.peak_torque,
-        }
-        if self.peak_knee is not None:
-            out |= {"peak_knee": self.peak_knee, "peak_foot_pitch": self.peak_foot_pitch}
-        return out
-
-
-@dataclass(frozen=True)
-class GridRow:
-    """One (strategy, impulse) of the push grid on every prediction and model."""
-
-    strategy: str
-    impulse: float
-    linear: TrialResult
-    nonlinear: TrialResult
-    twin: TrialResult
-    nao: TrialResult
-
-    def source(self, name: str) -> TrialResult:
-        """The outcome of ``name`` (one of :data:`PREDICTIONS` or :data:`MODELS`)."""
-        return {"linear": self.linear, "nonlinear": self.nonlinear, "twin": self.twin, "nao": self.nao}[name]
-
-    def as_dict(self) -> dict[str, Any]:
-        """JSON-ready mapping."""
-        return {"strategy": self.strategy, "impulse": self.impulse} | {
-            k: self.source(k).as_dict() for k in (*PREDICTIONS, *MODELS)
-        }
-
-
-@dataclass(frozen=True)
-class Confusion:
-    """Fall / no fall of ``a`` against ``b`` over the grid: counts keyed ``{a}_{falls|stands}_{b}_{falls|stands}``."""
-
-    a: str
-    b: str
-    counts: Mapping[str, int]
-    agreement: float
-    rows: int
-
-    def as_dict(self) -> dict[str, Any]:
-        """JSON-ready mapping."""
-        return {"counts": dict(self.counts), "agreement": self.agreement, "rows": self.rows}
-
-
-def confusion(rows: tuple[GridRow, ...], a: str, b: str) -> Confusion:
-    """The confusion table of ``a`` against ``b`` (prediction or model names)."""
-    counts = {
-        f"{a}_{x}_{b}_{y}": sum(
-            1 for r in rows if r.source(a).falls == (x == "falls") and r.source(b).falls == (y == "falls")
-        )
-        for x in ("falls", "stands")
-        for y in ("falls", "stands")
-    }
-    agree = counts[f"{a}_falls_{b}_falls"] + counts[f"{a}_stands_{b}_stands"]
-    return Confusion(a=a, b=b, counts=counts, agreement=agree / len(rows), rows=len(rows))
-
-
-def model_runs(
-    params: TwoLinkParams,
-    law: Controller | Policy,
-    push: Push | None,
-    duration: float,
-    period: float,
-    delay: int,
-    models: ModelCache,
-) -> tuple[TwinRun, NaoRun]:
-    """One push on the MuJoCo twin and on NAO (each compiled once in ``models``), at ``period`` with ``delay``."""
-    twin = run_twin(
-        params, law, np.zeros(4), duration=duration, period=period, push=push, delay=delay, model=models.twin(params)
-    )
-    nao = run_nao(law, push=push, duration=duration, period=period, delay=delay, model=models.nao())
-    return twin, nao
-
-
-def push_grid(
-    params: TwoLinkParams,
-    *,
-    period: float,
-    duration: float,
-    delay: int,
-    impulses: tuple[float, ...],
-    standing: Mapping[Strategy, NaoRun],
-    models: ModelCache,
-    progress: Any = None,
-) -> tuple[GridRow, ...]:
-    """Every strategy under every impulse at the trunk's CoM on the predictions, the twin and NAO."""
-    settings = StrategySettings(duration=duration, dt=DT)
-    height = params.l1 + params.lc2
-    imperfect = Imperfections(delay=delay) if delay else None
-    rows = []
-    for name in VALIDATED_STRATEGIES:
-        controller = strategy_controller(name, params, settings)
-        pushes: list[Push | None] = [Push("impulse", p, height) for p in impulses]
-        zeros = np.zeros((len(impulses), 4))
-        common: dict[str, Any] = {
-            "duration": duration,
-            "dt": DT,
-            "pushes": pushes,
-            "criteria": settings.criteria,
-            "period": period,
-        }
-        nonlinear = run_batch(params, controller, zeros, band=settings.band, imperfections=imperfect, **common)
-        linear = simulate_batch(params, controller, zeros, dynamics="linear", **common)
-        eq = standing[name].q[-1]
-        for i, impulse in enumerate(impulses):
-            lin = linear.member(i)
-            twin, nao = model_runs(params, controller, pushes[i], duration, period, delay, models)
-            kernel = TrialResult.of_batch(nonlinear, i)
-            rows.append(
-                GridRow(
-                    strategy=name,
-                    impulse=impulse,
-                    linear=TrialResult.of(lin, settings.band),
-                    nonlinear=kernel,
-                    twin=TrialResult.of(twin, settings.band),
-                    nao=TrialResult.of(nao, settings.band, eq),
-                )
-            )
-        if progress is not None:
-            progress.update()
-    return tuple(rows)
 
 
 @dataclass(frozen=True, eq=False)
@@ -456,83 +249,3 @@ def _standing(
         )
         for name in VALIDATED_STRATEGIES
     }
-
-
-@dataclass(frozen=True)
-class QuickRow:
-    """One push of :func:`quick_summary`: outcomes (Event labels), angle differences (rad), peak torques (N·m)."""
-
-    impulse: float
-    toolkit: str
-    twin: str
-    nao: str
-    twin_max_difference: float
-    nao_max_difference: float
-    peak_torque: list[float]
-
-
-@dataclass(frozen=True)
-class QuickSummary:
-    """A cheap subset of the validation for the reproduction report (see :func:`quick_summary`)."""
-
-    period: float
-    duration: float
-    push_height: float
-    standing_offset: list[float]
-    rows: tuple[QuickRow, ...]
-    paper_R_sampled_spectral_radius: float
-
-    def as_dict(self) -> dict[str, Any]:
-        """JSON-ready mapping."""
-        return dict(self.__dict__, rows=[r.__dict__ for r in self.rows])
-
-
-def quick_summary(params: TwoLinkParams, *, period: float = 0.01, duration: float = 2.0) -> QuickSummary:
-    """A cheap subset of :func:`run_validation` for the reproduction report (about a second).
-
-    The combined LQR under three pushes at the trunk's CoM (1, 2 and 3 N·s)
-    on the nonlinear two-link model, the twin and NAO at ``period``: falls,
-    max angle difference to the two-link model (NAO from its standing
-    equilibrium), peak torques; and the sampled spectral radius of the
-    paper's R = 1e-11 hip design.
-    """
-    models = ModelCache()
-    settings = StrategySettings(duration=duration, dt=DT)
-    controller = strategy_controller("combined", params, settings)
-    height = params.l1 + params.lc2
-    standing = run_nao(controller, duration=duration, period=period, model=models.nao())
-    stride = round(period / DT)
-    rows = []
-    for impulse in (1.0, 2.0, 3.0):
-        push = Push("impulse", impulse, height)
-        batch = kernel_run(params, controller, push, duration, period, settings)
-        model = batch.member(0)  # compared up to the toolkit's failure event (its state is frozen after it)
-        twin = run_twin(
-            params, controller, np.zeros(4), duration=duration, period=period, push=push, model=models.twin(params)
-        )
-        nao = run_nao(controller, push=push, duration=duration, period=period, model=models.nao())
-        ref = model.x[::stride, :2]
-        n_twin, n_nao = min(len(twin.t), len(ref)), min(len(nao.t), len(ref))
-        rows.append(
-            QuickRow(
-                impulse=impulse,
-                toolkit=model.event.label,
-                twin=twin.event.label,
-                nao=nao.event.label,
-                twin_max_difference=float(np.abs(twin.x[:n_twin, :2] - ref[:n_twin]).max()),
-                nao_max_difference=float(np.abs(nao.q[:n_nao] - standing.q[-1] - ref[:n_nao]).max()),
-                peak_torque=[
-                    float(batch.peak_torque[0].max()),
-                    float(np.abs(twin.u).max()),
-                    float(np.abs(nao.u).max()),
-                ],
-            )
-        )
-    return QuickSummary(
-        period=period,
-        duration=duration,
-        push_height=height,
-        standing_offset=standing.q[-1].tolist(),
-        rows=tuple(rows),
-        paper_R_sampled_spectral_radius=paper_r_radius("paper-mid", period),
-    )

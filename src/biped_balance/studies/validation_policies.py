@@ -24,11 +24,11 @@ from biped_balance.model.params import TwoLinkParams
 from biped_balance.model.pushes import Push
 from biped_balance.sim.kernel import Imperfections
 from biped_balance.sim.policy_loop import run_closed_loop
+from biped_balance.studies.validation_grid import TrialResult, model_runs
 from biped_balance.studies.validation_parts import DT
 
 if TYPE_CHECKING:
     from biped_balance.mujoco.cache import ModelCache
-    from biped_balance.studies.validation import TrialResult
 
 __all__ = ["VALIDATED_POLICIES", "PolicyGrid", "PolicyRow", "policy_grid"]
 
@@ -95,7 +95,6 @@ def policy_grid(
 ) -> PolicyGrid:
     """Every policy under every impulse at the trunk's CoM on the nonlinear prediction, the twin and NAO."""
     from biped_balance.mujoco.nao import run_nao
-    from biped_balance.studies.validation import TrialResult, model_runs
 
     settings = StrategySettings(duration=duration, dt=DT)
     height = params.l1 + params.lc2
