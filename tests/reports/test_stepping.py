@@ -11,7 +11,8 @@ from numpy.testing import assert_allclose
 
 from biped_balance.model.params import PRESETS
 from biped_balance.reports import stepping
-from biped_balance.studies.stepping import STRATEGY_CLASSES, stepping_limits
+from biped_balance.studies.stepping.capturability import stepping_limits
+from biped_balance.studies.stepping.selection import STRATEGY_CLASSES
 
 NAO = PRESETS["nao"]
 

@@ -1,4 +1,4 @@
-"""A scripted recovery step on the multi-body MuJoCo NAO: does the one-step prediction hold?
+"""A scripted recovery step on the multi-body MuJoCo NAO: the push, the swing, the landing.
 
 The pendulum of :mod:`biped_balance.studies.stepping` predicts the largest
 push that one step recovers.  Here the NAO model of
@@ -10,9 +10,9 @@ applies it) and at once steps with its right leg, as the pendulum assumes:
   minimum-jerk path from where it stands to the predicted step location
   (the capture point at touchdown, clipped to the step length), lifted by
   ``lift`` in the middle; its HipPitch, KneePitch and AnklePitch targets come
-  from the planar leg kinematics (ThighLength, TibiaLength of
-  :mod:`biped_balance.model.nao`) at every control period, from the hip's
-  current place and the torso's pitch, the foot kept flat.  The stance
+  from the planar leg kinematics (:func:`~.planar.leg_angles`) at every
+  control period, from the hip's current place and the torso's pitch, the
+  foot kept flat.  The stance
   (left) ankle pushes its CoP to its reach (the motor at its torque limit,
   toward the fall), its hip holds the torso upright;
 * **landed** (``t >= T``): both legs hold their touchdown angles (stiff,
@@ -36,45 +36,14 @@ import numpy as np
 
 from biped_balance.model.dynamics import FloatArray
 from biped_balance.model.events import Event
-from biped_balance.model.nao import JOINT_TORQUE, THIGH, TIBIA
-from biped_balance.model.params import ParameterError, TwoLinkParams
+from biped_balance.model.nao import JOINT_TORQUE
+from biped_balance.model.params import ParameterError
 from biped_balance.model.pushes import Push
-from biped_balance.mujoco.engine import compile_model, load_mujoco, new_data, quat_pitch
-from biped_balance.mujoco.nao import nao_mjcf
+from biped_balance.mujoco.engine import load_mujoco, new_data, quat_pitch
 from biped_balance.mujoco.nao_robot import NaoRobot
-from biped_balance.studies.stepping import NAO_STEPS, StepLimits, capture_region, predicted_step, stepping_limits
+from biped_balance.mujoco.step.planar import leg_angles, planar_nao_model
 
-__all__ = [
-    "OneStepCheck",
-    "StepPlan",
-    "StepRun",
-    "StepTrial",
-    "leg_angles",
-    "one_step_limit",
-    "planar_nao_model",
-    "run_step",
-]
-
-PLANAR_ROOT = (
-    '<joint name="root_x" type="slide" axis="1 0 0"/><joint name="root_z" type="slide" axis="0 0 1"/>'
-    '<joint name="root_pitch" type="hinge" axis="0 1 0"/>'
-)
-"""The torso's joints in the sagittal plane: x, z, pitch (a planarising boom)."""
-
-
-def planar_nao_model(*, mu: float = 0.7, timestep: float = 1e-3) -> Any:
-    """The NAO model of :func:`~biped_balance.mujoco.nao.nao_mjcf` with its torso held in the sagittal plane.
-
-    The free joint becomes :data:`PLANAR_ROOT` (as a boom holds a planar
-    biped): the model's legs have no roll joints, so in single support it
-    would tip sideways about the stance sole's inner edge, which is no part
-    of the sagittal question.  All joints at 0 is the standing pose.
-    """
-    mjcf = nao_mjcf(mu=mu, timestep=timestep)
-    if '<freejoint name="root"/>' not in mjcf:  # pragma: no cover - guards a change of nao_mjcf
-        raise RuntimeError("nao_mjcf no longer has the free joint 'root'")
-    return compile_model(mjcf.replace('<freejoint name="root"/>', PLANAR_ROOT))
-
+__all__ = ["LIFT_FIRST", "SERVO", "TORSO_PD", "StepPlan", "StepRun", "run_step"]
 
 SERVO = {"hip": (100.0, 3.0), "ankle": (40.0, 1.0)}
 """Joint PD per joint, N·m/rad and N·m·s/rad (our choice: the swing leg, about 0.02 kg·m² about
@@ -84,23 +53,6 @@ LIFT_FIRST = 0.3
 """Fraction of the swing in which the foot only lifts (our choice)."""
 TORSO_PD = (20.0, 2.0)
 """Torso-upright PD through the hips, N·m/rad and N·m·s/rad (our choice)."""
-
-
-def leg_angles(dx: float, dz: float, torso_pitch: float, foot_pitch: float = 0.0) -> tuple[float, float, float]:
-    """HipPitch, KneePitch, AnklePitch (URDF signs), rad, that put the ankle at ``(dx, dz)`` from the hip.
-
-    Planar leg kinematics: a segment hanging at absolute pitch ``phi`` points
-    along ``(-sin phi, -cos phi)``; the thigh's pitch is ``torso + hip``, the
-    tibia's ``torso + hip + knee`` (knee >= 0 bends), the foot's that plus the
-    ankle.  ``dx, dz``: m, world frame (dz < 0); the reach is clipped to the
-    straight leg.
-    """
-    dist = min(math.hypot(dx, dz), THIGH + TIBIA - 1e-9)
-    cos_knee = (dist * dist - THIGH * THIGH - TIBIA * TIBIA) / (2.0 * THIGH * TIBIA)
-    knee = math.acos(max(-1.0, min(1.0, cos_knee)))
-    toward = math.atan2(-dx, -dz)  # the ankle's direction from the hip, as a hanging pitch
-    thigh = toward - math.atan2(TIBIA * math.sin(knee), THIGH + TIBIA * math.cos(knee))
-    return thigh - torso_pitch, knee, foot_pitch - thigh - knee
 
 
 @dataclass(frozen=True)
@@ -304,72 +256,20 @@ def run_step(
         raise ParameterError(f"period must be a whole multiple of the timestep {model.opt.timestep} s")
     st = _Stepper(mujoco, model, data)
     mujoco.mj_forward(model, data)  # all joints at 0: standing, both soles on the floor
-    height0 = float(data.xpos[st.nao.torso][2])
-    origin = st.ankle_x("l").copy()
-    start = st.ankle_x("r").copy()
-    target_x = origin[0] + plan.step_length
-    direction = 1.0 if push.magnitude >= 0 else -1.0
-    force, zero = np.zeros(3), np.zeros(3)
-    rec: dict[str, list[Any]] = {"t": [], "com": [], "swing": []}
-    event, event_time, landed_at, icp = Event.NONE, None, math.nan, math.nan
-    hold: dict[str, float] = {}
-    hip_before = st.hip_x("r")
+    script = _Script(st, plan, push, period)
+    event, event_time = Event.NONE, None
     for k in range(round(plan.duration / period) + 1):
         t = k * period
         swinging = t < plan.step_time
         # Every period (NAO's DCM) new joint targets; the joint servos run at every physics
         # step, as NAO's motor boards close their position loops faster than the DCM.
-        if swinging:
-            # IK now and one period ahead (the hip and torso moved on at their current rates):
-            # the targets move linearly in between, their rate fed forward to the servos.
-            hip, torso = st.hip_x("r"), st.torso()
-            hip_rate = (hip - hip_before) / period if k else np.zeros(2)
-            hip_before = hip
-            rel = _swing_path(t, plan, start, target_x) - hip
-            now = leg_angles(float(rel[0]), float(rel[1]), torso[0])
-            rel = _swing_path(t + period, plan, start, target_x) - hip - hip_rate * period
-            ahead = leg_angles(float(rel[0]), float(rel[1]), torso[0] + torso[1] * period)
-            rates = [(b - a) / period for a, b in zip(now, ahead, strict=True)]
-            targets, upright = {"r_hip": (now[0], rates[0]), "r_ankle": (now[2], rates[2])}, "l"
-            st.knee("r", now[1])
-            stance = min(JOINT_TORQUE, plan.stance_cop * st.sole_load("l"))
-            data.ctrl[st.nao.act["l_ankle_pitch"]] = direction * stance  # the stance CoP to its reach
-        else:
-            if not hold:
-                landed_at = float(st.ankle_x("r")[0] - origin[0])
-                hold = {f"{s}_{j}": st.angle(s, j)[0] for s in "lr" for j in ("hip", "knee", "ankle")}
-                for side in "lr":
-                    st.knee(side, hold[f"{side}_knee"])
-            targets, upright = {n: (hold[n], 0.0) for n in ("l_hip", "l_ankle", "r_hip", "r_ankle")}, ""
-        mujoco.mj_forward(model, data)
-        com = data.subtree_com[st.nao.torso][[0, 2]] - np.array([origin[0], 0.0])
-        if not swinging and math.isnan(icp):
-            mujoco.mj_subtreeVel(model, data)
-            icp = float(com[0] + data.subtree_linvel[st.nao.torso][0] / math.sqrt(-model.opt.gravity[2] / com[1]))
-        rec["t"].append(t)
-        rec["com"].append(com.copy())
-        rec["swing"].append(st.ankle_x("r") - np.array([origin[0], 0.0]))
-        feet = [abs(quat_pitch(data.xquat[b])) for b in st.nao.feet]
-        if abs(st.torso()[0]) > fall_angle:
-            event = Event.DIVERGED
-        elif (feet[0] if swinging else max(feet)) > foot_tilt:
-            event = Event.FOOT_TILT
-        elif data.xpos[st.nao.torso][2] < drop * height0:
-            event = Event.TORSO_DROP
+        targets, upright = script.swing_targets(k, t) if swinging else script.landed_targets()
+        script.record(t, swinging)
+        event = script.fall(swinging, fall_angle=fall_angle, foot_tilt=foot_tilt, drop=drop)
         if event.failed:
             event_time = t
             break
-        for _ in range(steps_per):
-            for name, (angle, rate) in targets.items():
-                st.servo(name[0], name[2:], angle + rate * (data.time - t), rate)
-            if upright:
-                st.torso_hold(upright)
-            data.qfrc_applied[:] = 0.0
-            if data.time < pulse:
-                for body, point, share in st.nao.push_targets(data, push.height):
-                    force[:] = (share * push.magnitude / pulse, 0.0, 0.0)
-                    mujoco.mj_applyFT(model, data, force, zero, point, body, data.qfrc_applied)
-            mujoco.mj_step(model, data)
+        _physics(st, targets, upright, t, steps_per, push, pulse)
     mujoco.mj_forward(model, data)
     mujoco.mj_subtreeVel(model, data)  # the whole robot's CoM velocity (the root's subtree)
     speed = float(abs(data.subtree_linvel[st.nao.torso][0]))
@@ -380,134 +280,103 @@ def run_step(
         event=event,
         event_time=event_time,
         final_speed=speed,
-        landed_at=landed_at,
-        touchdown_icp=icp,
-        t=np.array(rec["t"]),
-        com=np.array(rec["com"]),
-        swing_ankle=np.array(rec["swing"]),
+        landed_at=script.landed_at,
+        touchdown_icp=script.icp,
+        t=np.array(script.t),
+        com=np.array(script.com),
+        swing_ankle=np.array(script.swing),
     )
 
 
-@dataclass(frozen=True)
-class StepTrial:
-    """One push and scripted step of :func:`one_step_limit`.
-
-    Attributes
-    ----------
-    impulse : float
-        Signed impulse, N·s.
-    step_length : float
-        Planned step (signed), m.
-    landed_at : float
-        Where the right ankle landed, m from the left one.
-    predicted_icp : float
-        The pendulum's capture point at touchdown, m from the stance ankle.
-    touchdown_icp : float
-        The MuJoCo robot's (:attr:`StepRun.touchdown_icp`), m.
-    recovered : bool
-    event : str
-        The fall's label (``"none"``), or ``"not at rest"``.
-    """
-
-    impulse: float
-    step_length: float
-    landed_at: float
-    predicted_icp: float
-    touchdown_icp: float
-    recovered: bool
-    event: str
+Targets = dict[str, tuple[float, float]]
+"""Joint targets of one control period: ``"r_hip"`` ... to (angle rad, rate rad/s)."""
 
 
-@dataclass(frozen=True)
-class OneStepCheck:
-    """The simulated one-step limit on the MuJoCo NAO against the pendulum's prediction.
+class _Script:
+    """The scripted step over one run: where the feet started, the touchdown hold, the records."""
 
-    Attributes
-    ----------
-    direction : int
-        +1 forward, -1 backward.
-    height : float
-        Push height above the ankle, m.
-    predicted : float
-        The pendulum's one-step limit ``P_1`` (magnitude), N·s.
-    simulated : float
-        The largest impulse magnitude the scripted step recovered (bisection), N·s.
-    bracket : tuple of 2 floats
-        [recovered, failed] magnitudes, N·s.
-    agreement : float
-        ``simulated / predicted``, a fraction.
-    landed_reach : float
-        The pendulum's ``r_1``: how far beyond the new ankle a capture point
-        at touchdown can be caught, m (with the check's ``cop_margin``).
-    trials : tuple of StepTrial
-        Every run, in the order run.
-    """
+    def __init__(self, st: _Stepper, plan: StepPlan, push: Push, period: float) -> None:
+        self.st, self.plan, self.period = st, plan, period
+        self.height0 = float(st.data.xpos[st.nao.torso][2])
+        self.origin = st.ankle_x("l").copy()
+        self.start = st.ankle_x("r").copy()
+        self.target_x = self.origin[0] + plan.step_length
+        self.direction = 1.0 if push.magnitude >= 0 else -1.0
+        self.hold: dict[str, float] = {}
+        self.hip_before = st.hip_x("r")
+        self.landed_at, self.icp = math.nan, math.nan
+        self.t: list[float] = []
+        self.com: list[FloatArray] = []
+        self.swing: list[FloatArray] = []
 
-    direction: int
-    height: float
-    predicted: float
-    simulated: float
-    bracket: tuple[float, float]
-    agreement: float
-    landed_reach: float
-    trials: tuple[StepTrial, ...]
+    def swing_targets(self, k: int, t: float) -> tuple[Targets, str]:
+        """Swing: the right leg's IK targets and rates, the stance CoP at its reach; the hips that hold the torso.
+
+        IK now and one period ahead (the hip and torso moved on at their current
+        rates): the targets move linearly in between, their rate fed forward to
+        the servos.
+        """
+        st, plan, period = self.st, self.plan, self.period
+        hip, torso = st.hip_x("r"), st.torso()
+        hip_rate = (hip - self.hip_before) / period if k else np.zeros(2)
+        self.hip_before = hip
+        rel = _swing_path(t, plan, self.start, self.target_x) - hip
+        now = leg_angles(float(rel[0]), float(rel[1]), torso[0])
+        rel = _swing_path(t + period, plan, self.start, self.target_x) - hip - hip_rate * period
+        ahead = leg_angles(float(rel[0]), float(rel[1]), torso[0] + torso[1] * period)
+        rates = [(b - a) / period for a, b in zip(now, ahead, strict=True)]
+        st.knee("r", now[1])
+        stance = min(JOINT_TORQUE, plan.stance_cop * st.sole_load("l"))
+        st.data.ctrl[st.nao.act["l_ankle_pitch"]] = self.direction * stance  # the stance CoP to its reach
+        return {"r_hip": (now[0], rates[0]), "r_ankle": (now[2], rates[2])}, "l"
+
+    def landed_targets(self) -> tuple[Targets, str]:
+        """Landed: every hip, knee and ankle held at its touchdown angle (noted, with the landing, at touchdown)."""
+        st = self.st
+        if not self.hold:
+            self.landed_at = float(st.ankle_x("r")[0] - self.origin[0])
+            self.hold = {f"{s}_{j}": st.angle(s, j)[0] for s in "lr" for j in ("hip", "knee", "ankle")}
+            for side in "lr":
+                st.knee(side, self.hold[f"{side}_knee"])
+        return {n: (self.hold[n], 0.0) for n in ("l_hip", "l_ankle", "r_hip", "r_ankle")}, ""
+
+    def record(self, t: float, swinging: bool) -> None:
+        """Sample the CoM and the swing ankle (from the initial left ankle); at touchdown the robot's ICP."""
+        st, model, data = self.st, self.st.model, self.st.data
+        st.mujoco.mj_forward(model, data)
+        com = data.subtree_com[st.nao.torso][[0, 2]] - np.array([self.origin[0], 0.0])
+        if not swinging and math.isnan(self.icp):
+            st.mujoco.mj_subtreeVel(model, data)
+            self.icp = float(com[0] + data.subtree_linvel[st.nao.torso][0] / math.sqrt(-model.opt.gravity[2] / com[1]))
+        self.t.append(t)
+        self.com.append(com.copy())
+        self.swing.append(st.ankle_x("r") - np.array([self.origin[0], 0.0]))
+
+    def fall(self, swinging: bool, *, fall_angle: float, foot_tilt: float, drop: float) -> Event:
+        """The fall now, :attr:`Event.NONE` if none (the stance foot's tilt; after touchdown both feet's)."""
+        st, data = self.st, self.st.data
+        feet = [abs(quat_pitch(data.xquat[b])) for b in st.nao.feet]
+        if abs(st.torso()[0]) > fall_angle:
+            return Event.DIVERGED
+        if (feet[0] if swinging else max(feet)) > foot_tilt:
+            return Event.FOOT_TILT
+        if data.xpos[st.nao.torso][2] < drop * self.height0:
+            return Event.TORSO_DROP
+        return Event.NONE
 
 
-def one_step_limit(
-    params: TwoLinkParams,
-    *,
-    height: float,
-    direction: int,
-    steps: StepLimits = NAO_STEPS,
-    cop_margin: float = 0.1,
-    span: tuple[float, float] = (0.5, 1.5),
-    iterations: int = 8,
-    model: Any | None = None,
-) -> OneStepCheck:
-    """Bisect the largest impulse the scripted one-step recovery survives, beside the prediction.
-
-    Each trial is :func:`run_step` with the step of
-    :func:`~biped_balance.studies.stepping.predicted_step` (touchdown at the
-    step time, at the capture point clipped to the step length) and the
-    stance CoP at the pendulum's reach (``"foot+torque"``, ``cop_margin`` of
-    the toe / heel kept free in both).  The bracket starts at ``span`` times
-    the predicted limit; recovery is assumed monotone in the impulse.
-    """
-    region = capture_region(params, direction=direction, steps=steps, cop_margin=cop_margin)
-    limit = next(
-        s for s in stepping_limits(params, [height], steps=steps, cop_margin=cop_margin) if s.direction == direction
-    )
-    predicted = limit.stepping[0]
-    model = planar_nao_model() if model is None else model
-    data = load_mujoco().MjData(model)
-    trials: list[StepTrial] = []
-
-    def trial(magnitude: float) -> bool:
-        impulse = direction * magnitude
-        step = predicted_step(params, impulse, height, steps=steps, cop_margin=cop_margin)
-        plan = StepPlan(step_time=step.step_time, step_length=step.step_length, stance_cop=region.stance_reach)
-        run = run_step(Push("impulse", impulse, height), plan, model=model, data=data)
-        event = str(run.event) if run.event.failed or run.recovered else "not at rest"
-        trials.append(
-            StepTrial(
-                impulse,
-                step.step_length,
-                run.landed_at,
-                step.capture_point,
-                run.touchdown_icp,
-                run.recovered,
-                event,
-            )
-        )
-        return run.recovered
-
-    lo, hi = span[0] * predicted, span[1] * predicted
-    if not trial(lo):
-        return OneStepCheck(direction, height, predicted, 0.0, (0.0, lo), 0.0, region.landed_reach, tuple(trials))
-    if trial(hi):
-        ratio = hi / predicted
-        return OneStepCheck(direction, height, predicted, hi, (hi, math.inf), ratio, region.landed_reach, tuple(trials))
-    for _ in range(iterations):
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if trial(mid) else (lo, mid)
-    return OneStepCheck(direction, height, predicted, lo, (lo, hi), lo / predicted, region.landed_reach, tuple(trials))
+def _physics(st: _Stepper, targets: Targets, upright: str, t: float, steps_per: int, push: Push, pulse: float) -> None:
+    """One control period of physics steps: the joint servos, the torso hold, the push's force pulse."""
+    mujoco, model, data = st.mujoco, st.model, st.data
+    force, zero = np.zeros(3), np.zeros(3)
+    for _ in range(steps_per):
+        for name, (angle, rate) in targets.items():
+            st.servo(name[0], name[2:], angle + rate * (data.time - t), rate)
+        if upright:
+            st.torso_hold(upright)
+        data.qfrc_applied[:] = 0.0
+        if data.time < pulse:
+            for body, point, share in st.nao.push_targets(data, push.height):
+                force[:] = (share * push.magnitude / pulse, 0.0, 0.0)
+                mujoco.mj_applyFT(model, data, force, zero, point, body, data.qfrc_applied)
+        mujoco.mj_step(model, data)

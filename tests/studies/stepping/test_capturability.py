@@ -13,16 +13,13 @@ from biped_balance.model.contact import capture_point
 from biped_balance.model.nao import NAO_FOOT
 from biped_balance.model.params import PRESETS, ParameterError
 from biped_balance.model.pushes import apply_impulse
-from biped_balance.studies.stepping import (
+from biped_balance.studies.stepping.capturability import (
     NAO_STEPS,
-    STRATEGY_CLASSES,
-    InPlaceLimits,
     StepLimits,
     capture_region,
     com_velocity_per_impulse,
     lip_omega,
     n_step_distance,
-    selection_map,
     stepping_limits,
 )
 
@@ -156,21 +153,6 @@ def test_nao_forward_step_cannot_beat_standing() -> None:
     assert r.landed_reach == r.stance_reach  # ahead of the front foot, one ankle holds
     assert all(s < r.standing_reach for s in r.stepping)
     assert r.distances == (r.standing_reach,) * 4
-
-
-def test_selection_map_orders_the_strategies() -> None:
-    heights = (0.15, TRUNK, 0.45)
-    in_place = InPlaceLimits(
-        heights=heights, ankle=(1.0, 0.5, 0.4), ankle_hip=(1.5, 0.9, 0.8), direction=-1, source="test"
-    )
-    m = selection_map(NAO, in_place, np.linspace(0, 3, 61))
-    assert m.classes.shape == (3, 61)
-    assert np.all(np.diff(m.classes, axis=1) >= 0)  # a bigger push never needs less
-    assert np.all(np.diff(m.thresholds, axis=1) >= 0)
-    assert_allclose(m.thresholds[:, 0], in_place.ankle)
-    assert m.classes[1, 0] == 0 and m.classes[1, -1] == STRATEGY_CLASSES.index("fall")
-    steps = [s for s in stepping_limits(NAO, heights) if s.direction == -1]
-    assert_allclose(m.thresholds[:, 2], [max(s.stepping[0], h) for s, h in zip(steps, in_place.ankle_hip, strict=True)])
 
 
 def test_bad_input() -> None:

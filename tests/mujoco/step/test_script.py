@@ -1,4 +1,4 @@
-"""The scripted recovery step on the MuJoCo NAO: leg kinematics, a step that recovers, one that cannot."""
+"""The scripted recovery step on the MuJoCo NAO: a step that recovers, one that cannot, bad plans."""
 
 from __future__ import annotations
 
@@ -13,8 +13,9 @@ mujoco = pytest.importorskip("mujoco")
 from biped_balance.model.events import Event  # noqa: E402
 from biped_balance.model.params import PRESETS, ParameterError  # noqa: E402
 from biped_balance.model.pushes import Push  # noqa: E402
-from biped_balance.mujoco.step import StepPlan, leg_angles, planar_nao_model, run_step  # noqa: E402
-from biped_balance.studies.stepping import capture_region, predicted_step, stepping_limits  # noqa: E402
+from biped_balance.mujoco.step.planar import planar_nao_model  # noqa: E402
+from biped_balance.mujoco.step.script import StepPlan, run_step  # noqa: E402
+from biped_balance.studies.stepping.capturability import capture_region, predicted_step, stepping_limits  # noqa: E402
 
 NAO = PRESETS["nao"]
 TRUNK = NAO.l1 + NAO.lc2
@@ -23,22 +24,6 @@ TRUNK = NAO.l1 + NAO.lc2
 @pytest.fixture(scope="module")
 def model() -> Any:
     return planar_nao_model()
-
-
-def test_leg_angles_put_the_ankle_where_asked(model: Any) -> None:
-    # MuJoCo's own forward kinematics of the right leg at the angles of the planar IK.
-    data = mujoco.MjData(model)
-    for dx, dz in ((0.05, -0.18), (-0.04, -0.19), (0.0, -0.16)):
-        hip, knee, ankle = leg_angles(dx, dz, 0.0)
-        mujoco.mj_resetData(model, data)
-        for name, q in (("hip", hip), ("knee", knee), ("ankle", ankle)):
-            data.qpos[model.jnt_qposadr[model.joint(f"r_{name}_pitch").id]] = q
-        mujoco.mj_kinematics(model, data)
-        a = data.xanchor[model.joint("r_ankle_pitch").id]
-        h = data.xanchor[model.joint("r_hip_pitch").id]
-        assert_allclose(a[[0, 2]] - h[[0, 2]], (dx, dz), atol=1e-9)
-        foot = data.xquat[model.body("r_foot").id]
-        assert_allclose(abs(foot[0]), 1.0, atol=1e-9)  # flat
 
 
 def test_one_step_recovers_a_push_no_standing_controller_does(model: Any) -> None:

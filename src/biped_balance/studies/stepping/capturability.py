@@ -1,4 +1,4 @@
-"""Stepping: N-step capturability of the linear inverted pendulum, and which strategy a push needs.
+"""N-step capturability of the linear inverted pendulum: the largest push that 0, 1, 2 ... steps recover.
 
 Model (Koolen, de Boer, Rebula, Goswami, Pratt, "Capturability-based analysis
 and control of legged locomotion, Part 1: Theory and application to three
@@ -51,7 +51,7 @@ from dataclasses import dataclass
 from typing import Literal, get_args
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
 from biped_balance.model.contact import com_state
 from biped_balance.model.dynamics import FloatArray
@@ -63,12 +63,9 @@ from biped_balance.model.pushes import apply_impulse
 __all__ = [
     "NAO_STEPS",
     "STEP_COUNTS",
-    "STRATEGY_CLASSES",
     "SUPPORTS",
     "CaptureRegion",
-    "InPlaceLimits",
     "PredictedStep",
-    "SelectionMap",
     "StepLimits",
     "SteppingLimit",
     "Support",
@@ -77,7 +74,6 @@ __all__ = [
     "lip_omega",
     "n_step_distance",
     "predicted_step",
-    "selection_map",
     "stepping_limits",
 ]
 
@@ -88,9 +84,6 @@ Support = Literal["point", "foot", "foot+torque"]
 """The stance foot's CoP reach: a point foot; the sole; the sole and the ankle torque limit."""
 SUPPORTS: tuple[Support, ...] = get_args(Support)
 """The support models, in the order of :data:`Support`."""
-
-STRATEGY_CLASSES: tuple[str, ...] = ("ankle", "ankle+hip", "one step", "two steps", "more steps", "fall")
-"""The regions of the strategy-selection map, from the smallest push up."""
 
 
 @dataclass(frozen=True)
@@ -384,103 +377,6 @@ def stepping_limits(
                 )
             )
     return out
-
-
-@dataclass(frozen=True)
-class InPlaceLimits:
-    """Largest pushes recovered without a step, per height (e.g. from :func:`biped_balance.studies.push.push_limits`).
-
-    Attributes
-    ----------
-    heights : tuple of float
-        m above the ankle, increasing.
-    ankle, ankle_hip : tuple of float
-        Largest recovered impulse magnitude per height, N·s, by the ankle
-        strategy and by ankle and hip together.
-    direction : int
-        +1 forward, -1 backward.
-    source : str
-        Which controllers or bounds gave them.
-    """
-
-    heights: tuple[float, ...]
-    ankle: tuple[float, ...]
-    ankle_hip: tuple[float, ...]
-    direction: int
-    source: str
-
-    def __post_init__(self) -> None:
-        n = len(self.heights)
-        if n == 0 or len(self.ankle) != n or len(self.ankle_hip) != n:
-            raise ParameterError("heights, ankle and ankle_hip must be non-empty and of equal length")
-        if any(b <= a for a, b in zip(self.heights, self.heights[1:], strict=False)):
-            raise ParameterError("heights must increase")
-
-
-@dataclass(frozen=True, eq=False)
-class SelectionMap:
-    """The strategy each push needs, over a grid of impulse and height.
-
-    Attributes
-    ----------
-    direction : int
-    impulses : ndarray (ni,)
-        Impulse magnitudes, N·s.
-    heights : ndarray (nh,)
-        m above the ankle.
-    classes : ndarray (nh, ni) of int
-        Index into :data:`STRATEGY_CLASSES` (the least that recovers the push).
-    thresholds : ndarray (nh, 5)
-        Upper impulse of each class but ``"fall"`` per height, N·s: ankle,
-        ankle+hip (at least ankle), one step, two steps, unlimited steps (each
-        at least the one before: a robot that recovers in place need not step).
-    """
-
-    direction: int
-    impulses: FloatArray
-    heights: FloatArray
-    classes: NDArray[np.int64]
-    thresholds: FloatArray
-
-
-def selection_map(
-    params: TwoLinkParams,
-    in_place: InPlaceLimits,
-    impulses: ArrayLike,
-    *,
-    support: Support = "foot+torque",
-    steps: StepLimits = NAO_STEPS,
-    foot: Foot = NAO_FOOT,
-) -> SelectionMap:
-    """Classify each (impulse, height) of the grid by the strategy it needs (least first).
-
-    Heights are those of ``in_place``; the step limits at each come from
-    :func:`stepping_limits` (the pendulum's closed forms), the in-place limits
-    from ``in_place`` (simulated controllers or optimised bounds).  A class's
-    region is empty where an earlier one already reaches further.
-    """
-    imp = np.asarray(impulses, dtype=np.float64)
-    if imp.ndim != 1 or imp.size == 0 or np.any(imp < 0):
-        raise ParameterError("impulses must be a non-empty 1-D array of magnitudes >= 0 N·s")
-    hs = np.asarray(in_place.heights, dtype=np.float64)
-    lims = [
-        s
-        for s in stepping_limits(params, hs, support=support, steps=steps, foot=foot)
-        if s.direction == in_place.direction
-    ]
-    ankle = np.asarray(in_place.ankle, dtype=np.float64)
-    hip = np.maximum(ankle, np.asarray(in_place.ankle_hip, dtype=np.float64))
-    stepped = np.array([s.stepping for s in lims])  # (nh, 3): one, two, unlimited steps
-    # A step is taken only where it reaches further than standing still.
-    thresholds = np.maximum.accumulate(np.column_stack([ankle, hip, stepped]), axis=1)
-    classes = (imp[None, :, None] > thresholds[:, None, :]).sum(axis=-1)
-    return SelectionMap(
-        direction=in_place.direction,
-        impulses=imp,
-        heights=hs,
-        classes=classes.astype(np.int64),
-        thresholds=thresholds,
-    )
 
 
 @dataclass(frozen=True)
