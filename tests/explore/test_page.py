@@ -33,9 +33,9 @@ def test_a_bad_link_is_reported_and_defaults_used(explorer):
 
 def test_moving_the_push_changes_the_plots_and_outcome(explorer):
     page = _page(explorer, {"duration": [b"2"]})
-    q1_before = np.array(page.traj.data["q1"])
+    q1_before = np.array(page.sources.traj.data["q1"])
     page.widgets["impulse"].value = 3.5  # what a slider drag sends
-    q1_after = np.array(page.traj.data["q1"])
+    q1_after = np.array(page.sources.traj.data["q1"])
     assert page.config.impulse == 3.5
     assert q1_before.shape != q1_after.shape or not np.allclose(q1_before, q1_after)
     assert page.last is not None and page.last.run.outcome != "recovered"

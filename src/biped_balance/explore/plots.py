@@ -1,0 +1,172 @@
+"""The explorer's plots and the data sources they draw (one set per browser tab).
+
+:class:`Sources` holds the Bokeh ``ColumnDataSource`` objects the page fills
+from each :class:`~biped_balance.explore.compute.ExplorerResult`; the
+functions here build the figures on them: the robot (stick figure, support,
+CoM / ZMP / capture point, push arrow), the time series (angles, torques,
+CoP margins, with the limits and a time cursor) and the design views (the
+push basin, the largest recovered push per strategy).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from bokeh.models import ColumnDataSource, LinearColorMapper, Span
+from bokeh.plotting import figure
+from bokeh.transform import dodge
+
+from biped_balance.control.strategies import LQR_STRATEGIES
+from biped_balance.model.events import OUTCOME_LABELS
+from biped_balance.model.params import TwoLinkParams
+from biped_balance.reports.basin import COLORS
+
+__all__ = ["Series", "Sources", "design_figures", "outcome_key", "robot_figure", "series_figures"]
+
+
+class Sources:
+    """The data sources of one page: what the browser draws, filled by the page on every change."""
+
+    def __init__(self) -> None:
+        self.traj = ColumnDataSource(name="traj")
+        self.stick = ColumnDataSource({"x": [], "z": []})
+        self.marks = ColumnDataSource({"x": [], "z": [], "name": [], "color": []})
+        self.ground = ColumnDataSource({"x": [], "z": []})
+        self.arrow = ColumnDataSource({"x0": [], "z0": [], "x1": [], "z1": []})
+        self.event = ColumnDataSource({"x": [], "z": []})
+        self.basin_img = ColumnDataSource({"image": [], "x": [], "y": [], "dw": [], "dh": []})
+        self.basin_mark = ColumnDataSource({"x": [], "y": []})
+        self.bars = ColumnDataSource({"strategy": [], "forward": [], "backward": []})
+        self.files = ColumnDataSource({"json": [""], "c": [""]})
+        self.limits = ColumnDataSource(
+            {"t": [], "tau_hi": [], "tau_lo": [], "q1_lo": [], "q1_hi": [], "q2_lo": [], "q2_hi": []}
+        )
+
+
+def robot_figure(params: TwoLinkParams, s: Sources) -> Any:
+    """The robot's figure, sized for ``params`` (m): support, links, CoM / ZMP / capture point, push, fall mark."""
+    top = params.l1 + params.l2
+    fig = figure(
+        title="the robot",
+        width=420,
+        height=440,
+        match_aspect=True,
+        x_range=(-0.75 * top, 0.75 * top),
+        y_range=(-0.2 * top, 1.2 * top),
+        name="robot",
+    )
+    fig.line("x", "z", source=s.ground, line_width=6, color="#555555", legend_label="support")
+    fig.line("x", "z", source=s.stick, line_width=5, color="#1f77b4")
+    fig.scatter("x", "z", source=s.stick, size=8, color="#1f77b4")
+    fig.scatter("x", "z", source=s.marks, size=10, color="color", legend_field="name")
+    fig.segment("x0", "z0", "x1", "z1", source=s.arrow, line_width=3, color="#d62728")
+    fig.scatter("x", "z", source=s.event, marker="x", size=22, line_width=4, color="#d62728")
+    fig.legend.location = "top_left"
+    return fig
+
+
+@dataclass(frozen=True, eq=False)
+class Series:
+    """The time-series figures and the spans the page moves on them.
+
+    Attributes
+    ----------
+    figures : dict of str to figure
+        ``"q"`` joint angles (rad), ``"u"`` joint torques (N·m), ``"m"`` CoP margins (m); one shared time axis.
+    cursors : list of Span
+        The animation's time cursor on each figure.
+    event_spans : list of Span
+        The failure time on each figure (hidden without a failure).
+    """
+
+    figures: dict[str, Any]
+    cursors: list[Any]
+    event_spans: list[Any]
+
+
+def series_figures(src: Sources) -> Series:
+    """The angle, torque and CoP-margin figures over time, with the limits dashed."""
+    series = {}
+    for key, title, unit in (
+        ("q", "joint angles", "rad"),
+        ("u", "joint torques", "N·m"),
+        ("m", "CoP margin to the foot's ends", "m"),
+    ):
+        f = figure(title=title, width=520, height=180, y_axis_label=unit, name=f"series-{key}")
+        series[key] = f
+    s = series
+    s["q"].line("t", "q1", source=src.traj, legend_label="q1 leg", color="#1f77b4")
+    s["q"].line("t", "q2", source=src.traj, legend_label="q2 trunk", color="#ff7f0e")
+    for col, color in (("q1_lo", "#1f77b4"), ("q1_hi", "#1f77b4"), ("q2_lo", "#ff7f0e"), ("q2_hi", "#ff7f0e")):
+        s["q"].line("t", col, source=src.limits, line_dash="dashed", color=color, alpha=0.5)
+    s["u"].line("t", "tau1", source=src.traj, legend_label="ankle", color="#1f77b4")
+    s["u"].line("t", "tau2", source=src.traj, legend_label="hip", color="#ff7f0e")
+    for col in ("tau_lo", "tau_hi"):
+        s["u"].line("t", col, source=src.limits, line_dash="dashed", color="black", alpha=0.5)
+    s["m"].line("t", "toe_margin", source=src.traj, legend_label="toe", color="#2ca02c")
+    s["m"].line("t", "heel_margin", source=src.traj, legend_label="heel", color="#9467bd")
+    s["m"].add_layout(Span(location=0.0, dimension="width", line_color="black", line_dash="dashed"))
+    cursors = []
+    event_spans = []
+    for f in s.values():
+        f.x_range = s["q"].x_range
+        f.legend.location = "top_right"
+        f.legend.label_text_font_size = "8pt"
+        cur = Span(location=0.0, dimension="height", line_color="#888888")
+        ev = Span(location=0.0, dimension="height", line_color="#d62728", line_width=2, visible=False)
+        f.add_layout(cur)
+        f.add_layout(ev)
+        cursors.append(cur)
+        event_spans.append(ev)
+    return Series(figures=series, cursors=cursors, event_spans=event_spans)
+
+
+def design_figures(src: Sources) -> dict[str, Any]:
+    """The push basin (``"basin"``: outcome per impulse, N·s, and height, m) and the strategies' limits (``"bars"``)."""
+    mapper = LinearColorMapper(palette=list(COLORS[: len(OUTCOME_LABELS)]), low=-0.5, high=len(OUTCOME_LABELS) - 0.5)
+    basin_fig = figure(
+        title="basin: push outcomes from upright (green = recovered)",
+        width=420,
+        height=260,
+        x_axis_label="impulse (N·s)",
+        y_axis_label="height (m)",
+        name="basin",
+    )
+    basin_fig.image(image="image", x="x", y="y", dw="dw", dh="dh", source=src.basin_img, color_mapper=mapper)
+    basin_fig.scatter(
+        "x", "y", source=src.basin_mark, marker="circle_cross", size=16, fill_alpha=0, line_width=3, color="black"
+    )
+    bars = figure(
+        title="largest recovered push at this height (N·s)",
+        x_range=list(LQR_STRATEGIES),
+        width=520,
+        height=260,
+        name="bars",
+    )
+    bars.vbar(
+        x=dodge("strategy", -0.18, range=bars.x_range),
+        top="forward",
+        width=0.34,
+        source=src.bars,
+        color="#1f77b4",
+        legend_label="forward",
+    )
+    bars.vbar(
+        x=dodge("strategy", 0.18, range=bars.x_range),
+        top="backward",
+        width=0.34,
+        source=src.bars,
+        color="#ff7f0e",
+        legend_label="backward",
+    )
+    bars.legend.location = "top_left"
+    return {"basin": basin_fig, "bars": bars}
+
+
+def outcome_key() -> str:
+    """HTML key of the basin's outcome colours."""
+    return " ".join(
+        f"<span style='background:{color};color:white;padding:1px 4px;margin:1px'>{name}</span>"
+        for name, color in zip(OUTCOME_LABELS, COLORS, strict=False)
+    )
