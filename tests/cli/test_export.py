@@ -33,9 +33,10 @@ def test_defaults_write_a_useful_json(tmp_path, monkeypatch, capsys):
     code, out, err = _run(capsys, "export")
     assert code == 0 and err == "" and "controller.json" in out
     design = load_design(tmp_path / "controller.json")
-    ref = design_for("lqr+pd", preset("nao"), name="lqr+pd")  # Q = I, R = 1, kp = 20, kd = 2, NAO limits
+    # The combined LQR (Q = I, R = 1, both torques, NAO's limits): the README's design.
+    ref = design_for("combined", preset("nao"), name="combined")
     assert design.controller.K.tobytes() == ref.controller.K.tobytes()
-    assert design.params == preset("nao") and (design.kp, design.kd, design.R) == (20.0, 2.0, 1.0)
+    assert design.params == preset("nao") and design.strategy == "combined" and design.R == 1.0
     doc = json.loads((tmp_path / "controller.json").read_text())
     assert doc["discrete"]["period"] == 0.01
     assert np.array_equal(doc["discrete"]["K"], discrete_gain(ref, 0.01))

@@ -93,3 +93,17 @@ def test_criteria_validation():
         FailureCriteria(friction_coefficient=0.0)
     with pytest.raises(ParameterError, match="joint_range"):
         FailureCriteria(joint_range=((0.1, 1.0), (-1.0, 1.0)))
+
+
+def test_failure_criteria_round_trip_through_json() -> None:
+    from dataclasses import replace
+
+    from biped_balance.model.contact import Stance
+
+    for crit in (
+        FailureCriteria(),
+        FailureCriteria(foot=None, joint_range=None, friction_coefficient=0.4),
+        replace(FailureCriteria(), stance=Stance("step", 0.05), divergence_limit=1.0),
+    ):
+        back = FailureCriteria.from_dict(json.loads(json.dumps(jsonable(crit.as_dict()))))
+        assert back == crit

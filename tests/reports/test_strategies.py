@@ -49,7 +49,7 @@ def test_load_bound_picks_the_mode_and_height(tmp_path):
     ]
     path = _bound_file(tmp_path / "bound.json", records)
     bound = strategies.load_bound(path, 0.3283)
-    assert bound == strategies.Bound("ankle+hip", 0.3283, 2.8, 1.5, True)
+    assert bound == strategies.Bound("ankle+hip", 0.3283, 2.8, 1.5, True, str(path))
     row = strategies.StrategyRow("mpc", "backward", "trunk CoM", 0.3283, 1.2, 1.2, 1.3, 0.5, "tip-toe")
     assert strategies.percent_of_bound(row, bound) == pytest.approx(80.0, rel=1e-12)
     off = strategies.StrategyRow("mpc", "backward", "chosen", 0.2, 1.2, 1.2, 1.3, 0.5, "tip-toe")
@@ -101,3 +101,19 @@ def test_a_recovery_at_the_search_end_is_shown_as_a_lower_bound():
     for r in rows:
         assert f"| >= {r.impulse:.3f} |" in text
     assert "recovered at the search's end (0.05 N·s" in text
+
+
+def test_the_shipped_bound_is_used_on_defaults_and_only_for_its_limits():
+    from biped_balance.studies.bound_records import shipped_records
+
+    nao = preset("nao")
+    quick = {"strategies": ("ankle",), "max_impulse": 0.5, "progress": False}
+    result = strategies.run(nao, settings=StrategySettings(duration=1.0, dt=4e-3), **quick)
+    assert result.bound is not None and result.bound.source == "shipped: robots/bounds/nao.json"
+    fwd = [r for r in shipped_records()["nao"]["records"] if (r["mode"], r["direction"]) == ("ankle+hip", "forward")]
+    assert result.bound.forward == fwd[0]["impulse"]
+    assert "shipped: robots/bounds/nao.json" in strategies.render(result)
+    # Other torque limits: the shipped record does not apply, and the report says so.
+    weak = strategies.run(nao, settings=StrategySettings(duration=1.0, dt=4e-3, torque_limit=(3.0, 3.0)), **quick)
+    assert weak.bound is None and "no shipped record matches" in strategies.render(weak)
+    assert strategies.run(nao, settings=StrategySettings(duration=1.0, dt=4e-3), bound=None, **quick).bound is None

@@ -15,11 +15,12 @@ from biped_balance.model.params import ParameterError, preset
 from biped_balance.studies.bound import (
     BoundSettings,
     bound_search,
-    resimulate,
     rigid_body_capture_limit,
     rigid_body_cop_limit,
 )
-from biped_balance.studies.ocp import CONSTRAINTS, OcpSettings, RecoveryProblem, unit_push_velocity
+from biped_balance.studies.ocp import RecoveryProblem
+from biped_balance.studies.recovery_model import CONSTRAINTS, OcpSettings, unit_push_velocity
+from biped_balance.studies.resimulation import resimulate
 
 NAO = preset("nao")
 TRUNK = NAO.l1 + NAO.lc2
@@ -117,7 +118,7 @@ def test_open_loop_resimulation_reproduces_the_hip_modes(mode: str) -> None:
     problem = RecoveryProblem(NAO, mode, settings.ocp)
     sol = problem.solve(0.15, -unit_push_velocity(NAO, mode, TRUNK))
     assert sol.success, sol.status
-    traj, m = resimulate(NAO, mode, sol, settings)
+    traj, m = resimulate(NAO, mode, sol, settings.ocp, dt=settings.resim_dt)
     assert m.event == "none" and m.survived and m.tracks
     np.testing.assert_allclose(traj.x, sol.x_fine, atol=1e-6)
     np.testing.assert_allclose(sol.x[-1], 0.0, atol=1e-9)  # at rest upright at the horizon

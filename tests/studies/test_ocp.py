@@ -11,12 +11,11 @@ from biped_balance.model.contact import foot_wrench_terms
 from biped_balance.model.dynamics import forward_dynamics, param_vector
 from biped_balance.model.params import ParameterError, preset
 from biped_balance.model.pushes import apply_impulse
-from biped_balance.studies.ocp import (
+from biped_balance.studies.ocp import RecoveryProblem, casadi
+from biped_balance.studies.recovery_model import (
     CONSTRAINTS,
     MODES,
     OcpSettings,
-    RecoveryProblem,
-    casadi,
     constraint_values,
     locked_hip_terms,
     mode_dynamics,

@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import argparse
+import math
 from typing import Any
 
 from biped_balance.cli.common import (
     UsageError,
+    actuator_limits,
     add_quiet,
     add_source_options,
     add_support_options,
@@ -30,7 +32,11 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     add_support_options(parser)
     parser.add_argument("--modes", default="ankle,hip,ankle+hip", help="comma-separated (default all three)")
     parser.add_argument("--heights", default=None, help="push heights above the ankle, m (default: the trunk's CoM)")
-    parser.add_argument("--torque-limit", default=None, help="'nao' (default), or N·m for both joints, or ankle,hip")
+    parser.add_argument(
+        "--torque-limit",
+        default=None,
+        help="N·m for both joints, or ankle,hip, or 'nao' (default: the robot's own, NAO's for a preset)",
+    )
     parser.add_argument("--horizon", type=positive, default=2.0, help="time to come to rest, s (default 2)")
     parser.add_argument("--dt", type=positive, default=0.01, help="torque hold, s (default 0.01, NAO's DCM period)")
     parser.add_argument(
@@ -50,7 +56,7 @@ def run(args: argparse.Namespace) -> int:
     """Run ``biped-balance bound`` with the parsed ``args``; return the exit code."""
     from biped_balance.reports import bound
     from biped_balance.studies.bound import BoundSettings
-    from biped_balance.studies.ocp import MODES, OcpSettings
+    from biped_balance.studies.recovery_model import MODES, OcpSettings
 
     robot = params(args)
     check_out_dir(args.out)
@@ -62,18 +68,24 @@ def run(args: argparse.Namespace) -> int:
     top = robot.l1 + robot.l2
     if heights is not None and not all(0 < h <= top for h in heights):
         raise UsageError(f"--heights must be within (0, l1 + l2 = {top:g}] m (got {args.heights!r})")
-    torque = joint_limit(args.torque_limit, "--torque-limit", NAO_TORQUE_LIMIT, "N·m") or NAO_TORQUE_LIMIT
+    owner, own_torque, own_velocity = actuator_limits(args)
+    torque = joint_limit(args.torque_limit, "--torque-limit", NAO_TORQUE_LIMIT, "N·m") or own_torque
     ocp = OcpSettings(
         torque_limit=torque,
+        velocity_limit=own_velocity,
         criteria=failure_criteria(args),
         horizon=args.horizon,
         dt=args.dt,
         substeps=args.substeps,
         jit=not args.no_jit,
     )
-    # The re-simulation integrates with the optimiser's own step (see studies/bound.py).
-    settings = BoundSettings(ocp=ocp, resim_dt=args.dt / args.substeps)
-    result = bound.run(robot, modes=modes, heights=heights, settings=settings, progress=not args.quiet)
+    # The re-simulation integrates with the optimiser's own step (see studies/bound.py). The search
+    # reaches twice the robot's natural impulse m sqrt(g h) (NAO: 8 N·s), 10 N·s at least.
+    mass = robot.m1 + robot.m2
+    com = (robot.m1 * robot.lc1 + robot.m2 * (robot.l1 + robot.lc2)) / mass
+    upper = max(10.0, 2.0 * mass * math.sqrt(robot.g * com))
+    settings = BoundSettings(ocp=ocp, resim_dt=args.dt / args.substeps, upper=upper)
+    result = bound.run(robot, modes=modes, heights=heights, settings=settings, owner=owner, progress=not args.quiet)
     bound.write(result, args.out, animation=not args.no_animation)
     print(bound.render(result))
     print(f"wrote {args.out}/bound.json, bound.md, figures in {result.seconds:.1f} s")

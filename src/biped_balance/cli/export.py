@@ -36,7 +36,7 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         "--strategy",
         choices=(*GAIN_STRATEGIES, "paper"),
         default=None,
-        help="design (default lqr+pd; paper: Q = I, R = 1e-11 hip LQR + ankle PD)",
+        help="design (default combined, the LQR on both torques; paper: Q = I, R = 1e-11 hip LQR + ankle PD)",
     )
     parser.add_argument("--q", default=None, help="Q: one scalar or 4 diagonal entries (default 1 = I)")
     parser.add_argument("--r", type=positive, default=None, help="R = r I (default 1)")
@@ -95,7 +95,7 @@ def _design(args: argparse.Namespace) -> Any:
         torque_limit=torque,
         velocity_limit=velocity,
     )
-    strategy = args.strategy or "lqr+pd"
+    strategy = args.strategy or "combined"
     try:
         design = (
             paper_design(robot, settings)

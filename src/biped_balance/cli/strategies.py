@@ -20,8 +20,8 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         "--bound",
         default=None,
         metavar="BOUND_JSON",
-        help="bound.json of `biped-balance bound` (with ankle+hip at the trunk's CoM height): "
-        "adds each row's %% of that bound",
+        help="bound.json of `biped-balance bound` (with ankle+hip at the trunk's CoM height) for each row's "
+        "%% of that bound; 'none' for no bound (default: the record shipped for the robot, if its limits match)",
     )
     return parser
 
@@ -35,8 +35,8 @@ def run(args: argparse.Namespace) -> int:
     check_out_dir(args.out)
     if args.height is not None and not 0 <= args.height <= robot.l1 + robot.l2:
         raise UsageError(f"--height must be within 0 … l1 + l2 = {robot.l1 + robot.l2:g} m (got {args.height})")
-    bound = None
-    if args.bound is not None:
+    bound: Any = "shipped" if args.bound is None else None
+    if args.bound not in (None, "none"):
         try:
             bound = strategies.load_bound(args.bound, robot.l1 + robot.lc2)
         except (OSError, ValueError, KeyError, TypeError) as exc:

@@ -217,6 +217,18 @@ class FailureCriteria:
             "divergence_limit": self.divergence_limit,
         }
 
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> FailureCriteria:
+        """The criteria of an :meth:`as_dict` mapping (as read back from JSON: lists for tuples)."""
+        foot, ranges = data["foot"], data["joint_range"]
+        return cls(
+            foot=None if foot is None else Foot(**foot),
+            stance=Stance(**data["stance"]),
+            friction_coefficient=float(data["friction_coefficient"]),
+            joint_range=None if ranges is None else ((ranges[0][0], ranges[0][1]), (ranges[1][0], ranges[1][1])),
+            divergence_limit=float(data["divergence_limit"]),
+        )
+
 
 def failure_code(
     q1: float,

@@ -16,12 +16,14 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
 from matplotlib.figure import Figure
 from tqdm import tqdm
 
+from biped_balance import __version__
 from biped_balance.io.files import atomic_write_text, jsonable, save_figure, write_json
 from biped_balance.model.contact import balance_quantities
 from biped_balance.model.params import ParameterError, TwoLinkParams
@@ -33,8 +35,9 @@ from biped_balance.studies.bound import (
     bound_search,
     rigid_body_capture_limit,
 )
-from biped_balance.studies.ocp import MODES, RecoveryProblem
+from biped_balance.studies.ocp import RecoveryProblem
 from biped_balance.studies.push import lip_push_limit
+from biped_balance.studies.recovery_model import MODES
 
 __all__ = ["BoundResult", "Decomposition", "plot_motion", "render", "run", "write"]
 
@@ -82,6 +85,8 @@ class BoundResult:
         Forward and backward, at the first height.
     seconds : float
         Wall time of the search.
+    owner : str
+        Whose limits these are, for the report (``"NAO's"``, ``"unitree-g1's"``).
     """
 
     params: TwoLinkParams
@@ -89,6 +94,7 @@ class BoundResult:
     records: tuple[BoundRecord, ...]
     decomposition: tuple[Decomposition, ...]
     seconds: float
+    owner: str = "NAO's"
 
     def record(self, mode: str, direction: str, height: float | None = None) -> BoundRecord:
         """The record of (mode, direction, height); the first height by default."""
@@ -104,6 +110,7 @@ def run(
     modes: tuple[str, ...] = MODES,
     heights: tuple[float, ...] | None = None,
     settings: BoundSettings | None = None,
+    owner: str = "NAO's",
     progress: bool = True,
 ) -> BoundResult:
     """Search the bound of each mode, height and direction (``heights`` default: the trunk's CoM).
@@ -144,6 +151,7 @@ def run(
         records=tuple(records),
         decomposition=_decompose(params, s, hs[0], records),
         seconds=time.perf_counter() - start,
+        owner=owner,
     )
 
 
@@ -190,10 +198,11 @@ def render(result: BoundResult) -> str:
         f"Full nonlinear two-link model; torques held over {o.dt * 1e3:g} ms, multiple shooting with {o.substeps} RK4 "
         f"steps of {o.dt / o.substeps * 1e3:g} ms inside each hold (the simulator's own integrator), horizon "
         f"{o.horizon:g} s ending at rest upright; IPOPT through CasADi. Joint ranges ({o.range_margin:g} rad kept "
-        f"free), CoP, friction and ground force are constrained at every RK4 step. Limits: torque "
-        f"{o.torque_limit[0]:.3f} / {o.torque_limit[1]:.3f} N·m, velocity {o.velocity_limit[0]:.3f} rad/s, NAO's "
-        f"joint ranges, CoP inside the foot ({o.cop_margin * 1e3:g} mm kept free), friction coefficient "
-        f"{o.criteria.friction_coefficient:g}, vertical ground force >= {o.min_normal_force:g} N. "
+        f"free), CoP, friction and ground force are constrained at every RK4 step. Limits ({result.owner}): torque "
+        f"{o.torque_limit[0]:.3f} / {o.torque_limit[1]:.3f} N·m, velocity {o.velocity_limit[0]:.3f} / "
+        f"{o.velocity_limit[1]:.3f} rad/s, joint ranges, CoP inside the foot ({o.cop_margin * 1e3:g} mm kept "
+        f"free), friction coefficient {o.criteria.friction_coefficient:g}, vertical ground force >= "
+        f"{o.min_normal_force:g} N. "
         f"A bound is the largest impulse whose optimal trajectory also survives the open-loop re-simulation "
         f"(RK4 at {s.resim_dt * 1e3:g} ms, the toolkit's failure events); the bracket's upper end is the smallest "
         f"impulse with no recovering trajectory found. Search time {result.seconds:.0f} s.",
@@ -345,6 +354,11 @@ def write(result: BoundResult, out: str | Path, *, animation: bool = True) -> li
         "records": [r.as_dict() for r in result.records],
         "decomposition": [d.__dict__ for d in result.decomposition],
         "seconds": result.seconds,
+        "owner": result.owner,
+        "provenance": {
+            "toolkit": f"biped-balance {__version__}",
+            "written": datetime.now(UTC).strftime("%Y-%m-%dT%H:%M:%SZ"),
+        },
     }
     paths = [write_json(out / "bound.json", payload), atomic_write_text(out / "bound.md", render(result))]
     first = result.records[0].height

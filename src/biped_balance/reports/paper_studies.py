@@ -11,6 +11,8 @@ import math
 from dataclasses import dataclass, replace
 from typing import cast
 
+from tqdm import tqdm
+
 from biped_balance.control.law import lqr_controller
 from biped_balance.control.lqr import LQRDesign, lqr
 from biped_balance.control.strategies import Strategy, StrategySettings, strategy_controller
@@ -166,33 +168,33 @@ def linear_run(cfg: ReproduceConfig, design: LQRDesign, variant: str, x0: tuple[
     )
 
 
-def r_sweep(cfg: ReproduceConfig) -> tuple[SweepPoint, ...]:
+def r_sweep(cfg: ReproduceConfig, *, progress: bool = False) -> tuple[SweepPoint, ...]:
     """The hip-only LQR over R on ``paper-mid`` (upper-body disturbance): effort against oscillation."""
     params = preset("paper-mid")
     x0 = DISTURBANCES["upper"]
     out = []
-    for variant in ("paper", "physical"):
-        model = linearize(params, model=variant)
-        for r in cfg.r_values:
-            design = lqr(model, R=r)
-            traj = linear_run(cfg, design, variant, x0)
-            m = traj.metrics
-            robot = simulate(params, lqr_controller(design), x0, duration=cfg.duration, dt=cfg.dt).metrics
-            out.append(
-                SweepPoint(
-                    variant=variant,
-                    R=r,
-                    effort=m.effort[1],
-                    peak_hip_torque=m.peak_torque[1],
-                    zero_crossings=sum(m.zero_crossings),
-                    return_time=m.return_time,
-                    spectral_radius=design.spectral_radius,
-                    spectral_abscissa=design.spectral_abscissa,
-                    nonlinear_return_time=robot.return_time,
-                    nonlinear_divergence_time=robot.event_time,
-                    nonlinear_peak_hip_torque=robot.peak_torque[1],
-                )
+    models = {variant: linearize(params, model=variant) for variant in ("paper", "physical")}
+    points = [(variant, r) for variant in models for r in cfg.r_values]
+    for variant, r in tqdm(points, desc="R sweep", disable=not progress, unit="design", leave=False):
+        design = lqr(models[variant], R=r)
+        traj = linear_run(cfg, design, variant, x0)
+        m = traj.metrics
+        robot = simulate(params, lqr_controller(design), x0, duration=cfg.duration, dt=cfg.dt).metrics
+        out.append(
+            SweepPoint(
+                variant=variant,
+                R=r,
+                effort=m.effort[1],
+                peak_hip_torque=m.peak_torque[1],
+                zero_crossings=sum(m.zero_crossings),
+                return_time=m.return_time,
+                spectral_radius=design.spectral_radius,
+                spectral_abscissa=design.spectral_abscissa,
+                nonlinear_return_time=robot.return_time,
+                nonlinear_divergence_time=robot.event_time,
+                nonlinear_peak_hip_torque=robot.peak_torque[1],
             )
+        )
     return tuple(out)
 
 

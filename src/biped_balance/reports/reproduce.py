@@ -18,7 +18,7 @@ to ``out`` atomically: figures (PNG, SVG), ``results.json``, ``results.csv``,
 from __future__ import annotations
 
 import time
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -273,9 +273,19 @@ def run(*, config: ReproduceConfig | None = None, progress: bool = True) -> Repr
         traj = _simulate_case(cfg, design, variant, plant, controller, DISTURBANCES[dist])
         trajs[(fig, variant, plant, controller)] = traj
         cases.append(_case(fig, variant, plant, controller, name, dist, design, traj))
-    sweep = r_sweep(cfg)
-    friction_study = friction_sensitivity(cfg)
-    mass_study = mass_distribution(cfg)
+    # The studies after the cases take most of the time: one bar step each, named while it runs.
+    studies: dict[str, Callable[[], Any]] = {
+        "R sweep": lambda: r_sweep(cfg, progress=progress),
+        "friction sensitivity": lambda: friction_sensitivity(cfg),
+        "mass distribution": lambda: mass_distribution(cfg),
+        "MuJoCo check": _validation_summary,
+    }
+    done: dict[str, Any] = {}
+    bar = tqdm(studies.items(), desc="studies", disable=not progress, unit="study")
+    for label, study in bar:
+        bar.set_postfix_str(label)
+        done[label] = study()
+    sweep, friction_study, mass_study = done["R sweep"], done["friction sensitivity"], done["mass distribution"]
     presets = ("paper-mid", "paper-golden")
     return ReproduceResult(
         config=cfg,
@@ -286,7 +296,7 @@ def run(*, config: ReproduceConfig | None = None, progress: bool = True) -> Repr
         claims=evaluate_claims(cases, sweep),
         errata={name: tuple(errata(preset(name))) for name in presets},
         ablation={name: tuple(ablation(preset(name))) for name in presets},
-        validation=_validation_summary(),
+        validation=done["MuJoCo check"],
         elapsed_s=time.perf_counter() - start,
         trajectories=trajs,
     )

@@ -6,7 +6,10 @@ robot's own torque, velocity and joint limits and foot.  Robots of different
 size compare through the dimensionless push ``p = J / (m sqrt(g h))`` with
 ``m = m1 + m2`` and ``h`` the two-link CoM height above the sole: the CoM
 velocity the push gives, in units of the pendulum's natural speed.  The
-capture-point bound of a point mass is ``p = toe / h`` forward.
+capture-point bound of a point mass is ``p = toe / h`` forward.  Where the
+toolkit ships a bound record for the robot (``biped-balance bound --robot NAME``,
+:mod:`biped_balance.studies.bound_records`), the ``ankle+hip`` bound, the largest
+push any torque history recovers under the robot's limits, is given beside them.
 
 Designs are made dimensionless the same way: NAO's settings (Q = I, R = 1,
 ankle PD 20 N·m/rad and 2 N·m·s/rad, hip lock 60 N·m/rad and 3 N·m·s/rad) are
@@ -32,6 +35,7 @@ from biped_balance.control.strategies import LQR_STRATEGIES, Strategy, StrategyS
 from biped_balance.io.files import atomic_write_text, save_figure, write_csv, write_json
 from biped_balance.io.robot_file import RobotFile
 from biped_balance.model.events import FailureCriteria
+from biped_balance.studies.bound_records import shipped_bound
 from biped_balance.studies.push import lip_push_limit, push_limits
 
 __all__ = ["RobotRow", "RobotsResult", "body_plan", "plot", "render", "run", "study_settings", "write"]
@@ -66,6 +70,8 @@ class RobotRow:
         strategy -> (forward, backward) in units of m sqrt(g h).
     lip : (float, float)
         Capture-point bound (forward, backward), normalised.
+    bound : (float, float) or None
+        The ``ankle+hip`` bound (forward, backward), normalised; None where no record is shipped.
     failure : dict
         strategy -> (forward, backward) event just above the limit.
     source : str
@@ -89,6 +95,7 @@ class RobotRow:
     lip: tuple[float, float]
     failure: dict[Strategy, tuple[str, str]]
     source: str
+    bound: tuple[float, float] | None = None
 
 
 @dataclass(frozen=True)
@@ -159,6 +166,13 @@ def run(
         impulse = {name: (lim[0].impulse, lim[1].impulse) for name, lim in zip(strategies, limits, strict=True)}
         failure = {name: (lim[0].failure, lim[1].failure) for name, lim in zip(strategies, limits, strict=True)}
         lip = lip_push_limit(p, robot.foot)
+        bound = shipped_bound(
+            p,
+            torque_limit=robot.torque_limit,
+            velocity_limit=robot.velocity_limit,
+            criteria=settings.criteria,
+            height=p.l1 + p.lc2,
+        )
         rows.append(
             RobotRow(
                 name=robot.name,
@@ -178,6 +192,7 @@ def run(
                 lip=(lip[0] / unit, lip[1] / unit),
                 failure=failure,
                 source=f"{robot.source.repository}: {robot.source.file}",
+                bound=None if bound is None else (bound.forward / unit, bound.backward / unit),
             )
         )
     return RobotsResult(rows=tuple(rows), strategies=strategies, elapsed_s=time.perf_counter() - start)
@@ -196,11 +211,18 @@ def render(result: RobotsResult) -> str:
             f"{r.toe:.3f} | {r.heel:.3f} |"
         )
     lines += ["", "Largest recoverable push at the trunk CoM, J / (m sqrt(g h)), forward / backward:", ""]
-    lines.append("| robot | " + " | ".join(result.strategies) + " | capture point |")
-    lines.append("|---|" + "---|" * (len(result.strategies) + 1))
+    lines.append("| robot | " + " | ".join(result.strategies) + " | capture point | bound (ankle+hip) |")
+    lines.append("|---|" + "---|" * (len(result.strategies) + 2))
     for r in result.rows:
         cells = [f"{r.normalised[s][0]:.3f} / {r.normalised[s][1]:.3f}" for s in result.strategies]
-        lines.append(f"| {r.name} | " + " | ".join(cells) + f" | {r.lip[0]:.3f} / {r.lip[1]:.3f} |")
+        bound = "—" if r.bound is None else f"{r.bound[0]:.3f} / {r.bound[1]:.3f}"
+        lines.append(f"| {r.name} | " + " | ".join(cells) + f" | {r.lip[0]:.3f} / {r.lip[1]:.3f} | {bound} |")
+    lines += [
+        "",
+        "Bound: the largest push any torque history recovers under the robot's limits (trajectory optimisation "
+        "on the full model, the record shipped in `biped_balance/robots/bounds/`; `biped-balance bound --robot "
+        "NAME` recomputes it); — where none is shipped.",
+    ]
     return "\n".join(lines) + "\n"
 
 
@@ -217,11 +239,15 @@ def plot(result: RobotsResult, *, ax: Any = None) -> Figure:
     for i, name in enumerate(result.strategies):
         ax.bar(x + (i - (k - 1) / 2) * width, [r.normalised[name][0] for r in result.rows], width, label=name)
     ax.scatter(x, [r.lip[0] for r in result.rows], marker="_", s=900, color="k", label="capture point", zorder=3)
+    shipped = [(i, r.bound[0]) for i, r in enumerate(result.rows) if r.bound is not None]
+    if shipped:
+        ax.scatter(*zip(*shipped, strict=True), marker="v", color="crimson", label="bound (ankle+hip)", zorder=4)
     ax.set_xticks(x, [r.name for r in result.rows], rotation=15)
     ax.set_ylabel("largest forward push / (m sqrt(g h))")
     ax.set_title("Push recovery across body plans (two-link equivalents, push at the trunk CoM)")
-    ax.set_ylim(0.0, 1.12 * max([r.lip[0] for r in result.rows] + [0.05]))
-    ax.legend(fontsize="small", ncols=k + 1, loc="upper center", bbox_to_anchor=(0.5, -0.2))
+    top = [r.lip[0] for r in result.rows] + [r.bound[0] for r in result.rows if r.bound is not None]
+    ax.set_ylim(0.0, 1.12 * max([*top, 0.05]))
+    ax.legend(fontsize="small", ncols=k + 2, loc="upper center", bbox_to_anchor=(0.5, -0.2))
     ax.grid(axis="y", alpha=0.3)
     return fig
 

@@ -4,20 +4,20 @@ For every strategy of :mod:`biped_balance.control.strategies`, impulses forward 
 backward at the trunk's CoM height and at a chosen height are searched for the
 largest one that still recovers; the table gives the limit, the time to
 recover from it and the event that ends the failures just above it, beside the
-linear-inverted-pendulum / capture-point estimate and, given a ``bound.json``
-of ``biped-balance bound``, each trunk-CoM row as a percentage of the
-``ankle+hip`` bound (the largest push any torque history recovers).
+linear-inverted-pendulum / capture-point estimate and each trunk-CoM row as a
+percentage of the ``ankle+hip`` bound (the largest push any torque history
+recovers): from a ``bound.json`` of ``biped-balance bound``, or the record
+shipped for the robot (:mod:`biped_balance.studies.bound_records`) when its
+parameters, limits and failure criteria are exactly the ones of the run.
 """
 
 from __future__ import annotations
 
-import json
-import math
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
-from typing import Any, cast
+from typing import Any, Literal, cast
 
 import numpy as np
 from matplotlib.figure import Figure
@@ -33,6 +33,7 @@ from biped_balance.control.strategies import (
 from biped_balance.io.files import atomic_write_text, save_figure, write_csv, write_json
 from biped_balance.io.tables import cell
 from biped_balance.model.params import TwoLinkParams
+from biped_balance.studies.bound_records import Bound, load_bound, shipped_bound
 from biped_balance.studies.push import lip_push_limit, recoverable_push
 
 __all__ = [
@@ -100,61 +101,6 @@ class StrategyRow:
     failure: str
 
 
-@dataclass(frozen=True)
-class Bound:
-    """A recovery bound of ``biped-balance bound`` at one height, both directions.
-
-    Attributes
-    ----------
-    mode : str
-        ``"ankle+hip"`` by default.
-    height : float
-        Push height above the ankle, m.
-    forward, backward : float
-        The bound, N·s (magnitudes).
-    verified : bool
-        Both records verified by the open-loop re-simulation.
-    """
-
-    mode: str
-    height: float
-    forward: float
-    backward: float
-    verified: bool
-
-    def of(self, direction: str) -> float:
-        """The bound in ``direction`` ("forward" or "backward"), N·s."""
-        return self.forward if direction == "forward" else self.backward
-
-
-def load_bound(path: str | Path, height: float, *, mode: str = "ankle+hip") -> Bound:
-    """The ``mode`` bound at ``height`` (m, to 1e-6 m) from a ``bound.json`` of ``biped-balance bound``.
-
-    Raises
-    ------
-    ValueError
-        The file has no such record in both directions (or is not a bound file).
-    """
-    data = json.loads(Path(path).read_text(encoding="utf-8"))
-    records = data.get("records") if isinstance(data, dict) else None
-    if not isinstance(records, list):
-        raise ValueError(f"{path}: not a bound.json (no 'records' list)")
-    found: dict[str, tuple[float, bool]] = {}
-    for rec in records:
-        if rec.get("mode") != mode or abs(float(rec.get("height", math.nan)) - height) > 1e-6:
-            continue
-        found[str(rec.get("direction"))] = (float(rec["impulse"]), bool(rec.get("verified", False)))
-    if not {"forward", "backward"} <= set(found):
-        raise ValueError(f"{path}: no {mode} bound at height {height:.4f} m in both directions")
-    return Bound(
-        mode=mode,
-        height=height,
-        forward=found["forward"][0],
-        backward=found["backward"][0],
-        verified=found["forward"][1] and found["backward"][1],
-    )
-
-
 def percent_of_bound(row: StrategyRow, bound: Bound | None) -> float | None:
     """``row``'s impulse as % of ``bound`` where the row is at the bound's height (else None)."""
     if bound is None or abs(row.height - bound.height) > 1e-6 or not bound.of(row.direction) > 0:
@@ -219,17 +165,23 @@ def run(
     settings: StrategySettings | None = None,
     strategies: tuple[Strategy, ...] = DEFAULT_STRATEGIES,
     max_impulse: float = 4.0,
-    bound: Bound | None = None,
+    bound: Bound | Literal["shipped"] | None = "shipped",
     progress: bool = True,
 ) -> StrategiesResult:
     """Search each strategy's largest recoverable push at the trunk's CoM and at ``height`` (m; default l1).
 
     ``bound``: the ``ankle+hip`` bound at the trunk's CoM height (:func:`load_bound`); each row at its
-    height is then also given as a percentage of it.
+    height is then also given as a percentage of it.  ``"shipped"`` (the default) takes the record
+    shipped for exactly this robot, limits and criteria if there is one
+    (:func:`~biped_balance.studies.bound_records.shipped_bound`); None: no bound.
     """
     s = settings or StrategySettings()
     start = time.perf_counter()
     trunk = params.l1 + params.lc2
+    if bound == "shipped":
+        bound = shipped_bound(
+            params, torque_limit=s.torque_limit, velocity_limit=s.velocity_limit, criteria=s.criteria, height=trunk
+        )
     chosen = params.l1 if height is None else float(height)
     heights = {"trunk CoM": trunk, "chosen": chosen}
     rows: list[StrategyRow] = []
@@ -319,13 +271,17 @@ def render(result: StrategiesResult) -> str:
     ankle_limit = result.settings.torque_limit[0]
     b = result.bound
     if b is None:
-        lines += ["", "No bound given (`--bound bound.json` of `biped-balance bound`): the % column is empty."]
+        lines += [
+            "",
+            "No bound for this robot with these limits (no shipped record matches them exactly): the % column "
+            "is empty; `biped-balance bound` computes one, and `--bound bound.json` uses it.",
+        ]
     else:
         lines += [
             "",
-            f"The {b.mode} bound at {b.height:.4f} m (trajectory optimisation, `biped-balance bound`"
-            f"{'' if b.verified else '; NOT verified by its re-simulation'}): forward {b.forward:.3f} N·s, "
-            f"backward {b.backward:.3f} N·s.",
+            f"The {b.mode} bound at {b.height:.4f} m (trajectory optimisation, `biped-balance bound`; "
+            f"{b.source or 'given'}{'' if b.verified else '; NOT verified by its re-simulation'}): "
+            f"forward {b.forward:.3f} N·s, backward {b.backward:.3f} N·s.",
         ]
         above = sorted({f"{r.strategy} {r.direction}" for r in result.rows if (percent_of_bound(r, b) or 0.0) > 100.0})
         if above:

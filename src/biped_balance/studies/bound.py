@@ -4,12 +4,15 @@ For one mode, direction and height the search is:
 
 1. **maximise** the impulse ``P`` over every torque history that brings the
    robot to rest upright under the limits (one NLP with ``P`` free): ``P*``,
-   and the constraints whose multipliers are non-zero there (``active``);
+   and the constraints whose multipliers are non-zero there (``active``); when
+   IPOPT does not converge, once more with a 10 times heavier regulariser
+   (which lowers ``P*`` by about 0.1 %), then from a cold start;
 2. **bracket and bisect** on ``P`` with ``P`` fixed: ``P`` counts as
    recoverable when IPOPT finds a feasible trajectory *and* that trajectory,
    re-simulated open loop on the toolkit's own simulator
    (:func:`biped_balance.sim.simulate.simulate_torque`, RK4 at ``resim_dt``,
-   the toolkit's failure events), survives and follows it (:attr:`Margins.tracks`).  ``P*`` is the lower end if its
+   the toolkit's failure events), survives and follows it
+   (:attr:`~biped_balance.studies.resimulation.Margins.tracks`).  ``P*`` is the lower end if its
    own trajectory survives (else the search steps down from it);
    ``P* (1 + bracket)`` must then fail (else the search steps up, the step
    doubling, and bisects the bracket it finds to ``tol``).  Each solve is
@@ -34,39 +37,27 @@ both tried) gives a torque history that the 1 ms simulator does not follow
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-from biped_balance.model.contact import balance_quantities
-from biped_balance.model.dynamics import FloatArray, param_vector
+from biped_balance.model.dynamics import FloatArray
 from biped_balance.model.foot import Foot
 from biped_balance.model.linearize import linearize
 from biped_balance.model.params import ParameterError, TwoLinkParams
 from biped_balance.sim.result import Trajectory
-from biped_balance.sim.simulate import simulate_torque
-from biped_balance.studies.ocp import (
-    CONSTRAINTS,
-    OcpSettings,
-    OcpSolution,
-    RecoveryProblem,
-    locked_hip_terms,
-    unit_push_velocity,
-)
+from biped_balance.studies.ocp import OcpSolution, RecoveryProblem
+from biped_balance.studies.recovery_model import CONSTRAINTS, OcpSettings, unit_push_velocity
+from biped_balance.studies.resimulation import Margins, half_step_deviation, resimulate
 
 __all__ = [
     "DIRECTIONS",
     "ActiveConstraint",
     "BoundRecord",
     "BoundSettings",
-    "Margins",
     "active_constraints",
     "bound_search",
-    "half_step_deviation",
-    "open_loop_torque",
-    "resimulate",
     "rigid_body_capture_limit",
     "rigid_body_cop_limit",
 ]
@@ -126,7 +117,7 @@ class ActiveConstraint:
     Attributes
     ----------
     name : str
-        A :data:`~biped_balance.studies.ocp.CONSTRAINTS` family, or a bound
+        A :data:`~biped_balance.studies.recovery_model.CONSTRAINTS` family, or a bound
         (``torque-ankle``, ``velocity-hip``, ``range-ankle``, ...).
     start, end : float
         First and last time it is active, s.
@@ -135,62 +126,6 @@ class ActiveConstraint:
     name: str
     start: float
     end: float
-
-
-@dataclass(frozen=True)
-class Margins:
-    """Smallest margins of a re-simulated trajectory (negative: violated).
-
-    Attributes
-    ----------
-    event : str
-        The simulator's failure event (``"none"``: survived).
-    toe, heel : float
-        CoP distance inside the toe / heel, m.
-    friction : float
-        ``mu - max |Fx| / Fz``.
-    normal_force : float
-        Smallest vertical ground force, N.
-    torque : float
-        Smallest ``limit - |tau|`` over both joints, N·m (the hip's holding torque included).
-    velocity : float
-        Smallest ``limit - |dq|``, rad/s.
-    joint_range : float
-        Smallest distance inside the joint ranges, rad.
-    deviation : float
-        Largest |x_sim - x_ocp| at the OCP's nodes (rad and rad/s).
-    final : float
-        max |x| at the horizon (0 is rest upright).
-    """
-
-    event: str
-    toe: float
-    heel: float
-    friction: float
-    normal_force: float
-    torque: float
-    velocity: float
-    joint_range: float
-    deviation: float
-    final: float
-
-    @property
-    def tracks(self) -> bool:
-        """The re-simulation follows the optimiser (deviation and final state within 0.01 rad, rad/s).
-
-        Without it an event-free re-simulation proves nothing about the optimum: an
-        open-loop unstable plant amplifies any difference between the optimiser's
-        discrete dynamics and the simulator's, and the re-simulated motion is then
-        another one, not at rest at the horizon.  With ``resim_dt = dt / substeps``
-        the two are the same RK4 and only rounding is amplified.
-        """
-        return self.deviation <= 1e-2 and self.final <= 1e-2
-
-    @property
-    def survived(self) -> bool:
-        """No failure event and every margin >= 0."""
-        values = (self.toe, self.heel, self.friction, self.normal_force, self.torque, self.velocity, self.joint_range)
-        return self.event == "none" and min(values) >= 0
 
 
 @dataclass(frozen=True, eq=False)
@@ -211,7 +146,7 @@ class BoundRecord:
         The maximised impulse ``P*``, N·s.
     active : tuple of ActiveConstraint
         What holds the bound, at ``P*``.
-    margins : Margins
+    margins : biped_balance.studies.resimulation.Margins
         Re-simulation of the trajectory at ``impulse``.
     half_step : float
         Largest |x| difference (rad, rad/s) between the optimum and its open-loop
@@ -242,7 +177,10 @@ class BoundRecord:
 
     @property
     def verified(self) -> bool:
-        """The open-loop re-simulation survives and follows the optimiser (:class:`Margins`)."""
+        """The open-loop re-simulation survives and follows the optimiser.
+
+        See :class:`~biped_balance.studies.resimulation.Margins`.
+        """
         return self.margins.survived and self.margins.tracks
 
     def as_dict(self) -> dict[str, Any]:
@@ -259,78 +197,10 @@ class BoundRecord:
             "verified": self.verified,
             "half_step_deviation": self.half_step,
             "solves": self.solves,
+            # The optimal motion, so that the bound can be replayed without the optimiser (resimulation.replay).
+            "control": self.solution.control.tolist(),
+            "x": self.solution.x.tolist(),
         }
-
-
-def open_loop_torque(
-    params: TwoLinkParams, mode: str, solution: OcpSolution, dt: float
-) -> Callable[[float, FloatArray], FloatArray]:
-    """The torque history of ``solution`` as ``(t, x) -> u`` for :func:`simulate_torque`.
-
-    The decision torques are held over each interval of ``dt`` s (open loop).
-    In ``ankle`` mode the hip torque is the lock's constraint torque at the
-    current state (:func:`~biped_balance.studies.ocp.locked_hip_terms`), so
-    that the hip stays locked in the two-link simulator.
-    """
-    control, p = solution.control, param_vector(params)
-    n = control.shape[0]
-
-    def torque(t: float, x: FloatArray) -> FloatArray:
-        u = control[min(math.floor(t / dt + 1e-9), n - 1)].copy()
-        if mode == "hip":
-            u[0] = 0.0
-        elif mode == "ankle":
-            u[1] = locked_hip_terms(x[0], x[2], u[0], p)[1]
-        return u
-
-    return torque
-
-
-def _open_loop(params: TwoLinkParams, mode: str, solution: OcpSolution, ocp: OcpSettings, dt: float) -> Trajectory:
-    """The toolkit's simulator (RK4 at ``dt``, its failure events) under ``solution``'s torque history."""
-    torque = open_loop_torque(params, mode, solution, ocp.dt)
-    return simulate_torque(params, torque, solution.x[0], duration=ocp.horizon, dt=dt, criteria=ocp.criteria)
-
-
-def resimulate(
-    params: TwoLinkParams, mode: str, solution: OcpSolution, settings: BoundSettings
-) -> tuple[Trajectory, Margins]:
-    """Open-loop re-simulation of an optimal trajectory, and its margins."""
-    s = settings.ocp
-    crit = s.criteria
-    assert crit.foot is not None
-    traj = _open_loop(params, mode, solution, s, settings.resim_dt)
-    bq = balance_quantities(traj.x, traj.u, params, foot=crit.foot, stance=crit.stance)
-    (lo1, hi1), (lo2, hi2) = crit.joint_range or ((-math.inf, math.inf), (-math.inf, math.inf))
-    q = traj.x[:, :2]
-    # Compare at every shooting node the re-simulation passes through (the holds' ends otherwise).
-    ratio = s.dt / s.substeps / settings.resim_dt
-    fine = abs(ratio - round(ratio)) < 1e-9 and round(ratio) >= 1
-    nodes = traj.x[:: round(ratio)] if fine else traj.x[:: round(s.dt / settings.resim_dt)]
-    reference = solution.x_fine if fine else solution.x
-    k = min(len(nodes), len(reference))
-    margins = Margins(
-        event=traj.metrics.event.label,
-        toe=float(bq.toe_margin.min()),
-        heel=float(bq.heel_margin.min()),
-        friction=float(crit.friction_coefficient - bq.friction_ratio.max()),
-        normal_force=float(bq.grf[:, 1].min()),
-        torque=float((np.asarray(s.torque_limit) - np.abs(traj.u)).min()),
-        velocity=float((np.asarray(s.velocity_limit) - np.abs(traj.x[:, 2:])).min()),
-        joint_range=float(np.min([q[:, 0] - lo1, hi1 - q[:, 0], q[:, 1] - lo2, hi2 - q[:, 1]])),
-        deviation=float(np.abs(nodes[:k] - reference[:k]).max()),
-        final=float(np.abs(traj.x[-1]).max()) if not traj.metrics.event.failed else math.inf,
-    )
-    return traj, margins
-
-
-def half_step_deviation(params: TwoLinkParams, mode: str, solution: OcpSolution, settings: BoundSettings) -> float:
-    """Largest |x| difference between ``solution`` and its re-simulation at half the step, rad and rad/s."""
-    s = settings.ocp
-    traj = _open_loop(params, mode, solution, s, 0.5 * settings.resim_dt)
-    nodes = traj.x[:: round(s.dt / (0.5 * settings.resim_dt))]
-    k = min(len(nodes), len(solution.x))
-    return float(np.abs(nodes[:k] - solution.x[:k]).max())
 
 
 def active_constraints(solution: OcpSolution, *, threshold: float = 1e-4) -> tuple[ActiveConstraint, ...]:
@@ -385,7 +255,11 @@ def bound_search(
     if warm is None:
         # A small push is recovered from a decaying guess; its solution (duals included) starts the maximisation.
         warm, solves = problem.solve(settings.start, v).warm, 2
+    # The regulariser's weight is raised once when the maximisation does not converge (it then
+    # moves P* by about 0.1 %, e.g. ankle+hip backward), and a cold start is the last resort.
     opt = problem.maximize(v, upper=settings.upper, warm=warm)
+    if not opt.success:
+        opt, solves = problem.maximize(v, upper=settings.upper, warm=warm, smooth=1e-3), solves + 1
     if not opt.success:
         opt, solves = problem.maximize(v, upper=settings.upper), solves + 1
     best: tuple[float, OcpSolution, Trajectory, Margins] | None = None
@@ -393,7 +267,7 @@ def bound_search(
     def verified(impulse: float, sol: OcpSolution) -> bool:
         nonlocal best
         if sol.success:
-            traj, margins = resimulate(params, mode, sol, settings)
+            traj, margins = resimulate(params, mode, sol, settings.ocp, dt=settings.resim_dt)
             if margins.survived and margins.tracks:
                 best = (impulse, sol, traj, margins)
                 return True
@@ -447,7 +321,7 @@ def bound_search(
         # A fixed push's multipliers price the regulariser, not the bound: none without a converged P*.
         active=active_constraints(opt) if opt.success else (),
         margins=margins,
-        half_step=half_step_deviation(params, mode, sol, settings),
+        half_step=half_step_deviation(params, mode, sol, settings.ocp, dt=settings.resim_dt),
         solves=solves,
         solution=sol,
         simulation=traj,

@@ -16,16 +16,7 @@ torque limits, joint velocity limits, joint ranges.  These are the failure
 events of :class:`biped_balance.model.events.Event` (tip-toe, tip-heel, slip,
 lift-off, joint-range) made constraints.
 
-Modes (:data:`MODES`):
-
-``ankle``
-    The hip locked (``q2 = dq2 = 0``, one rigid body): ``tau1`` is the control
-    and ``tau2`` the torque that holds the lock, ``M12 ddq1 + b2 + f2``, kept
-    within the hip limit (NAO's hip servo holds it).
-``hip``
-    The ankle passive (``tau1 = 0``), the paper's under-actuated case.
-``ankle+hip``
-    Both torques.
+The modes, the limits and the constraint functions are in :mod:`.recovery_model`.
 
 Needs the ``optimal`` extra (``pip install biped-balance[optimal]``).
 """
@@ -33,65 +24,33 @@ Needs the ``optimal`` extra (``pip install biped-balance[optimal]``).
 from __future__ import annotations
 
 import contextlib
-import math
 import os
 import shutil
 import tempfile
 import weakref
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from biped_balance.model.contact import foot_wrench_terms
-from biped_balance.model.dynamics import (
-    FloatArray,
-    accel_terms,
-    bias_terms,
-    mass_matrix,
-    mass_terms,
-    param_vector,
-    smooth_sign,
-)
-from biped_balance.model.events import FailureCriteria
-from biped_balance.model.nao import NAO_TORQUE_LIMIT, NAO_VELOCITY_LIMIT
+from biped_balance.model.dynamics import FloatArray, param_vector
 from biped_balance.model.params import ParameterError, TwoLinkParams
-from biped_balance.model.pushes import apply_impulse, generalized_force
-
-__all__ = [
-    "CONSTRAINTS",
-    "MODES",
-    "OcpSettings",
-    "OcpSolution",
-    "RecoveryProblem",
-    "casadi",
-    "constraint_values",
-    "locked_hip_terms",
-    "mode_dynamics",
-    "unit_push_velocity",
-]
-
-MODES: tuple[str, ...] = ("ankle", "hip", "ankle+hip")
-"""The actuation modes of the bound: ankle alone (hip locked), hip alone (ankle passive), both."""
-
-CONSTRAINTS: tuple[str, ...] = (
-    "lift-off",
-    "slip-forward",
-    "slip-backward",
-    "tip-heel",
-    "tip-toe",
-    "hip-hold-max",
-    "hip-hold-min",
-    "range-ankle-min",
-    "range-ankle-max",
-    "range-hip-min",
-    "range-hip-max",
+from biped_balance.studies.recovery_model import (
+    CONSTRAINTS,
+    OcpSettings,
+    check_mode,
+    constraint_values,
+    mode_dynamics,
 )
-"""Path-constraint families, in the order of :func:`constraint_values` (each >= 0 when met)."""
+
+__all__ = ["OcpSolution", "RecoveryProblem", "casadi"]
 
 
 def casadi() -> Any:
     """The casadi module, with numpy mode on; a one-line error naming the extra if it is missing."""
+    # IPOPT's linear algebra (CasADi's bundled OpenBLAS) on one thread unless the user says otherwise:
+    # its matrices are small, and spare BLAS threads spinning beside other work cost more than they give.
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     try:
         import casadi as ca
     except ImportError:  # pragma: no cover - depends on the installation
@@ -99,187 +58,6 @@ def casadi() -> Any:
     # numpy functions on CasADi symbols return CasADi expressions (the model code calls np.sin etc.).
     ca.GlobalOptions.setNumpyMode(1)
     return ca
-
-
-@dataclass(frozen=True)
-class OcpSettings:
-    """Limits and discretisation of the recovery problem.
-
-    Attributes
-    ----------
-    torque_limit : tuple of 2 floats
-        |tau| bound, N·m, [ankle, hip] (NAO's continuous limits).
-    velocity_limit : tuple of 2 floats
-        |dq| bound, rad/s (NAO's).
-    criteria : FailureCriteria
-        Foot, stance, friction coefficient and joint ranges (the toolkit's failure events).
-    horizon : float
-        s; the robot must be at rest upright at its end.
-    dt : float
-        Torque hold, s (NAO's DCM period).
-    substeps : int
-        RK4 steps per hold, each a shooting node: with ``dt / substeps`` the
-        re-simulation's step the NLP's discrete dynamics are the simulator's
-        own (:func:`biped_balance.sim.simulate.simulate_torque`).
-    cop_margin : float
-        m kept free at the toe and the heel, so that a re-simulation at a finer
-        step keeps the CoP strictly inside.
-    friction_margin : float
-        Fraction of the friction coefficient kept in reserve.
-    min_normal_force : float
-        Smallest vertical ground force allowed, N (> 0: no lift-off).
-    range_margin : float
-        rad kept free inside each joint range (the ranges are path constraints
-        at every RK4 step, where the simulator checks them).
-    max_iter : int
-        IPOPT iteration limit.
-    tol : float
-        IPOPT tolerance.
-    jit : bool
-        Compile the NLP's functions with the system C compiler (falls back to
-        CasADi's interpreter when none works).
-    """
-
-    torque_limit: tuple[float, float] = NAO_TORQUE_LIMIT
-    velocity_limit: tuple[float, float] = NAO_VELOCITY_LIMIT
-    criteria: FailureCriteria = field(default_factory=FailureCriteria)
-    horizon: float = 2.0
-    dt: float = 0.01
-    substeps: int = 2
-    cop_margin: float = 2e-4
-    friction_margin: float = 1e-3
-    min_normal_force: float = 0.5
-    range_margin: float = 1e-3
-    max_iter: int = 300
-    tol: float = 1e-8
-    jit: bool = True
-
-    def __post_init__(self) -> None:
-        for name in ("horizon", "dt", "min_normal_force", "tol"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0):
-                raise ParameterError(f"{name} must be finite and > 0 (got {value})")
-        for name in ("torque_limit", "velocity_limit"):
-            pair = getattr(self, name)
-            if len(pair) != 2 or not all(v > 0 and not math.isnan(v) for v in pair):
-                raise ParameterError(f"{name} must be two values > 0 (got {pair})")
-        if self.criteria.foot is None:
-            raise ParameterError("the recovery problem needs a foot in its failure criteria")
-        n = round(self.horizon / self.dt)
-        if n < 2 or abs(n * self.dt - self.horizon) > 1e-9 * self.horizon:
-            raise ParameterError(f"horizon ({self.horizon} s) must be a multiple (>= 2) of dt ({self.dt} s)")
-        if self.substeps < 1 or self.max_iter < 1:
-            raise ParameterError(f"substeps and max_iter must be >= 1 (got {self.substeps}, {self.max_iter})")
-        (lo1, hi1), (lo2, hi2) = self.joint_range
-        if not 0 <= self.range_margin < min(-lo1, hi1, -lo2, hi2):
-            raise ParameterError(
-                f"range_margin must be within [0, the smallest joint range) rad (got {self.range_margin})"
-            )
-        if not 0 <= self.cop_margin < 0.5 * sum(self.support):
-            raise ParameterError(f"cop_margin must be within [0, half the support) m (got {self.cop_margin})")
-        if not 0 <= self.friction_margin < 1:
-            raise ParameterError(f"friction_margin must be within [0, 1) (got {self.friction_margin})")
-
-    @property
-    def steps(self) -> int:
-        """Number of shooting intervals N."""
-        return round(self.horizon / self.dt)
-
-    @property
-    def joint_range(self) -> tuple[tuple[float, float], tuple[float, float]]:
-        """Ranges of q1 and q2, rad: the criteria's, else the divergence limit."""
-        div = self.criteria.divergence_limit
-        return self.criteria.joint_range or ((-div, div), (-div, div))
-
-    @property
-    def support(self) -> tuple[float, float]:
-        """(heel distance, toe distance) of the support interval, m (both > 0)."""
-        assert self.criteria.foot is not None
-        back, front = self.criteria.stance.support_interval(self.criteria.foot)
-        return (-back, front)
-
-
-def _check_mode(mode: str) -> str:
-    if mode not in MODES:
-        raise ParameterError(f"mode must be one of {', '.join(MODES)} (got {mode!r})")
-    return mode
-
-
-def locked_hip_terms(q1: Any, dq1: Any, tau1: Any, p: Any) -> tuple[Any, Any]:
-    """``(ddq1, tau2)`` with the hip locked at ``q2 = dq2 = 0``, elementwise.
-
-    ``ddq1 = (tau1 - f1 - b1) / M11`` and the holding torque
-    ``tau2 = M12 ddq1 + b2 + f2(0)`` (``f2(0) = 0``), from the same
-    :func:`~biped_balance.model.dynamics.mass_terms` and
-    :func:`~biped_balance.model.dynamics.bias_terms` as the free model.
-    """
-    zero = 0.0 * q1
-    M11, M12, _ = mass_terms(zero, p)
-    b1, b2 = bias_terms(q1, zero, dq1, zero, p)
-    f1 = p[8] * smooth_sign(p[12] * dq1) + p[10] * dq1
-    ddq1 = (tau1 - f1 - b1) / M11
-    return ddq1, M12 * ddq1 + b2
-
-
-def unit_push_velocity(params: TwoLinkParams, mode: str, height: float) -> FloatArray:
-    """State just after a unit forward impulse (1 N·s) at ``height`` m on the upright robot at rest, (4,).
-
-    At upright the jump ``M^-1 J_x^T P`` is linear in ``P``
-    (:func:`biped_balance.model.pushes.apply_impulse`); with the hip locked the
-    body turns as one, ``dq1 = (J_x^T)_1 P / M11``.
-    """
-    _check_mode(mode)
-    if mode == "ankle":
-        lever = generalized_force(np.zeros(2), height, 1.0, params)[0]
-        return np.array([0.0, 0.0, lever / mass_matrix(np.zeros(2), params)[0, 0], 0.0])
-    return apply_impulse(np.zeros(4), height, 1.0, params)
-
-
-def mode_dynamics(x: Any, u: Any, p: Any, mode: str) -> tuple[Any, Any]:
-    """State derivative (4 entries) and the applied torques (tau1, tau2) of a mode.
-
-    ``x`` and ``u`` index like the state and the torques (4 and 2 entries),
-    numbers or CasADi symbols; ``p`` is :func:`param_vector` of the parameters.
-    """
-    q1, q2, dq1, dq2 = x[0], x[1], x[2], x[3]
-    if mode == "ankle":
-        ddq1, tau2 = locked_hip_terms(q1, dq1, u[0], p)
-        return (dq1, 0.0 * dq2, ddq1, 0.0 * ddq1), (u[0], tau2)
-    tau1 = 0.0 * u[0] if mode == "hip" else u[0]
-    ddq1, ddq2 = accel_terms(q1, q2, dq1, dq2, tau1, u[1], p)
-    return (dq1, dq2, ddq1, ddq2), (tau1, u[1])
-
-
-def constraint_values(x: Any, u: Any, p: Any, mode: str, settings: OcpSettings) -> list[Any]:
-    """Path-constraint values in :data:`CONSTRAINTS` order, each >= 0 when met.
-
-    Units: N for lift-off and slip (``Fz - F_min``, ``mu' Fz -/+ Fx``), m for
-    tipping (CoP distance inside the heel / toe, less the margin), N·m for the
-    hip hold (``limit -/+ tau2``, ``ankle`` mode; ``limit`` otherwise).
-    """
-    crit = settings.criteria
-    assert crit.foot is not None
-    xdot, (tau1, tau2) = mode_dynamics(x, u, p, mode)
-    foot = (crit.foot.sole_height, crit.foot.mass, crit.foot.com_x)
-    fx, fz, cop = foot_wrench_terms(x[0], x[1], x[2], x[3], xdot[2], xdot[3], tau1, 0.0, p, foot)
-    mu = crit.friction_coefficient * (1.0 - settings.friction_margin)
-    heel, toe = settings.support
-    hip = settings.torque_limit[1]
-    hold = (hip - tau2, hip + tau2) if mode == "ankle" else (hip + 0.0 * fz, hip + 0.0 * fz)
-    (lo1, hi1), (lo2, hi2) = settings.joint_range
-    gap = settings.range_margin
-    return [
-        fz - settings.min_normal_force,
-        mu * fz - fx,
-        mu * fz + fx,
-        cop + heel - settings.cop_margin,
-        toe - cop - settings.cop_margin,
-        *hold,
-        x[0] - lo1 - gap,
-        hi1 - x[0] - gap,
-        x[1] - lo2 - gap,
-        hi2 - x[1] - gap,
-    ]
 
 
 @dataclass(frozen=True, eq=False)
@@ -360,7 +138,7 @@ class RecoveryProblem:
 
     def __init__(self, params: TwoLinkParams, mode: str, settings: OcpSettings) -> None:
         ca = casadi()
-        self.mode, self.settings, self.params = _check_mode(mode), settings, params
+        self.mode, self.settings, self.params = check_mode(mode), settings, params
         s, n, m = settings, settings.steps, settings.substeps
         p = [float(v) for v in param_vector(params)]
         x, u = ca.SX.sym("x", 4), ca.SX.sym("u", 2)
@@ -393,6 +171,9 @@ class RecoveryProblem:
         scaled = U / np.asarray(s.torque_limit)[:, None]
         # A smooth regulariser makes the feasible solution unique; -weight P maximises the push.
         cost = smooth * (s.dt * ca.sumsqr(scaled) + 10.0 * ca.sumsqr(scaled[:, 1:] - scaled[:, :-1])) - weight * P
+        # With the hip locked, q2 = dq2 = 0 are bounds as well as dynamics (CasADi then warns that the
+        # NLP is "overconstrained"; IPOPT removes the fixed variables).  Leaving those rows out was
+        # tried: IPOPT then no longer detected an infeasible push (104 iterations -> 300, the limit).
         g = ca.veccat(X[:, 0] - P * v, nxt - X[:, 1:], path_kept)
         self.n_eq = 4 * (n + 1)
         self.n_path = int(path_kept.numel())
@@ -411,8 +192,9 @@ class RecoveryProblem:
             # both go to a private folder, built from inside it and removed with this problem.
             scratch = tempfile.mkdtemp(prefix="biped-balance-jit-")
             weakref.finalize(self, shutil.rmtree, scratch, ignore_errors=True)
-            jit = {"flags": ["-O1"], "verbose": False, "directory": scratch + os.sep}
-            opts.update({"jit": True, "compiler": "shell", "jit_options": jit})
+            # The folder goes with this problem, files and all: CasADi itself need not remove them.
+            jit = {"flags": ["-O1"], "verbose": False, "directory": scratch + os.sep, "cleanup": False}
+            opts.update({"jit": True, "compiler": "shell", "jit_options": jit, "jit_cleanup": False})
         nlp = {"x": ca.veccat(X, U, P), "p": ca.vertcat(v, weight, smooth), "f": cost, "g": g}
         try:
             with contextlib.nullcontext() if scratch is None else contextlib.chdir(scratch):
@@ -421,7 +203,7 @@ class RecoveryProblem:
             if not s.jit:
                 raise
             # No working C compiler: the same problem, interpreted.
-            opts = {k: val for k, val in opts.items() if k not in ("jit", "compiler", "jit_options")}
+            opts = {k: val for k, val in opts.items() if k not in ("jit", "compiler", "jit_options", "jit_cleanup")}
             self.solver = ca.nlpsol("recovery", "ipopt", nlp, opts)
         self.evaluate = ca.Function("evaluate", [X, U], [path, torques, fine])
         self.lbg = np.zeros(self.n_eq + self.n_path)

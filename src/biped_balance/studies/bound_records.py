@@ -1,0 +1,144 @@
+"""Bound records: the ``bound.json`` files of ``biped-balance bound``, and those shipped with the toolkit.
+
+A bound takes minutes of trajectory optimisation per mode, so the toolkit
+ships the records of its library robots in ``biped_balance/robots/bounds/``:
+each file is the ``bound.json`` that ``biped-balance bound`` wrote for that
+robot on its defaults (the command, the toolkit's version and the date are in
+the file's ``provenance``).  A shipped record is used only for exactly the
+robot, limits and failure criteria it was computed for (:func:`shipped_bound`);
+anything else gets no bound rather than a wrong one.  The tests replay every
+shipped torque history on the simulator (:func:`biped_balance.studies.resimulation.replay`),
+so a shipped number that the current model no longer reproduces fails CI.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from biped_balance.io.files import jsonable
+from biped_balance.model.events import FailureCriteria
+from biped_balance.model.params import TwoLinkParams
+
+__all__ = ["Bound", "bound_of", "load_bound", "matches", "shipped_bound", "shipped_records"]
+
+
+@dataclass(frozen=True)
+class Bound:
+    """A recovery bound of ``biped-balance bound`` at one height, both directions.
+
+    Attributes
+    ----------
+    mode : str
+        ``"ankle+hip"`` by default.
+    height : float
+        Push height above the ankle, m.
+    forward, backward : float
+        The bound, N·s (magnitudes).
+    verified : bool
+        Both records verified by the open-loop re-simulation.
+    source : str
+        Where it comes from (a file path, or ``shipped: robots/bounds/<name>.json``).
+    """
+
+    mode: str
+    height: float
+    forward: float
+    backward: float
+    verified: bool
+    source: str = ""
+
+    def of(self, direction: str) -> float:
+        """The bound in ``direction`` ("forward" or "backward"), N·s."""
+        return self.forward if direction == "forward" else self.backward
+
+
+def bound_of(data: Any, height: float, *, mode: str = "ankle+hip", source: str = "") -> Bound:
+    """The ``mode`` bound at ``height`` (m, to 1e-6 m) from the parsed contents of a ``bound.json``.
+
+    Raises
+    ------
+    ValueError
+        No such record in both directions, or not a bound file.
+    """
+    records = data.get("records") if isinstance(data, dict) else None
+    if not isinstance(records, list):
+        raise ValueError(f"{source or 'bound'}: not a bound.json (no 'records' list)")
+    found: dict[str, tuple[float, bool]] = {}
+    for rec in records:
+        if rec.get("mode") != mode or abs(float(rec.get("height", math.nan)) - height) > 1e-6:
+            continue
+        found[str(rec.get("direction"))] = (float(rec["impulse"]), bool(rec.get("verified", False)))
+    if not {"forward", "backward"} <= set(found):
+        raise ValueError(f"{source or 'bound'}: no {mode} bound at height {height:.4f} m in both directions")
+    return Bound(
+        mode=mode,
+        height=height,
+        forward=found["forward"][0],
+        backward=found["backward"][0],
+        verified=found["forward"][1] and found["backward"][1],
+        source=source,
+    )
+
+
+def load_bound(path: str | Path, height: float, *, mode: str = "ankle+hip") -> Bound:
+    """The ``mode`` bound at ``height`` (m, to 1e-6 m) from a ``bound.json`` file (see :func:`bound_of`)."""
+    return bound_of(json.loads(Path(path).read_text(encoding="utf-8")), height, mode=mode, source=str(path))
+
+
+def shipped_records() -> dict[str, dict[str, Any]]:
+    """The shipped ``bound.json`` contents by robot name (the file's stem), sorted by name."""
+    folder = resources.files("biped_balance.robots").joinpath("bounds")
+    out: dict[str, dict[str, Any]] = {}
+    if folder.is_dir():
+        for item in sorted(folder.iterdir(), key=lambda f: f.name):
+            if item.name.endswith(".json"):
+                out[item.name.removesuffix(".json")] = json.loads(item.read_text(encoding="utf-8"))
+    return out
+
+
+def _normal(value: Any) -> Any:
+    """``value`` as JSON would give it back (tuples as lists, floats exact)."""
+    return json.loads(json.dumps(jsonable(value)))
+
+
+def matches(
+    data: dict[str, Any],
+    params: TwoLinkParams,
+    *,
+    torque_limit: tuple[float, float],
+    velocity_limit: tuple[float, float],
+    criteria: FailureCriteria,
+) -> bool:
+    """Whether a ``bound.json`` was computed for exactly this robot, these limits and these criteria."""
+    settings = data.get("settings", {})
+    ocp = settings.get("ocp", {})
+    return bool(
+        data.get("params") == _normal(params.as_dict())
+        and ocp.get("torque_limit") == _normal(torque_limit)
+        and ocp.get("velocity_limit") == _normal(velocity_limit)
+        and settings.get("criteria") == _normal(criteria.as_dict())
+    )
+
+
+def shipped_bound(
+    params: TwoLinkParams,
+    *,
+    torque_limit: tuple[float, float],
+    velocity_limit: tuple[float, float],
+    criteria: FailureCriteria,
+    height: float,
+    mode: str = "ankle+hip",
+) -> Bound | None:
+    """The shipped ``mode`` bound at ``height`` for exactly this robot and these limits, else None."""
+    for name, data in shipped_records().items():
+        if matches(data, params, torque_limit=torque_limit, velocity_limit=velocity_limit, criteria=criteria):
+            try:
+                return bound_of(data, height, mode=mode, source=f"shipped: robots/bounds/{name}.json")
+            except ValueError:
+                continue
+    return None
