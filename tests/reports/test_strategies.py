@@ -117,3 +117,13 @@ def test_the_shipped_bound_is_used_on_defaults_and_only_for_its_limits():
     weak = strategies.run(nao, settings=StrategySettings(duration=1.0, dt=4e-3, torque_limit=(3.0, 3.0)), **quick)
     assert weak.bound is None and "no shipped record matches" in strategies.render(weak)
     assert strategies.run(nao, settings=StrategySettings(duration=1.0, dt=4e-3), bound=None, **quick).bound is None
+
+
+def test_a_push_that_never_leaves_the_band_says_so():
+    nao = preset("nao")
+    result = strategies.run(
+        nao, settings=StrategySettings(duration=1.0, dt=4e-3), strategies=("ankle",), max_impulse=1.0, progress=False
+    )
+    row = next(r for r in result.rows if (r.direction, r.where) == ("forward", "chosen"))
+    assert row.return_time == 0.0 and row.failure == "slip"  # at the hip's height the foot slips first
+    assert "| 0 (never left the band) | slip |" in strategies.render(result)

@@ -254,7 +254,8 @@ def render(result: StrategiesResult) -> str:
     ]
     capped = False
     for r in result.rows:
-        ret = cell(r.return_time, ".3f")
+        # 0: the push never took the angles out of the band (e.g. the foot slips first at the hip's height)
+        ret = "0 (never left the band)" if r.return_time == 0 else cell(r.return_time, ".3f")
         pct = cell(percent_of_bound(r, result.bound), ".1f")
         # the search stops at max_impulse: a recovery there is a lower bound, not a limit
         at_cap = r.bracket_low >= result.max_impulse
