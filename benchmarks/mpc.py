@@ -5,7 +5,8 @@
 
 Rows:
 
-* ``mpc step``: wall time of one MPC control step in the closed loop on the
+* ``mpc step``: wall time (and, separately, the thread's CPU time, which
+  leaves out the time the OS gave to other jobs) of one MPC control step in the closed loop on the
   nonlinear model (prediction, nonlinear bound correction, unconstrained
   check and, where a constraint binds, the warm-started DAQP solve), median
   and worst over every step of every push; the steps that needed a QP
@@ -67,6 +68,7 @@ class _TimedPolicy(MPCPolicy):
     def start(self, batch: int) -> None:
         super().start(batch)
         self.step_times: list[float] = []
+        self.step_cpu: list[float] = []
         self.qp_steps: list[float] = []
         self.log: list = []
 
@@ -79,9 +81,11 @@ class _TimedPolicy(MPCPolicy):
         out = np.empty((len(members), 2))
         for i in range(len(members)):
             before = self.qp_solves
-            start = time.perf_counter()
+            start, cpu = time.perf_counter(), time.thread_time()
             out[i] = super().torque(x[i : i + 1], members[i : i + 1])[0]
             wall = time.perf_counter() - start
+            # CPU time of this thread: the step's own work, without the time the OS gave to other jobs
+            self.step_cpu.append(time.thread_time() - cpu)
             self.step_times.append(wall)
             if self.qp_solves > before:
                 self.qp_steps.append(wall)
@@ -90,7 +94,12 @@ class _TimedPolicy(MPCPolicy):
 
 def _stats(values: list[float]) -> dict:
     arr = np.asarray(values)
-    return {"n": int(arr.size), "median_s": float(np.median(arr)), "worst_s": float(arr.max())}
+    return {
+        "n": int(arr.size),
+        "median_s": float(np.median(arr)),
+        "p99_s": float(np.percentile(arr, 99)),
+        "worst_s": float(arr.max()),
+    }
 
 
 def osqp_resolve(mpc, log) -> tuple[dict, float]:  # type: ignore[no-untyped-def]
@@ -186,6 +195,7 @@ def main() -> int:
             "duration_s": duration,
         },
         "mpc_step": _stats(policy.step_times),
+        "mpc_step_cpu": _stats(policy.step_cpu),
         "mpc_step_with_qp": _stats(policy.qp_steps) if policy.qp_steps else None,
         "qp_fraction": len(policy.qp_steps) / max(len(policy.step_times), 1),
         "daqp": _stats(daqp_times) if daqp_times else None,
@@ -200,9 +210,10 @@ def main() -> int:
     }
     period_ms = settings.period * 1e3
     print(f"MPC: horizon {settings.horizon} x {period_ms:.0f} ms, {mpc.u_max.size} variables, {mpc.G.shape[0]} rows")
-    print(f"{'row':<28}{'n':>7}{'median (ms)':>13}{'worst (ms)':>12}{'worst / period':>16}")
+    print(f"{'row':<28}{'n':>7}{'median (ms)':>13}{'p99 (ms)':>10}{'worst (ms)':>12}{'worst / period':>16}")
     for name, key in (
         ("mpc step (all)", "mpc_step"),
+        ("mpc step, CPU time", "mpc_step_cpu"),
         ("mpc step (with a QP)", "mpc_step_with_qp"),
         ("daqp solve", "daqp"),
         ("osqp solve (same QPs)", "osqp"),
@@ -210,7 +221,8 @@ def main() -> int:
         row = results[key]
         if row:
             print(
-                f"{name:<28}{row['n']:>7}{row['median_s'] * 1e3:>13.3f}{row['worst_s'] * 1e3:>12.3f}"
+                f"{name:<28}{row['n']:>7}{row['median_s'] * 1e3:>13.3f}{row['p99_s'] * 1e3:>10.3f}"
+                f"{row['worst_s'] * 1e3:>12.3f}"
                 f"{row['worst_s'] / settings.period:>16.2f}"
             )
     if osqp_diff is not None:
