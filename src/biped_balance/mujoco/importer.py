@@ -178,14 +178,7 @@ def import_robot(
     """
     source = Path(path)
     spec, warnings = load_spec(source)
-    joints = JointNames(
-        ankle=ankle_joints,
-        hip=hip_joints,
-        knee=knee_joints,
-        knee_angle=float(knee_angle) if (knee_joints is not None and knee_angle is not None) else None,
-        foot_body=foot_bodies,
-        pose=pose,
-    )
+    joints = _joint_names(ankle_joints, hip_joints, knee_joints, knee_angle, foot_bodies, pose)
     sm = standing_model(spec, joints, name=source.name, warnings=warnings)
     g = _gravity(sm.model, source.name)
     signs, A, H = _pitch_joints(sm, symmetry_tolerance)
@@ -209,6 +202,25 @@ def import_robot(
         source=_stamped(source, provenance),
     )
     return ImportedRobot(robot, parts.legs, parts.trunk, parts.feet, offsets.total_mass, com, A, sm.warnings)
+
+
+def _joint_names(
+    ankle: tuple[str, str],
+    hip: tuple[str, str],
+    knee: tuple[str, str] | None,
+    knee_angle: float | None,
+    foot_bodies: tuple[str, str] | None,
+    pose: str,
+) -> JointNames:
+    """The joints and pose :func:`import_robot` was given (a knee angle only with knee joints)."""
+    return JointNames(
+        ankle=ankle,
+        hip=hip,
+        knee=knee,
+        knee_angle=float(knee_angle) if (knee is not None and knee_angle is not None) else None,
+        foot_body=foot_bodies,
+        pose=pose,
+    )
 
 
 def _gravity(model: Any, name: str) -> float:

@@ -225,55 +225,60 @@ def run_twin(
     law = one_robot_law(controller)
     model = _model_for(params, model, foot=foot, model_options=model_options, tanh_coulomb=tanh_coulomb)
     data = new_data(model, data)
-    x0 = np.asarray(x0, dtype=np.float64)
-    ankle, hip = model.jnt_qposadr[model.joint("ankle").id], model.jnt_qposadr[model.joint("hip").id]
-    dof_a, dof_h = model.jnt_dofadr[model.joint("ankle").id], model.jnt_dofadr[model.joint("hip").id]
-    data.qpos[ankle], data.qpos[hip] = x0[0], x0[1]
-    data.qvel[dof_a], data.qvel[dof_h] = x0[2], x0[3]
+    twin = _TwinJoints(model)
+    twin.place(data, np.asarray(x0, dtype=np.float64))
     mujoco.mj_forward(model, data)
     steps_per = max(round(period / model.opt.timestep), 1)
-    n = round(duration / period)
-    has_foot = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "foot") >= 0
-    coulomb = np.array([params.c1, params.c2]) if tanh_coulomb else np.zeros(2)
-    foot_id = model.body("foot").id if has_foot else -1
-    soles = {model.geom("sole").id} if has_foot else set()
-    body_of = {"leg": model.body("leg").id, "trunk": model.body("trunk").id}
+    coulomb = np.array([params.c1, params.c2]) if tanh_coulomb else None
+    settings = _settings(twin, controller, push, duration, period, delay, pulse, tanh_coulomb, fall_angle, foot_tilt)
     ts, xs, us, cops = [], [], [], []
     queue: list[FloatArray] = []
     event, event_time = Event.NONE, None
-    for k in range(n + 1):
+    for k in range(round(duration / period) + 1):
         t = k * period
-        pitch = _foot_pitch(data.qpos[3:7]) if has_foot else 0.0  # the free joint's own attitude (current)
-        foot_rate = data.qvel[4] if has_foot else 0.0  # free joint angular velocity about y
-        sensed = np.array([pitch + data.qpos[ankle], data.qpos[hip], foot_rate + data.qvel[dof_a], data.qvel[dof_h]])
+        pitch, sensed = twin.sense(data)
         queue.append(sensed)
         # delayed measurement; the t = 0 state for the first `delay` periods (as the kernel)
         command = law.torque(queue.pop(0) if len(queue) > int(delay) else queue[0])
         ts.append(t)
         xs.append(sensed)
-        cops.append(contact_cop(model, data, soles) if has_foot else math.nan)
-        if abs(sensed[0]) > fall_angle or abs(sensed[1]) > fall_angle:
-            event = Event.DIVERGED
-        elif abs(pitch) > foot_tilt:
-            event = Event.FOOT_TILT
+        cops.append(contact_cop(model, data, twin.soles) if twin.has_foot else math.nan)
+        event = _fall(sensed, pitch, fall_angle=fall_angle, foot_tilt=foot_tilt)
         if event.failed:
             event_time = t
             us.append(command)
             break
         data.ctrl[:] = command
         us.append(np.clip(command, model.actuator_ctrlrange[:, 0], model.actuator_ctrlrange[:, 1]))
-        for _ in range(steps_per):
-            data.qfrc_applied[:] = 0.0
-            if tanh_coulomb:
-                rates = params.alpha * np.array([data.qvel[dof_a], data.qvel[dof_h]])
-                data.qfrc_applied[[dof_a, dof_h]] = -coulomb * smooth_sign(rates)
-            if push is not None:
-                _apply_push(model, data, push, pulse, params, (ankle, hip), foot_id, body_of)
-            mujoco.mj_step(model, data)
-    settings = {
+        twin.advance(data, steps_per, params, coulomb=coulomb, push=push, pulse=pulse)
+    return TwinRun(
+        t=np.array(ts),
+        x=np.array(xs),
+        u=np.array(us),
+        event=event,
+        event_time=event_time,
+        settings=settings,
+        cop=np.array(cops),
+    )
+
+
+def _settings(
+    twin: _TwinJoints,
+    controller: Controller | Policy,
+    push: Push | None,
+    duration: float,
+    period: float,
+    delay: int,
+    pulse: float,
+    tanh_coulomb: bool,
+    fall_angle: float,
+    foot_tilt: float,
+) -> dict[str, Any]:
+    """The run's settings as :class:`TwinRun` records them (:func:`run_twin`'s options and the model's)."""
+    return {
         "engine": "mujoco-twin",
-        "floor": has_foot,
-        "timestep": float(model.opt.timestep),
+        "floor": twin.has_foot,
+        "timestep": float(twin.model.opt.timestep),
         "duration": duration,
         "period": period,
         "delay": int(delay),
@@ -284,12 +289,62 @@ def run_twin(
         "foot_tilt": foot_tilt,
         "controller": controller.name,
     }
-    return TwinRun(
-        t=np.array(ts),
-        x=np.array(xs),
-        u=np.array(us),
-        event=event,
-        event_time=event_time,
-        settings=settings,
-        cop=np.array(cops),
-    )
+
+
+def _fall(sensed: FloatArray, pitch: float, *, fall_angle: float, foot_tilt: float) -> Event:
+    """:attr:`Event.DIVERGED` past ``fall_angle`` (|q1| or |q2|), :attr:`Event.FOOT_TILT` past ``foot_tilt``, rad."""
+    if abs(sensed[0]) > fall_angle or abs(sensed[1]) > fall_angle:
+        return Event.DIVERGED
+    if abs(pitch) > foot_tilt:
+        return Event.FOOT_TILT
+    return Event.NONE
+
+
+class _TwinJoints:
+    """The twin's joint, body and sole addresses in a compiled model, and what a run does with them."""
+
+    def __init__(self, model: Any) -> None:
+        mujoco = load_mujoco()
+        self.mujoco, self.model = mujoco, model
+        self.qpos = (int(model.jnt_qposadr[model.joint("ankle").id]), int(model.jnt_qposadr[model.joint("hip").id]))
+        self.dof = (int(model.jnt_dofadr[model.joint("ankle").id]), int(model.jnt_dofadr[model.joint("hip").id]))
+        self.has_foot = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "foot") >= 0
+        self.foot_id = model.body("foot").id if self.has_foot else -1
+        self.soles = {model.geom("sole").id} if self.has_foot else set()
+        self.body_of = {"leg": model.body("leg").id, "trunk": model.body("trunk").id}
+
+    def place(self, data: Any, x0: FloatArray) -> None:
+        """Set the ankle and hip angles and rates to ``x0`` = [q1, q2, dq1, dq2] (the foot as the model has it)."""
+        data.qpos[self.qpos[0]], data.qpos[self.qpos[1]] = x0[0], x0[1]
+        data.qvel[self.dof[0]], data.qvel[self.dof[1]] = x0[2], x0[3]
+
+    def sense(self, data: Any) -> tuple[float, FloatArray]:
+        """The foot's pitch (rad) and the sensed [q1, q2, dq1, dq2]: the leg from the vertical, as an IMU gives it."""
+        pitch = _foot_pitch(data.qpos[3:7]) if self.has_foot else 0.0  # the free joint's own attitude (current)
+        foot_rate = data.qvel[4] if self.has_foot else 0.0  # free joint angular velocity about y
+        ankle, hip = self.qpos
+        dof_a, dof_h = self.dof
+        return pitch, np.array(
+            [pitch + data.qpos[ankle], data.qpos[hip], foot_rate + data.qvel[dof_a], data.qvel[dof_h]]
+        )
+
+    def advance(
+        self,
+        data: Any,
+        steps: int,
+        params: TwoLinkParams,
+        *,
+        coulomb: FloatArray | None,
+        push: Push | None,
+        pulse: float,
+    ) -> None:
+        """``steps`` physics steps under the held control: the smoothed Coulomb torque (if given) and the push."""
+        model, dofs = self.model, list(self.dof)
+        for _ in range(steps):
+            data.qfrc_applied[:] = 0.0
+            if coulomb is not None:
+                rates = params.alpha * np.array([data.qvel[self.dof[0]], data.qvel[self.dof[1]]])
+                data.qfrc_applied[dofs] = -coulomb * smooth_sign(rates)
+            if push is not None:
+                _apply_push(model, data, push, pulse, params, self.qpos, self.foot_id, self.body_of)
+            self.mujoco.mj_step(model, data)

@@ -21,12 +21,12 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from biped_balance.control.strategies import Strategy, strategy_controller
+from biped_balance.control.strategies import Strategy, StrategySettings, strategy_controller
 from biped_balance.io.files import atomic_write_text, write_json
 from biped_balance.io.robot_file import RobotFile
 from biped_balance.model.events import Event
 from biped_balance.model.pushes import Push
-from biped_balance.mujoco.robot import robot_model, run_robot
+from biped_balance.mujoco.robot import RobotModel, robot_model, run_robot
 from biped_balance.reports.robots import body_plan, study_settings
 from biped_balance.sim.kernel import run_batch
 
@@ -112,45 +112,9 @@ def run(
     standing: dict[str, tuple[float, float]] = {}
     bar = tqdm(total=len(strategies) * (len(grid) + 1), desc="validate", disable=not progress, unit="run")
     for name in strategies:
-        controller = strategy_controller(name, p, settings)
-        still = run_robot(controller, rm, robot, duration=duration, period=period)
-        offset = still.q[-1] if not still.failed else np.zeros(2)
-        standing[name] = (float(offset[0]), float(offset[1]))
-        bar.update()
-        pushes: list[Push | None] = [Push("impulse", v * unit, height) for v in grid]
-        batch = run_batch(
-            p,
-            controller,
-            np.zeros((len(grid), 4)),
-            duration=duration,
-            dt=DT,
-            pushes=pushes,
-            criteria=settings.criteria,
-            band=settings.band,
-            period=period,
-            record=True,
-        )
-        every = round(period / DT)
-        assert batch.x is not None  # record=True
-        for i, v in enumerate(grid):
-            multi = run_robot(controller, rm, robot, push=pushes[i], duration=duration, period=period)
-            predicted = Event(int(batch.event[i])).label
-            stop = len(multi.t)
-            if predicted != "none":
-                stop = min(stop, int(batch.event_time[i] / period))
-            two = batch.x[i, ::every, :2][:stop]
-            diff = np.abs(multi.q[: len(two)] - offset - two[: len(multi.q)])
-            rows.append(
-                CheckRow(
-                    strategy=name,
-                    push=v,
-                    impulse=v * unit,
-                    predicted=predicted,
-                    multibody=multi.event.label,
-                    max_difference=float(diff.max()) if diff.size else 0.0,
-                )
-            )
-            bar.update()
+        offset, checked = _check_strategy(name, rm, robot, settings, grid, unit, height, duration, period, bar)
+        standing[name] = offset
+        rows += checked
     bar.close()
     counts = {name: _counts([r for r in rows if r.strategy == name]) for name in strategies}
     total = _counts(rows)
@@ -164,6 +128,68 @@ def run(
         agreement=agreement,
         elapsed_s=time.perf_counter() - start,
     )
+
+
+def _check_strategy(
+    name: Strategy,
+    rm: RobotModel,
+    robot: RobotFile,
+    settings: StrategySettings,
+    grid: tuple[float, ...],
+    unit: float,
+    height: float,
+    duration: float,
+    period: float,
+    bar: tqdm,
+) -> tuple[tuple[float, float], list[CheckRow]]:
+    """One strategy: its standing offset on the multi-body model, and a row per push of ``grid``.
+
+    ``grid`` in units of ``unit`` (N·s), at ``height`` (m).  The standing run
+    (no push) gives the offset the multi-body angles are taken from; the batch
+    kernel predicts every push at once; each push then runs on the multi-body
+    model, compared up to the prediction's fall.
+    """
+    p = robot.params
+    controller = strategy_controller(name, p, settings)
+    still = run_robot(controller, rm, robot, duration=duration, period=period)
+    offset = still.q[-1] if not still.failed else np.zeros(2)
+    bar.update()
+    pushes: list[Push | None] = [Push("impulse", v * unit, height) for v in grid]
+    batch = run_batch(
+        p,
+        controller,
+        np.zeros((len(grid), 4)),
+        duration=duration,
+        dt=DT,
+        pushes=pushes,
+        criteria=settings.criteria,
+        band=settings.band,
+        period=period,
+        record=True,
+    )
+    every = round(period / DT)
+    assert batch.x is not None  # record=True
+    rows = []
+    for i, v in enumerate(grid):
+        multi = run_robot(controller, rm, robot, push=pushes[i], duration=duration, period=period)
+        predicted = Event(int(batch.event[i])).label
+        stop = len(multi.t)
+        if predicted != "none":
+            stop = min(stop, int(batch.event_time[i] / period))
+        two = batch.x[i, ::every, :2][:stop]
+        diff = np.abs(multi.q[: len(two)] - offset - two[: len(multi.q)])
+        rows.append(
+            CheckRow(
+                strategy=name,
+                push=v,
+                impulse=v * unit,
+                predicted=predicted,
+                multibody=multi.event.label,
+                max_difference=float(diff.max()) if diff.size else 0.0,
+            )
+        )
+        bar.update()
+    return (float(offset[0]), float(offset[1])), rows
 
 
 def _counts(rows: list[CheckRow]) -> dict[str, int]:
