@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from typing import Any
 
 import pytest
 
@@ -35,3 +36,21 @@ def usage_error(run_cli: Run) -> Callable[[Sequence[str], str], None]:
         assert len(lines) == 1 and needle in lines[0] and lines[0].startswith("biped-balance: error:"), err
 
     return check
+
+
+@pytest.fixture
+def robot_reads(monkeypatch: pytest.MonkeyPatch) -> list[str]:
+    """Every robot file read from now on (a library robot or a path), as the paths read."""
+    import biped_balance.io.robot_file as robot_io
+    import biped_balance.robots as robots
+
+    real = robot_io.read_robot
+    reads: list[str] = []
+
+    def counting(path: Any) -> Any:
+        reads.append(str(path))
+        return real(path)
+
+    monkeypatch.setattr(robot_io, "read_robot", counting)  # a robot file by path (cli.common.robot_file)
+    monkeypatch.setattr(robots, "read_robot", counting)  # a library robot (robots.robot_preset)
+    return reads

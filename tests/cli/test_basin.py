@@ -11,6 +11,13 @@ def test_basin_command(run_cli, tmp_path):
     assert (tmp_path / "b" / "basin.npz").exists()
 
 
+def test_basin_reads_the_robot_once(run_cli, robot_reads, tmp_path):
+    argv = ["basin", "--robot", "unitree-h1", "--grid", "3x3", "--duration", "0.5", "--dt", "0.004", "--quiet"]
+    code, _, _ = run_cli(*argv, "--out", str(tmp_path / "b"))
+    assert code == 0
+    assert len(robot_reads) == 1, robot_reads  # params and the trial settings share it
+
+
 @pytest.mark.parametrize(
     "argv, needle",
     [

@@ -206,6 +206,19 @@ def test_simulate_robot_runs_on_the_robots_own_limits_foot_and_ranges(run_cli):
     assert_allclose(metrics["peak_torque"], traj.metrics.peak_torque, rtol=1e-9)
 
 
+@pytest.mark.parametrize("by", ["name", "file"])
+def test_simulate_reads_the_robot_once(run_cli, robot_reads, tmp_path, by):
+    # params, failure criteria, actuator limits and the controller all need the robot: one read serves them
+    from biped_balance.io.robot_file import write_robot
+    from biped_balance.robots import robot_preset
+
+    path = write_robot(robot_preset("unitree-h1"), tmp_path / "h1.toml")
+    robot_reads.clear()
+    code, out, _ = run_cli("simulate", "--robot", "unitree-h1" if by == "name" else str(path), "--duration", "0.5")
+    assert code == 0 and "peak torque" in out
+    assert len(robot_reads) == 1, robot_reads
+
+
 @pytest.mark.parametrize("name", ["mpc", "capture-point"])
 def test_simulate_a_policy_equals_the_library_run(run_cli, tmp_path, name):
     pytest.importorskip("daqp")

@@ -153,9 +153,20 @@ def robot_file(text: str, option: str = "--robot") -> RobotFile:
 
 
 def chosen_robot(args: argparse.Namespace) -> RobotFile | None:
-    """The robot of ``--robot``, if given (it replaces ``--preset``)."""
+    """The robot of ``--robot``, if given (it replaces ``--preset``).
+
+    Read once per command line: the first call keeps the robot on ``args``
+    (beside the ``--robot`` text it came from), and the translators that each
+    need it (:func:`params`, :func:`failure_criteria`, :func:`actuator_limits`,
+    the controller) share that one read.
+    """
     text = getattr(args, "robot", None)
-    return None if text is None else robot_file(text)
+    if text is None:
+        return None
+    read = getattr(args, "_robot_read", None)
+    if read is None or read[0] != text:
+        read = args._robot_read = (text, robot_file(text))
+    return read[1]
 
 
 def params(args: argparse.Namespace) -> TwoLinkParams:
