@@ -270,26 +270,7 @@ def render(result: StrategiesResult) -> str:
         lines += ["", f"'>=': recovered at the search's end ({result.max_impulse} N·s; raise --max-impulse)."]
     ankle = {(r.direction, r.where): r.impulse for r in result.rows if r.strategy == "ankle"}
     ankle_limit = result.settings.torque_limit[0]
-    b = result.bound
-    if b is None:
-        lines += [
-            "",
-            "No bound for this robot with these limits (no shipped record matches them exactly): the % column "
-            "is empty; `biped-balance bound` computes one, and `--bound bound.json` uses it.",
-        ]
-    else:
-        lines += [
-            "",
-            f"The {b.mode} bound at {b.height:.4f} m (trajectory optimisation, `biped-balance bound`; "
-            f"{b.source or 'given'}{'' if b.verified else '; NOT verified by its re-simulation'}): "
-            f"forward {b.forward:.3f} N·s, backward {b.backward:.3f} N·s.",
-        ]
-        above = sorted({f"{r.strategy} {r.direction}" for r in result.rows if (percent_of_bound(r, b) or 0.0) > 100.0})
-        if above:
-            lines.append(
-                f"Above 100 %: {', '.join(above)}. A closed-loop recovery is itself a torque history that recovers "
-                "under every limit, so this record is not the largest recoverable push (the optimiser missed it)."
-            )
+    lines += _render_bound(result)
     lines += [
         "",
         "## Ankle strategy against the linear inverted pendulum",
@@ -321,6 +302,30 @@ def render(result: StrategiesResult) -> str:
         "",
     ]
     return "\n".join(lines)
+
+
+def _render_bound(result: StrategiesResult) -> list[str]:
+    """The paragraph on the bound the % column divides by (or why there is none)."""
+    b = result.bound
+    if b is None:
+        return [
+            "",
+            "No bound for this robot with these limits (no shipped record matches them exactly): the % column "
+            "is empty; `biped-balance bound` computes one, and `--bound bound.json` uses it.",
+        ]
+    lines = [
+        "",
+        f"The {b.mode} bound at {b.height:.4f} m (trajectory optimisation, `biped-balance bound`; "
+        f"{b.source or 'given'}{'' if b.verified else '; NOT verified by its re-simulation'}): "
+        f"forward {b.forward:.3f} N·s, backward {b.backward:.3f} N·s.",
+    ]
+    above = sorted({f"{r.strategy} {r.direction}" for r in result.rows if (percent_of_bound(r, b) or 0.0) > 100.0})
+    if above:
+        lines.append(
+            f"Above 100 %: {', '.join(above)}. A closed-loop recovery is itself a torque history that recovers "
+            "under every limit, so this record is not the largest recoverable push (the optimiser missed it)."
+        )
+    return lines
 
 
 def plot_push_limits(rows: Sequence[StrategyRow], *, lip: tuple[float, float] | None = None, ax: Any = None) -> Figure:

@@ -235,6 +235,83 @@ def active_constraints(solution: OcpSolution, *, threshold: float = 1e-4) -> tup
     return tuple(sorted(found, key=lambda a: a.start))
 
 
+class _Search:
+    """One bound search's solves: the last verified push and the number of NLP solves (see the module docstring)."""
+
+    def __init__(
+        self, problem: RecoveryProblem, params: TwoLinkParams, velocity: FloatArray, settings: BoundSettings
+    ) -> None:
+        self.problem, self.params, self.v, self.settings = problem, params, velocity, settings
+        self.best: tuple[float, OcpSolution, Trajectory, Margins] | None = None
+        self.solves = 0
+
+    def maximize(self, warm: dict[str, Any] | None) -> OcpSolution:
+        """``P*``, warm-started from a small push's solution (solved here when ``warm`` is None)."""
+        problem, v, upper = self.problem, self.v, self.settings.upper
+        if warm is None:
+            # A small push is recovered from a decaying guess; its solution (duals included) starts the maximisation.
+            warm, self.solves = problem.solve(self.settings.start, v).warm, self.solves + 1
+        # The regulariser's weight is raised once when the maximisation does not converge (it then
+        # moves P* by about 0.1 %, e.g. ankle+hip backward), and a cold start is the last resort.
+        opt, self.solves = problem.maximize(v, upper=upper, warm=warm), self.solves + 1
+        if not opt.success:
+            opt, self.solves = problem.maximize(v, upper=upper, warm=warm, smooth=1e-3), self.solves + 1
+        if not opt.success:
+            opt, self.solves = problem.maximize(v, upper=upper), self.solves + 1
+        return opt
+
+    def verified(self, impulse: float, sol: OcpSolution) -> bool:
+        """Whether ``sol`` recovers ``impulse`` on the simulator too; if so it becomes the best."""
+        if sol.success:
+            traj, margins = resimulate(
+                self.params, self.problem.mode, sol, self.settings.ocp, dt=self.settings.resim_dt
+            )
+            if margins.survived and margins.tracks:
+                self.best = (impulse, sol, traj, margins)
+                return True
+        return False
+
+    def check(self, impulse: float, start: dict[str, Any] | None) -> bool:
+        """Solve the fixed push ``impulse`` from ``start`` and verify it."""
+        self.solves += 1
+        return self.verified(impulse, self.problem.solve(impulse, self.v, start))
+
+    def bracket(self, opt: OcpSolution) -> tuple[float, float]:
+        """(recoverable, no recovery found) around ``P*``, bisected to ``tol``."""
+        s = self.settings
+        # A maximisation that ran out of iterations still ends near the limit: start there.
+        guess = opt.impulse if opt.impulse > 1e-3 else 0.5 * s.upper
+        lo, hi, step = 0.0, s.upper, s.bracket
+        # P* itself counts when its own trajectory survives the re-simulation; else step down from
+        # just below it until an impulse is recoverable (the step doubles each time).
+        if self.verified(guess, opt):
+            lo = guess
+        else:
+            down = guess * (1 - step)
+            while down > 1e-3 * guess:
+                if self.check(down, self.best[1].warm if self.best else opt.warm):
+                    lo = down
+                    break
+                hi, step = down, 2 * step
+                down = guess * (1 - step) if step < 0.5 else 0.5 * down
+        # Just above: not recoverable confirms P* (a local optimum otherwise: step up until one fails).
+        step = s.bracket
+        up = lo * (1 + step)
+        while self.best is not None and hi == s.upper and up < s.upper:
+            if not self.check(up, self.best[1].warm):
+                hi = up
+                break
+            lo, step = up, 2 * step
+            up = lo * (1 + step)
+        while self.best is not None and hi - lo > s.tol * lo:
+            mid = 0.5 * (lo + hi)
+            if self.check(mid, self.best[1].warm):
+                lo = mid
+            else:
+                hi = mid
+        return lo, hi
+
+
 def bound_search(
     problem: RecoveryProblem,
     params: TwoLinkParams,
@@ -251,66 +328,12 @@ def bound_search(
         raise ParameterError(f"push height must be within (0, l1 + l2 = {params.l1 + params.l2:g}] m (got {height})")
     mode = problem.mode
     v = (1.0 if direction == "forward" else -1.0) * unit_push_velocity(params, mode, height)
-    solves = 1
-    if warm is None:
-        # A small push is recovered from a decaying guess; its solution (duals included) starts the maximisation.
-        warm, solves = problem.solve(settings.start, v).warm, 2
-    # The regulariser's weight is raised once when the maximisation does not converge (it then
-    # moves P* by about 0.1 %, e.g. ankle+hip backward), and a cold start is the last resort.
-    opt = problem.maximize(v, upper=settings.upper, warm=warm)
-    if not opt.success:
-        opt, solves = problem.maximize(v, upper=settings.upper, warm=warm, smooth=1e-3), solves + 1
-    if not opt.success:
-        opt, solves = problem.maximize(v, upper=settings.upper), solves + 1
-    best: tuple[float, OcpSolution, Trajectory, Margins] | None = None
-
-    def verified(impulse: float, sol: OcpSolution) -> bool:
-        nonlocal best
-        if sol.success:
-            traj, margins = resimulate(params, mode, sol, settings.ocp, dt=settings.resim_dt)
-            if margins.survived and margins.tracks:
-                best = (impulse, sol, traj, margins)
-                return True
-        return False
-
-    def check(impulse: float, start: dict[str, Any] | None) -> bool:
-        nonlocal solves
-        solves += 1
-        return verified(impulse, problem.solve(impulse, v, start))
-
-    # A maximisation that ran out of iterations still ends near the limit: start there.
-    guess = opt.impulse if opt.impulse > 1e-3 else 0.5 * settings.upper
-    lo, hi, step = 0.0, settings.upper, settings.bracket
-    # P* itself counts when its own trajectory survives the re-simulation; else step down from
-    # just below it until an impulse is recoverable (the step doubles each time).
-    if verified(guess, opt):
-        lo = guess
-    else:
-        down = guess * (1 - step)
-        while down > 1e-3 * guess:
-            if check(down, best[1].warm if best else opt.warm):
-                lo = down
-                break
-            hi, step = down, 2 * step
-            down = guess * (1 - step) if step < 0.5 else 0.5 * down
-    # Just above: not recoverable confirms P* (a local optimum otherwise: step up until one fails).
-    step = settings.bracket
-    up = lo * (1 + step)
-    while best is not None and hi == settings.upper and up < settings.upper:
-        if not check(up, best[1].warm):
-            hi = up
-            break
-        lo, step = up, 2 * step
-        up = lo * (1 + step)
-    while best is not None and hi - lo > settings.tol * lo:
-        mid = 0.5 * (lo + hi)
-        if check(mid, best[1].warm):
-            lo = mid
-        else:
-            hi = mid
-    if best is None:
+    search = _Search(problem, params, v, settings)
+    opt = search.maximize(warm)
+    lo, hi = search.bracket(opt)
+    if search.best is None:
         raise ParameterError(f"no recoverable push found for mode {mode} {direction} at {height:g} m")
-    impulse, sol, traj, margins = best
+    impulse, sol, traj, margins = search.best
     return BoundRecord(
         mode=mode,
         direction=direction,
@@ -322,7 +345,7 @@ def bound_search(
         active=active_constraints(opt) if opt.success else (),
         margins=margins,
         half_step=half_step_deviation(params, mode, sol, settings.ocp, dt=settings.resim_dt),
-        solves=solves,
+        solves=search.solves,
         solution=sol,
         simulation=traj,
     )
