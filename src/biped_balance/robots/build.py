@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from biped_balance.io.robot_file import Provenance, RobotFile, write_robot
+from biped_balance.model.nao import NAO_VELOCITY_LIMIT
 
 __all__ = ["MENAGERIE", "MENAGERIE_COMMIT", "NAO_V6_HEAD", "PRESET_SPECS", "Inertial", "PresetSpec", "build", "main"]
 
@@ -92,6 +93,7 @@ class PresetSpec:
     l2: float | None = None
     dcm_period: float = 0.01
     armature: tuple[float, float] | None = None
+    velocity: tuple[float, float] | None = None
     symmetry_tolerance: float = 1e-3
     inertials: tuple[Inertial, ...] = ()
     repository: str = MENAGERIE
@@ -107,6 +109,8 @@ _NAO = PresetSpec(
     hip=("l_hip_pitch", "r_hip_pitch"),
     knee=("l_knee_pitch", "r_knee_pitch"),
     l2=0.33,
+    # The V5 URDF's <limit velocity> of the pitch joints, which the toolkit's MJCF of it cannot carry.
+    velocity=NAO_VELOCITY_LIMIT,
     repository="ros-naoqi/nao_robot (nao_description/urdf/naoV50_generated_urdf/nao.urdf) via mujoco/nao.py",
     commit="",
     licence="BSD-3-Clause",
@@ -231,6 +235,8 @@ def build(spec: PresetSpec, path: str | Path) -> RobotFile:
     ).robot
     if spec.armature is not None:
         robot = dataclasses.replace(robot, armature=spec.armature)
+    if spec.velocity is not None:
+        robot = dataclasses.replace(robot, velocity_limit=spec.velocity)
     return robot
 
 
