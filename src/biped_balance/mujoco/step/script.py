@@ -154,6 +154,7 @@ class _Stepper:
         return float(self.data.qpos[self.pitch_adr[0]]), float(self.data.qvel[self.pitch_adr[1]])
 
     def angle(self, side: str, joint: str) -> tuple[float, float]:
+        """Angle and rate of one side's hip, knee or ankle pitch joint, rad, rad/s."""
         return self.nao.angle(self.data, f"{side}_{joint}")
 
     def servo(self, side: str, joint: str, target: float, rate: float = 0.0) -> None:
@@ -171,6 +172,7 @@ class _Stepper:
             self.data.ctrl[self.nao.act[f"{s}_hip_pitch"]] = max(-JOINT_TORQUE, min(JOINT_TORQUE, torque))
 
     def knee(self, side: str, target: float) -> None:
+        """The knee's position servo toward ``target``, rad (a locked knee has none)."""
         if self.nao.has_knee:
             self.data.ctrl[self.nao.act[f"{side}_knee_pitch"]] = target
 
@@ -186,13 +188,16 @@ class _Stepper:
         return total
 
     def ankle_x(self, side: str) -> FloatArray:
+        """World (x, z) of one ankle axis, m."""
         return np.asarray(self.data.xanchor[self.ankle_joint[side]][[0, 2]], dtype=np.float64)
 
     def hip_x(self, side: str) -> FloatArray:
+        """World (x, z) of one hip axis, m."""
         return np.asarray(self.data.xanchor[self.hip_joint[side]][[0, 2]], dtype=np.float64)
 
 
 def _min_jerk(s: float) -> float:
+    """The minimum-jerk profile 10 s³ - 15 s⁴ + 6 s⁵ from 0 to 1, ``s`` clipped to [0, 1]."""
     s = max(0.0, min(1.0, s))
     return s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
 
@@ -288,7 +293,7 @@ def run_step(
     )
 
 
-Targets = dict[str, tuple[float, float]]
+_Targets = dict[str, tuple[float, float]]
 """Joint targets of one control period: ``"r_hip"`` ... to (angle rad, rate rad/s)."""
 
 
@@ -309,7 +314,7 @@ class _Script:
         self.com: list[FloatArray] = []
         self.swing: list[FloatArray] = []
 
-    def swing_targets(self, k: int, t: float) -> tuple[Targets, str]:
+    def swing_targets(self, k: int, t: float) -> tuple[_Targets, str]:
         """Swing: the right leg's IK targets and rates, the stance CoP at its reach; the hips that hold the torso.
 
         IK now and one period ahead (the hip and torso moved on at their current
@@ -330,7 +335,7 @@ class _Script:
         st.data.ctrl[st.nao.act["l_ankle_pitch"]] = self.direction * stance  # the stance CoP to its reach
         return {"r_hip": (now[0], rates[0]), "r_ankle": (now[2], rates[2])}, "l"
 
-    def landed_targets(self) -> tuple[Targets, str]:
+    def landed_targets(self) -> tuple[_Targets, str]:
         """Landed: every hip, knee and ankle held at its touchdown angle (noted, with the landing, at touchdown)."""
         st = self.st
         if not self.hold:
@@ -365,7 +370,7 @@ class _Script:
         return Event.NONE
 
 
-def _physics(st: _Stepper, targets: Targets, upright: str, t: float, steps_per: int, push: Push, pulse: float) -> None:
+def _physics(st: _Stepper, targets: _Targets, upright: str, t: float, steps_per: int, push: Push, pulse: float) -> None:
     """One control period of physics steps: the joint servos, the torso hold, the push's force pulse."""
     mujoco, model, data = st.mujoco, st.model, st.data
     force, zero = np.zeros(3), np.zeros(3)
