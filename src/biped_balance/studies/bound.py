@@ -1,4 +1,4 @@
-"""The largest recoverable push under NAO's limits, by trajectory optimisation (:mod:`.ocp`).
+"""The largest recoverable push under a robot's limits, by trajectory optimisation (:mod:`biped_balance.studies.ocp`).
 
 For one mode, direction and height the search is:
 

@@ -16,7 +16,7 @@ torque limits, joint velocity limits, joint ranges.  These are the failure
 events of :class:`biped_balance.model.events.Event` (tip-toe, tip-heel, slip,
 lift-off, joint-range) made constraints.
 
-The modes, the limits and the constraint functions are in :mod:`.recovery_model`.
+The modes, the limits and the constraint functions are in :mod:`biped_balance.studies.recovery_model`.
 
 Needs the ``optimal`` extra (``pip install biped-balance[optimal]``).
 """

@@ -1,6 +1,6 @@
 """Open-loop re-simulation of an optimal torque history on the toolkit's own simulator.
 
-What certifies a bound (:mod:`.bound`): the optimiser's torque history, held
+What certifies a bound (:mod:`biped_balance.studies.bound`): the optimiser's torque history, held
 over each interval, drives :func:`biped_balance.sim.simulate.simulate_torque`
 (RK4, the toolkit's failure events) from the pushed state; the motion must be
 event-free with every margin >= 0 (:attr:`Margins.survived`) and follow the
