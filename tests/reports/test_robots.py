@@ -32,3 +32,15 @@ def test_normalised_push_is_invariant_under_mass_scaling(tmp_path):
     paths = study.write(result, tmp_path)
     assert {p.name for p in paths} >= {"robots.json", "robots.csv", "robots.md", "robots.png", "robots.svg"}
     assert "| heavy |" in study.render(result)
+
+
+def test_the_shipped_bound_appears_for_its_robot_only():
+    nao = robot_preset("nao-v5")
+    result = study.run([nao, _heavier(nao, 3.0)], reference=nao, strategies=("combined",), progress=False)
+    light, heavy = result.rows
+    assert heavy.bound is None  # no record for a robot nobody computed
+    assert light.bound is not None
+    for i in range(2):  # no controller recovers more than the largest push any torque history recovers
+        assert light.normalised["combined"][i] < light.bound[i]
+    md = study.render(result)
+    assert f"{light.bound[0]:.3f} / {light.bound[1]:.3f}" in md and "| — |" in md
