@@ -17,6 +17,7 @@ def test_strategies_command(run_cli, tmp_path):
         "--quiet",
     )
     assert code == 0 and "capture" in out.lower()
+    assert "shipped: robots/bounds/nao.json" in out  # the defaults' % column divides by the shipped bound
     rows = (tmp_path / "s" / "strategies.csv").read_text().splitlines()
     assert len(rows) == 1 + 8 * 4  # five LQR strategies, mpc, capture-point and the frictionless hip row
     assert {r.split(",")[0] for r in rows[1:]} >= {"mpc", "capture-point"}

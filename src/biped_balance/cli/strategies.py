@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import argparse
-from typing import Any
+from typing import Any, Literal
 
 from biped_balance.cli.common import UsageError, check_out_dir, params, positive, trial_options, trial_settings
 
@@ -35,7 +35,7 @@ def run(args: argparse.Namespace) -> int:
     check_out_dir(args.out)
     if args.height is not None and not 0 <= args.height <= robot.l1 + robot.l2:
         raise UsageError(f"--height must be within 0 … l1 + l2 = {robot.l1 + robot.l2:g} m (got {args.height})")
-    bound: Any = "shipped" if args.bound is None else None
+    bound: strategies.Bound | Literal["shipped"] | None = "shipped" if args.bound is None else None
     if args.bound not in (None, "none"):
         try:
             bound = strategies.load_bound(args.bound, robot.l1 + robot.lc2)
