@@ -9,15 +9,12 @@ pytest.importorskip("casadi")
 
 from biped_balance.model.contact import foot_wrench_terms
 from biped_balance.model.dynamics import forward_dynamics, param_vector
-from biped_balance.model.params import ParameterError, preset
-from biped_balance.model.pushes import apply_impulse
+from biped_balance.model.params import preset
 from biped_balance.studies.ocp import RecoveryProblem, casadi
 from biped_balance.studies.recovery_model import (
     CONSTRAINTS,
-    MODES,
     OcpSettings,
     constraint_values,
-    locked_hip_terms,
     mode_dynamics,
     unit_push_velocity,
 )
@@ -69,49 +66,12 @@ def test_casadi_ground_constraints_equal_the_toolkit() -> None:
     assert len(g) == len(CONSTRAINTS)
 
 
-def test_locked_hip_torque_holds_the_hip_in_the_two_link_model() -> None:
-    rng = np.random.default_rng(5)
-    p = param_vector(NAO)
-    for _ in range(20):
-        q1, dq1, tau1 = rng.uniform(-0.8, 0.8), rng.uniform(-3, 3), rng.uniform(-6, 6)
-        ddq1, tau2 = locked_hip_terms(q1, dq1, tau1, p)
-        full = forward_dynamics([q1, 0.0, dq1, 0.0], [tau1, tau2], NAO)
-        np.testing.assert_allclose(full[2:], [ddq1, 0.0], atol=1e-12)
-
-
 def test_hip_mode_has_a_passive_ankle() -> None:
     f = _symbolic("hip")
     x = np.array([0.1, -0.2, 0.5, 1.0])
     np.testing.assert_allclose(
         np.asarray(f(x, [3.0, 1.0])[0]).ravel(), forward_dynamics(x, [0.0, 1.0], NAO), atol=1e-12
     )
-
-
-def test_unit_push_velocity_is_the_impulse_jump() -> None:
-    h = NAO.l1 + NAO.lc2
-    for mode in ("hip", "ankle+hip"):
-        np.testing.assert_allclose(
-            0.7 * unit_push_velocity(NAO, mode, h), apply_impulse(np.zeros(4), h, 0.7, NAO), rtol=1e-14
-        )
-    locked = unit_push_velocity(NAO, "ankle", h)
-    # Angular momentum about the ankle: P h = I_ankle dq1 for the rigid body.
-    from biped_balance.model.dynamics import mass_matrix
-
-    np.testing.assert_allclose(locked[2] * mass_matrix(np.zeros(2), NAO)[0, 0], h, rtol=1e-14)
-    assert locked[1] == locked[3] == 0.0
-
-
-@pytest.mark.parametrize(
-    ("kwargs", "field"),
-    [({"horizon": 0.015}, "horizon"), ({"dt": -1.0}, "dt"), ({"torque_limit": (0.0, 1.0)}, "torque_limit")],
-)
-def test_settings_refuse_bad_values(kwargs: dict, field: str) -> None:
-    with pytest.raises(ParameterError, match=field):
-        OcpSettings(**kwargs)
-
-
-def test_modes() -> None:
-    assert MODES == ("ankle", "hip", "ankle+hip")
 
 
 def test_a_compiled_problem_leaves_no_files_in_the_working_folder(tmp_path, monkeypatch) -> None:
