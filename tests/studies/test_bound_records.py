@@ -3,29 +3,27 @@
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import replace
 
 import numpy as np
 import pytest
 
 from biped_balance.control.strategies import StrategySettings
-from biped_balance.model.events import FailureCriteria
 from biped_balance.model.params import TwoLinkParams, preset
 from biped_balance.robots import ROBOT_NAMES, robot_preset
-from biped_balance.studies.bound import BoundSettings
-from biped_balance.studies.bound_records import bound_of, load_bound, matches, shipped_bound, shipped_records
+from biped_balance.studies.bound_records import (
+    bound_of,
+    load_bound,
+    matches,
+    settings_of,
+    shipped_bound,
+    shipped_records,
+)
 from biped_balance.studies.recovery_model import OcpSettings, unit_push_velocity
 from biped_balance.studies.resimulation import replay
 
 RECORDS = shipped_records()
-
-
-def _settings(data: dict) -> BoundSettings:
-    """The BoundSettings a record was computed with (its JSON settings)."""
-    crit = FailureCriteria.from_dict(data["settings"]["criteria"])
-    ocp = {k: tuple(v) if isinstance(v, list) else v for k, v in data["settings"]["ocp"].items()}
-    search = {k: v for k, v in data["settings"].items() if k not in ("ocp", "criteria")}
-    return BoundSettings(ocp=OcpSettings(**ocp, criteria=crit), **search)
 
 
 def test_nao_has_a_shipped_record_with_its_provenance() -> None:
@@ -56,7 +54,7 @@ def test_every_shipped_torque_history_replays_on_the_simulator(name: str, index:
     params = TwoLinkParams(**data["params"])
     sign = 1.0 if rec["direction"] == "forward" else -1.0
     x0 = rec["impulse"] * sign * unit_push_velocity(params, rec["mode"], rec["height"])
-    settings = _settings(data)
+    settings = settings_of(data)
     reference = np.asarray(rec["x"])
     np.testing.assert_allclose(reference[0], x0, rtol=1e-9, atol=1e-12)
     every = round(settings.ocp.dt / settings.resim_dt)
@@ -99,3 +97,12 @@ def test_bound_files_are_read_or_refused_with_the_reason(tmp_path) -> None:
         load_bound(path, 0.1)
     with pytest.raises(ValueError, match=r"not a bound\.json"):
         bound_of([1, 2], 0.3)
+
+
+def test_settings_read_back_from_a_record_are_the_ones_written() -> None:
+    from biped_balance.studies.bound import BoundSettings
+    from biped_balance.studies.bound_records import settings_dict
+
+    for settings in (BoundSettings(), BoundSettings(ocp=OcpSettings(velocity_limit=(math.inf, math.inf), substeps=4))):
+        data = json.loads(json.dumps({"settings": settings_dict(settings)}))
+        assert settings_of(data) == settings

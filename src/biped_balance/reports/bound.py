@@ -24,7 +24,7 @@ from matplotlib.figure import Figure
 from tqdm import tqdm
 
 from biped_balance import __version__
-from biped_balance.io.files import atomic_write_text, jsonable, save_figure, write_json
+from biped_balance.io.files import atomic_write_text, save_figure, write_json
 from biped_balance.model.contact import balance_quantities
 from biped_balance.model.params import ParameterError, TwoLinkParams
 from biped_balance.model.pushes import Push
@@ -35,6 +35,7 @@ from biped_balance.studies.bound import (
     bound_search,
     rigid_body_capture_limit,
 )
+from biped_balance.studies.bound_records import settings_dict
 from biped_balance.studies.ocp import RecoveryProblem
 from biped_balance.studies.push import lip_push_limit
 from biped_balance.studies.recovery_model import MODES
@@ -336,12 +337,6 @@ def plot_motion(record: BoundRecord, params: TwoLinkParams, settings: BoundSetti
     return fig
 
 
-def _settings_dict(settings: BoundSettings) -> dict[str, Any]:
-    ocp = {k: v for k, v in settings.ocp.__dict__.items() if k != "criteria"}
-    search = {k: v for k, v in settings.__dict__.items() if k != "ocp"}
-    return jsonable(search | {"ocp": ocp, "criteria": settings.ocp.criteria.as_dict()})
-
-
 def write(result: BoundResult, out: str | Path, *, animation: bool = True) -> list[Path]:
     """Write bound.json, bound.md, the motion figures and the animation into ``out``; return the paths."""
     from biped_balance.reports.animation import render_frames, write_animation
@@ -350,7 +345,7 @@ def write(result: BoundResult, out: str | Path, *, animation: bool = True) -> li
     out.mkdir(parents=True, exist_ok=True)
     payload = {
         "params": result.params.as_dict(),
-        "settings": _settings_dict(result.settings),
+        "settings": settings_dict(result.settings),
         "records": [r.as_dict() for r in result.records],
         "decomposition": [d.__dict__ for d in result.decomposition],
         "seconds": result.seconds,

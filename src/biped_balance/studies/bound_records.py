@@ -23,8 +23,19 @@ from typing import Any
 from biped_balance.io.files import jsonable
 from biped_balance.model.events import FailureCriteria
 from biped_balance.model.params import TwoLinkParams
+from biped_balance.studies.bound import BoundSettings
+from biped_balance.studies.recovery_model import OcpSettings
 
-__all__ = ["Bound", "bound_of", "load_bound", "matches", "shipped_bound", "shipped_records"]
+__all__ = [
+    "Bound",
+    "bound_of",
+    "load_bound",
+    "matches",
+    "settings_dict",
+    "settings_of",
+    "shipped_bound",
+    "shipped_records",
+]
 
 
 @dataclass(frozen=True)
@@ -88,6 +99,30 @@ def bound_of(data: Any, height: float, *, mode: str = "ankle+hip", source: str =
 def load_bound(path: str | Path, height: float, *, mode: str = "ankle+hip") -> Bound:
     """The ``mode`` bound at ``height`` (m, to 1e-6 m) from a ``bound.json`` file (see :func:`bound_of`)."""
     return bound_of(json.loads(Path(path).read_text(encoding="utf-8")), height, mode=mode, source=str(path))
+
+
+def settings_dict(settings: BoundSettings) -> dict[str, Any]:
+    """``settings`` as ``bound.json`` stores them: the search's fields, ``ocp`` and ``criteria`` (JSON-ready)."""
+    ocp = {k: v for k, v in settings.ocp.__dict__.items() if k != "criteria"}
+    search = {k: v for k, v in settings.__dict__.items() if k != "ocp"}
+    return dict(jsonable(search | {"ocp": ocp, "criteria": settings.ocp.criteria.as_dict()}))
+
+
+def settings_of(data: dict[str, Any]) -> BoundSettings:
+    """The :class:`~biped_balance.studies.bound.BoundSettings` a ``bound.json`` was computed with.
+
+    JSON has no infinity: a limit written as null (none in the robot's file) reads back as ``inf``.
+    """
+
+    def value(v: Any) -> Any:
+        if isinstance(v, list):
+            return tuple(math.inf if e is None else e for e in v)
+        return v
+
+    raw = data["settings"]
+    ocp = {k: value(v) for k, v in raw["ocp"].items()}
+    search = {k: value(v) for k, v in raw.items() if k not in ("ocp", "criteria")}
+    return BoundSettings(ocp=OcpSettings(**ocp, criteria=FailureCriteria.from_dict(raw["criteria"])), **search)
 
 
 def shipped_records() -> dict[str, dict[str, Any]]:
