@@ -241,7 +241,7 @@ def plot(result: RobotsResult, *, ax: Any = None) -> Figure:
     ax.scatter(x, [r.lip[0] for r in result.rows], marker="_", s=900, color="k", label="capture point", zorder=3)
     shipped = [(i, r.bound[0]) for i, r in enumerate(result.rows) if r.bound is not None]
     if shipped:
-        ax.scatter(*zip(*shipped, strict=True), marker="v", color="crimson", label="bound (ankle+hip)", zorder=4)
+        ax.scatter(*zip(*shipped, strict=True), marker="v", color="k", label="bound (ankle+hip)", zorder=4)
     ax.set_xticks(x, [r.name for r in result.rows], rotation=15)
     ax.set_ylabel("largest forward push / (m sqrt(g h))")
     ax.set_title("Push recovery across body plans (two-link equivalents, push at the trunk CoM)")
