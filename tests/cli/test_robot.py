@@ -64,11 +64,12 @@ def test_broken_files_are_one_line(usage_error, tmp_path):
 
 
 def test_strategies_run_on_a_library_robot_with_its_limits(run_cli, tmp_path):
-    code, text, err = run_cli(
-        "strategies", "--robot", "unitree-h1", "--max-impulse", "30", "--quiet", "--out", str(tmp_path)
-    )
+    argv = ["strategies", "--robot", "unitree-h1", "--max-impulse", "30", "--duration", "1.5", "--dt", "0.004"]
+    code, text, err = run_cli(*argv, "--quiet", "--out", str(tmp_path))
     assert code == 0, err
     assert "wrote" in text and (tmp_path / "strategies.json").is_file()
+    # The H1's own limits, foot and ranges: the bound shipped for it applies, and the % column is filled.
+    assert "shipped: robots/bounds/unitree-h1.json" in text
 
 
 def test_validate_robot_needs_its_model_file(usage_error, tmp_path):
