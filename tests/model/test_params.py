@@ -210,3 +210,13 @@ def test_add_boots_rejects_bad_input():
         add_boots(NAO, -0.1, 0.05)
     with pytest.raises(ParameterError, match="mass"):
         add_boots(NAO, np.nan, 0.05)
+
+
+def test_com_height_is_the_gravity_stiffness_over_the_weight() -> None:
+    # Independent route: the ankle row of the physical linearisation's gravity term is -g m c.
+    from biped_balance.model.linearize import linearize
+
+    for name in ("nao", "paper-mid"):
+        p = preset(name)
+        stiffness = linearize(p, model="physical").G[0, 0]
+        np.testing.assert_allclose(-stiffness / (p.g * p.total_mass), p.com_height, rtol=1e-12)

@@ -12,6 +12,7 @@ import pytest
 from biped_balance.control.strategies import StrategySettings
 from biped_balance.model.params import TwoLinkParams, preset
 from biped_balance.robots import ROBOT_NAMES, robot_preset
+from biped_balance.studies.bound import search_upper
 from biped_balance.studies.bound_records import (
     bound_of,
     load_bound,
@@ -41,6 +42,7 @@ def test_every_shipped_record_is_a_known_robot(name: str) -> None:
     params = preset("nao") if name == "nao" else robot_preset(name).params
     assert name == "nao" or name in ROBOT_NAMES
     assert RECORDS[name]["params"] == params.as_dict()
+    assert RECORDS[name]["settings"]["upper"] == search_upper(params)  # the CLI's search limit
 
 
 @pytest.mark.parametrize(

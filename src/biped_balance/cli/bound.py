@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import math
 from typing import Any
 
 from biped_balance.cli.common import (
@@ -55,7 +54,7 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 def run(args: argparse.Namespace) -> int:
     """Run ``biped-balance bound`` with the parsed ``args``; return the exit code."""
     from biped_balance.reports import bound
-    from biped_balance.studies.bound import BoundSettings
+    from biped_balance.studies.bound import BoundSettings, search_upper
     from biped_balance.studies.recovery_model import MODES, OcpSettings
 
     robot = params(args)
@@ -79,12 +78,8 @@ def run(args: argparse.Namespace) -> int:
         substeps=args.substeps,
         jit=not args.no_jit,
     )
-    # The re-simulation integrates with the optimiser's own step (see studies/bound.py). The search
-    # reaches twice the robot's natural impulse m sqrt(g h) (NAO: 8 N·s), 10 N·s at least.
-    mass = robot.m1 + robot.m2
-    com = (robot.m1 * robot.lc1 + robot.m2 * (robot.l1 + robot.lc2)) / mass
-    upper = max(10.0, 2.0 * mass * math.sqrt(robot.g * com))
-    settings = BoundSettings(ocp=ocp, resim_dt=args.dt / args.substeps, upper=upper)
+    # The re-simulation integrates with the optimiser's own step (see studies/bound.py).
+    settings = BoundSettings(ocp=ocp, resim_dt=args.dt / args.substeps, upper=search_upper(robot))
     result = bound.run(robot, modes=modes, heights=heights, settings=settings, owner=owner, progress=not args.quiet)
     bound.write(result, args.out, animation=not args.no_animation)
     print(bound.render(result))

@@ -43,9 +43,7 @@ class Robot:
     def push_scale(self) -> float:
         """m sqrt(g h) of the links (h: the CoM height above the ankle), N·s: the size of a push for this robot."""
         p = self.params
-        mass = p.m1 + p.m2
-        height = (p.m1 * p.lc1 + p.m2 * (p.l1 + p.lc2)) / mass
-        return mass * math.sqrt(p.g * height)
+        return p.total_mass * math.sqrt(p.g * p.com_height)
 
     @property
     def impulse_span(self) -> float:

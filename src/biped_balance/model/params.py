@@ -239,6 +239,11 @@ class TwoLinkParams:
         """m1 + m2, kg."""
         return self.m1 + self.m2
 
+    @property
+    def com_height(self) -> float:
+        """Height of the links' CoM above the ankle, upright, m."""
+        return (self.m1 * self.lc1 + self.m2 * (self.l1 + self.lc2)) / (self.m1 + self.m2)
+
 
 def reflected_inertia(rotor_inertia: float, gear_ratio: float) -> float:
     """Armature of a geared joint, ``gear_ratio² x rotor_inertia``, kg·m² (for ``Ja1``, ``Ja2``).

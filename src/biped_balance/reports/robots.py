@@ -110,9 +110,8 @@ class RobotsResult:
 def body_plan(robot: RobotFile) -> tuple[float, float, float]:
     """(m, h, m g h): moving mass kg, two-link CoM height above the sole m, weight moment N·m."""
     p = robot.params
-    m = p.m1 + p.m2
-    c = (p.m1 * p.lc1 + p.m2 * (p.l1 + p.lc2)) / m
-    h = c + robot.foot.sole_height
+    m = p.total_mass
+    h = p.com_height + robot.foot.sole_height
     return m, h, m * p.g * h
 
 

@@ -60,6 +60,7 @@ __all__ = [
     "bound_search",
     "rigid_body_capture_limit",
     "rigid_body_cop_limit",
+    "search_upper",
 ]
 
 DIRECTIONS: tuple[str, ...] = ("forward", "backward")
@@ -351,11 +352,17 @@ def bound_search(
     )
 
 
+def search_upper(params: TwoLinkParams) -> float:
+    """A search limit for the bound, N·s: twice the robot's natural impulse ``m sqrt(g h)``, 10 N·s at least.
+
+    ``m = m1 + m2`` and ``h`` the CoM height above the ankle (NAO: 7.5 N·s, so 15.1 N·s).
+    """
+    return max(10.0, 2.0 * params.total_mass * math.sqrt(params.g * params.com_height))
+
+
 def _rigid_body(params: TwoLinkParams) -> tuple[float, float, float]:
     """(mass, CoM distance from the ankle, inertia about the ankle) of the body with the hip locked upright."""
-    mass = params.m1 + params.m2
-    com = (params.m1 * params.lc1 + params.m2 * (params.l1 + params.lc2)) / mass
-    return mass, com, float(linearize(params).M[0, 0])
+    return params.total_mass, params.com_height, float(linearize(params).M[0, 0])
 
 
 def rigid_body_capture_limit(params: TwoLinkParams, foot: Foot, *, height: float) -> tuple[float, float]:

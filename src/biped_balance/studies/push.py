@@ -270,7 +270,7 @@ def lip_push_limit(
     """
     back, front = (stance or Stance()).support_interval(foot)
     mass = params.m1 + params.m2
-    c = (params.m1 * params.lc1 + params.m2 * (params.l1 + params.lc2)) / mass
+    c = params.com_height
     omega = math.sqrt(params.g / (c + foot.sole_height))
     if height is None:
         per_velocity = mass
