@@ -106,7 +106,7 @@ class Controller:
     def torque(self, x: ArrayLike) -> FloatArray:
         """Joint torques for states ``x`` (..., 4), shape (..., 2), N·m."""
         x = np.asarray(x, dtype=np.float64)
-        u = self.u0 - x @ self.K.T
+        u: FloatArray = self.u0 - x @ self.K.T
         if self.saturates:
             u1, u2 = limit_terms(u[..., 0], u[..., 1], x[..., 2], x[..., 3], self.limit_vector())
             u = np.stack([u1, u2], -1)

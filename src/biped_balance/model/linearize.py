@@ -114,7 +114,8 @@ def actuation_matrix(actuation: Actuation) -> FloatArray:
 
 def stiffness_paper(p: TwoLinkParams) -> FloatArray:
     """G of eq (6) exactly as printed, N·m/rad."""
-    return p.g * np.array([[p.m1 * p.lc1 + p.m2 * p.lc2, p.m2 * p.lc2], [p.m2 * p.lc2, p.m2 * p.lc2]])
+    moments = np.array([[p.m1 * p.lc1 + p.m2 * p.lc2, p.m2 * p.lc2], [p.m2 * p.lc2, p.m2 * p.lc2]], dtype=np.float64)
+    return moments * p.g
 
 
 def stiffness_physical(p: TwoLinkParams) -> FloatArray:
@@ -122,7 +123,10 @@ def stiffness_physical(p: TwoLinkParams) -> FloatArray:
 
     Negative definite: gravity pushes the inverted pendulum away from upright.
     """
-    return -p.g * np.array([[p.m1 * p.lc1 + p.m2 * (p.l1 + p.lc2), p.m2 * p.lc2], [p.m2 * p.lc2, p.m2 * p.lc2]])
+    moments = np.array(
+        [[p.m1 * p.lc1 + p.m2 * (p.l1 + p.lc2), p.m2 * p.lc2], [p.m2 * p.lc2, p.m2 * p.lc2]], dtype=np.float64
+    )
+    return moments * -p.g
 
 
 def linearize(params: TwoLinkParams, *, model: Model = "physical", actuation: Actuation = "hip") -> LinearModel:
