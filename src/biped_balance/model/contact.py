@@ -85,7 +85,19 @@ class Stance:
             raise ParameterError("step_length applies to the 'step' stance only")
 
     def support_interval(self, foot: Foot) -> tuple[float, float]:
-        """Sagittal support interval [heel, toe] on the ground, m from the ankle axis."""
+        """Sagittal support interval [heel, toe] on the ground, m from the ankle axis.
+
+        Parameters
+        ----------
+        foot : Foot
+            The foot whose heel and toe bound the support.
+
+        Returns
+        -------
+        tuple of float
+            ``(heel, toe)``: the back and front ends of the support, m from the
+            (rear) ankle axis, back negative.
+        """
         front = self.step_length if self.kind == "step" else 0.0
         return (-foot.heel, front + foot.toe)
 
@@ -96,8 +108,11 @@ def link_kinematics(x: ArrayLike, ddq: ArrayLike, params: TwoLinkParams) -> tupl
     Parameters
     ----------
     x : array_like, shape (..., 4)
+        States [q1, q2, dq1, dq2], rad and rad/s.
     ddq : array_like, shape (..., 2)
         Joint accelerations, rad/s².
+    params : TwoLinkParams
+        Model constants.
 
     Returns
     -------
@@ -128,7 +143,20 @@ def _masses(params: TwoLinkParams) -> FloatArray:
 
 
 def com_state(x: ArrayLike, params: TwoLinkParams) -> tuple[FloatArray, FloatArray]:
-    """Whole-body (two links) CoM position and velocity, each (..., 2) as (x, z), m and m/s."""
+    """Whole-body (two links) CoM position and velocity, each (..., 2) as (x, z), m and m/s.
+
+    Parameters
+    ----------
+    x : array_like, shape (..., 4)
+        States [q1, q2, dq1, dq2], rad and rad/s.
+    params : TwoLinkParams
+        Model constants.
+
+    Returns
+    -------
+    com, com_velocity : ndarray, shape (..., 2)
+        CoM position (x, z) relative to the ankle axis, m, and its velocity, m/s.
+    """
     pos, vel, _ = link_kinematics(x, np.zeros((*np.shape(x)[:-1], 2)), params)
     m = _masses(params)
     return np.einsum("k,...kj->...j", m, pos) / m.sum(), np.einsum("k,...kj->...j", m, vel) / m.sum()
@@ -149,6 +177,26 @@ def zmp_from_momentum(
     over ``Σ m_i (z̈_i + g)``, the feet counted as a static body; ``h`` is the
     sole height, ``θ_i`` the absolute pitch of link i, ``F`` a horizontal
     push at height ``z_F`` (N, m).
+
+    Parameters
+    ----------
+    x : array_like, shape (..., 4)
+        States [q1, q2, dq1, dq2], rad and rad/s.
+    ddq : array_like, shape (..., 2)
+        Joint accelerations, rad/s².
+    params : TwoLinkParams
+        Model constants.
+    foot : Foot
+        The feet (sole height, mass, CoM); NAO V5's by default.
+    push_force : array_like, shape (...,), keyword-only
+        Horizontal push force on the body, N (+ forward).
+    push_z : array_like, shape (...,), keyword-only
+        Height of the pushed point above the ankle axis, m.
+
+    Returns
+    -------
+    ndarray, shape (...,)
+        ZMP x-coordinate on the ground, m from the ankle axis.
     """
     x = np.asarray(x, dtype=np.float64)
     ddq = np.asarray(ddq, dtype=np.float64)
@@ -172,6 +220,29 @@ def foot_wrench_terms(
     ``p`` indexes like :func:`biped_balance.model.dynamics.param_vector`, ``foot``
     like ``(sole_height, mass, com_x)``.  Plain arithmetic, so that the compiled
     kernel and the array API share it.
+
+    Parameters
+    ----------
+    q1, q2 : float or ndarray
+        Leg angle and hip angle, rad.
+    dq1, dq2 : float or ndarray
+        Joint velocities, rad/s.
+    ddq1, ddq2 : float or ndarray
+        Joint accelerations, rad/s².
+    tau1 : float or ndarray
+        Ankle motor torque, N·m.
+    push_force : float or ndarray
+        Horizontal push force on the body, N.
+    p : sequence of float
+        The 16 model parameters, :func:`~biped_balance.model.dynamics.param_vector` order.
+    foot : sequence of float
+        ``(sole_height, mass, com_x)`` of the feet, m, kg, m.
+
+    Returns
+    -------
+    Fx, Fz, cop : float or ndarray
+        Ground reaction force on the feet, N, and the CoP x-coordinate, m;
+        the arguments' broadcast shape.
     """
     m1, m2, l1, lc1, lc2, c1, v1, alpha, g = p[0], p[1], p[2], p[4], p[5], p[8], p[10], p[12], p[13]
     h, foot_mass, foot_x = foot[0], foot[1], foot[2]
@@ -215,6 +286,24 @@ def ground_reaction(
 
     From Newton's law for the links and the static feet:
     ``F = Σ m_i a_i + (Σ m_i + m_feet) g ẑ - F_push x̂``.
+
+    Parameters
+    ----------
+    x : array_like, shape (..., 4)
+        States [q1, q2, dq1, dq2], rad and rad/s.
+    ddq : array_like, shape (..., 2)
+        Joint accelerations, rad/s².
+    params : TwoLinkParams
+        Model constants.
+    foot : Foot
+        The feet (their mass enters ``Fz``); NAO V5's by default.
+    push_force : array_like, shape (...,), keyword-only
+        Horizontal push force on the body, N (+ forward).
+
+    Returns
+    -------
+    ndarray, shape (..., 2)
+        Ground reaction force (Fx, Fz) on the feet, N.
     """
     fx, fz, _ = _wrench(x, 0.0, ddq, params, foot, push_force)
     return np.stack([fx, fz], -1)
@@ -237,6 +326,26 @@ def cop_from_foot_wrench(
     friction and what accelerates the rotor, the armature ``Ja1``); with the
     feet's weight and the ground force ``(Fx, Fz)`` at ``(p, -h)``, the moment
     balance about the ankle gives ``p = (-h Fx + m_f g x_f - (tau1 - f1 - Ja1 ddq1)) / Fz``.
+
+    Parameters
+    ----------
+    x : array_like, shape (..., 4)
+        States [q1, q2, dq1, dq2], rad and rad/s.
+    u : array_like, shape (..., 2)
+        Joint motor torques [tau1, tau2], N·m (only ``tau1`` enters).
+    ddq : array_like, shape (..., 2)
+        Joint accelerations, rad/s².
+    params : TwoLinkParams
+        Model constants.
+    foot : Foot
+        The feet; NAO V5's by default.
+    push_force : array_like, shape (...,), keyword-only
+        Horizontal push force on the body, N (+ forward).
+
+    Returns
+    -------
+    ndarray, shape (...,)
+        CoP x-coordinate on the ground, m from the ankle axis.
     """
     return _wrench(x, np.asarray(u, dtype=np.float64)[..., 0], ddq, params, foot, push_force)[2]
 
@@ -245,6 +354,20 @@ def capture_point(x: ArrayLike, params: TwoLinkParams, foot: Foot = NAO_FOOT) ->
     """Instantaneous capture point ``x_c + ẋ_c / ω``, ``ω = sqrt(g / z_c)``, (...,) m.
 
     ``z_c`` is the CoM height above the sole (linear inverted pendulum).
+
+    Parameters
+    ----------
+    x : array_like, shape (..., 4)
+        States [q1, q2, dq1, dq2], rad and rad/s.
+    params : TwoLinkParams
+        Model constants.
+    foot : Foot
+        The feet (the sole height adds to ``z_c``); NAO V5's by default.
+
+    Returns
+    -------
+    ndarray, shape (...,)
+        Capture point x-coordinate, m from the ankle axis.
     """
     com, vel = com_state(x, params)
     omega = np.sqrt(params.g / (com[..., 1] + foot.sole_height))
@@ -320,6 +443,28 @@ def balance_quantities(
 
     ``push_force`` (...,) is a horizontal force on the body at ``push_height``
     above the ankle (N, m); it enters the accelerations and both ZMP routes.
+
+    Parameters
+    ----------
+    x : array_like, shape (..., 4)
+        States [q1, q2, dq1, dq2], rad and rad/s.
+    u : array_like, shape (..., 2)
+        Joint motor torques [tau1, tau2], N·m.
+    params : TwoLinkParams
+        Model constants.
+    foot : Foot, keyword-only
+        The feet; NAO V5's by default.
+    stance : Stance or None, keyword-only
+        The support; None: ``Stance()`` (double support).
+    push_force : array_like, shape (...,), keyword-only
+        Horizontal push force, N (+ forward).
+    push_height : float, keyword-only
+        Height of the pushed point above the ankle axis, m.
+
+    Returns
+    -------
+    BalanceQuantities
+        Arrays with the leading shape ``(...)`` of ``x``.
     """
     x = np.asarray(x, dtype=np.float64)
     u = np.asarray(u, dtype=np.float64)
@@ -356,6 +501,29 @@ def cop_ankle_bounds(
     ``(m_f g x_f - tau1) / Fz``; the range maps the support interval, shrunk by
     ``margin`` (a fraction of its length) at each end, to ``tau1``.  It ignores
     the dynamic terms, so tipping is still possible and still detected.
+
+    Parameters
+    ----------
+    params : TwoLinkParams
+        Model constants.
+    foot : Foot
+        The feet; NAO V5's by default.
+    stance : Stance or None
+        The support; None: ``Stance()`` (double support).
+    margin : float, keyword-only
+        Fraction of the support length kept free at each end, 0 <= margin < 0.5.
+
+    Returns
+    -------
+    tuple of float
+        ``(tau_min, tau_max)``, ankle torque, N·m.
+
+    Examples
+    --------
+    >>> from biped_balance.model.params import preset
+    >>> low, high = cop_ankle_bounds(preset("nao"))
+    >>> print(f"{low:.3f} {high:.3f}")
+    -4.337 1.909
     """
     if not 0 <= margin < 0.5:
         raise ParameterError(f"margin must be within [0, 0.5) (got {margin})")

@@ -60,7 +60,18 @@ ComplexArray = NDArray[np.complexfloating[Any, Any]]
 
 
 def param_vector(params: TwoLinkParams) -> FloatArray:
-    """The 16 parameters as a float64 array, in field order (for compiled code)."""
+    """The 16 parameters as a float64 array, in field order (for compiled code).
+
+    Parameters
+    ----------
+    params : TwoLinkParams
+        Model constants.
+
+    Returns
+    -------
+    ndarray, shape (16,)
+        The fields of ``params`` in declaration order, SI units.
+    """
     return np.array(list(params.as_dict().values()), dtype=np.float64)
 
 
@@ -76,13 +87,36 @@ def smooth_sign(z: Any) -> Any:
     The same function to 2.2e-16 absolute (checked against ``np.tanh``), at
     half the cost of libm's tanh in the compiled kernel, and it cannot
     overflow.  Friction ``c tanh(alpha dq)`` uses it everywhere.
+
+    Parameters
+    ----------
+    z : float or ndarray
+        Argument, dimensionless.
+
+    Returns
+    -------
+    float or ndarray
+        ``tanh(z)``, the shape of ``z``.
     """
     e = np.exp(-2.0 * np.abs(z))
     return np.copysign((1.0 - e) / (1.0 + e), z)
 
 
 def mass_terms(q2: Any, p: Any) -> tuple[Any, Any, Any]:
-    """Entries ``(M11, M12, M22)`` of the mass matrix, kg·m², elementwise (armature on the diagonal)."""
+    """Entries ``(M11, M12, M22)`` of the mass matrix, kg·m², elementwise (armature on the diagonal).
+
+    Parameters
+    ----------
+    q2 : float or ndarray
+        Hip angle, rad.
+    p : sequence of float
+        The 16 model parameters, :func:`param_vector` order.
+
+    Returns
+    -------
+    M11, M12, M22 : float or ndarray
+        Mass-matrix entries, kg·m², the shape of ``q2``.
+    """
     m1, m2, l1, lc1, lc2, J1, J2, Ja1, Ja2 = p[0], p[1], p[2], p[4], p[5], p[6], p[7], p[14], p[15]
     coupling = m2 * l1 * lc2 * np.cos(q2)
     trunk = J2 + m2 * lc2 * lc2
@@ -93,7 +127,22 @@ def mass_terms(q2: Any, p: Any) -> tuple[Any, Any, Any]:
 
 
 def bias_terms(q1: Any, q2: Any, dq1: Any, dq2: Any, p: Any) -> tuple[Any, Any]:
-    """Coriolis, centrifugal and gravity terms ``(b1, b2)``, N·m, elementwise."""
+    """Coriolis, centrifugal and gravity terms ``(b1, b2)``, N·m, elementwise.
+
+    Parameters
+    ----------
+    q1, q2 : float or ndarray
+        Leg and hip angles, rad.
+    dq1, dq2 : float or ndarray
+        Joint velocities, rad/s.
+    p : sequence of float
+        The 16 model parameters, :func:`param_vector` order.
+
+    Returns
+    -------
+    b1, b2 : float or ndarray
+        Bias torques at the ankle and the hip, N·m; the arguments' broadcast shape.
+    """
     m1, m2, l1, lc1, lc2, g = p[0], p[1], p[2], p[4], p[5], p[13]
     h = m2 * l1 * lc2 * np.sin(q2)
     trunk = g * m2 * lc2 * np.sin(q1 + q2)
@@ -107,6 +156,22 @@ def accel_terms(q1: Any, q2: Any, dq1: Any, dq2: Any, tau1: Any, tau2: Any, p: A
 
     ``p`` is :func:`param_vector` of the parameters (or anything indexable the
     same way).  Arguments broadcast against each other.
+
+    Parameters
+    ----------
+    q1, q2 : float or ndarray
+        Leg and hip angles, rad.
+    dq1, dq2 : float or ndarray
+        Joint velocities, rad/s.
+    tau1, tau2 : float or ndarray
+        Ankle and hip torques, N·m.
+    p : sequence of float
+        The 16 model parameters, :func:`param_vector` order.
+
+    Returns
+    -------
+    ddq1, ddq2 : float or ndarray
+        Joint accelerations, rad/s²; the arguments' broadcast shape.
     """
     c1, c2, v1, v2, alpha = p[8], p[9], p[10], p[11], p[12]
     M11, M12, M22 = mass_terms(q2, p)
@@ -125,21 +190,60 @@ def _split(x: ArrayLike) -> FloatArray:
 
 
 def mass_matrix(q: ArrayLike, params: TwoLinkParams) -> FloatArray:
-    """Mass matrix M(q), shape (..., 2, 2), kg·m²; ``q`` has shape (..., 2)."""
+    """Mass matrix M(q), shape (..., 2, 2), kg·m²; ``q`` has shape (..., 2).
+
+    Parameters
+    ----------
+    q : array_like, shape (..., 2)
+        Joint angles [q1, q2], rad.
+    params : TwoLinkParams
+        Model constants.
+
+    Returns
+    -------
+    ndarray, shape (..., 2, 2)
+        The symmetric mass matrix, kg·m².
+    """
     q = np.asarray(q, dtype=np.float64)
     M11, M12, M22 = np.broadcast_arrays(*mass_terms(q[..., 1], _param_tuple(params)))
     return np.stack([np.stack([M11, M12], -1), np.stack([M12, M22], -1)], -2)
 
 
 def bias(x: ArrayLike, params: TwoLinkParams) -> FloatArray:
-    """Coriolis, centrifugal and gravity terms b(q, dq), shape (..., 2), N·m."""
+    """Coriolis, centrifugal and gravity terms b(q, dq), shape (..., 2), N·m.
+
+    Parameters
+    ----------
+    x : array_like, shape (..., 4)
+        States [q1, q2, dq1, dq2], rad and rad/s.
+    params : TwoLinkParams
+        Model constants.
+
+    Returns
+    -------
+    ndarray, shape (..., 2)
+        ``b(q, dq)`` at the ankle and the hip, N·m.
+    """
     x = _split(x)
     b1, b2 = bias_terms(x[..., 0], x[..., 1], x[..., 2], x[..., 3], _param_tuple(params))
     return np.stack([b1, b2], -1)
 
 
 def friction(dq: ArrayLike, params: TwoLinkParams) -> FloatArray:
-    """Joint friction ``c tanh(alpha dq) + v dq``, shape (..., 2), N·m."""
+    """Joint friction ``c tanh(alpha dq) + v dq``, shape (..., 2), N·m.
+
+    Parameters
+    ----------
+    dq : array_like, shape (..., 2)
+        Joint velocities, rad/s.
+    params : TwoLinkParams
+        Model constants (``c1``, ``c2``, ``v1``, ``v2``, ``alpha``).
+
+    Returns
+    -------
+    ndarray, shape (..., 2)
+        Friction torques at the ankle and the hip, N·m.
+    """
     dq = np.asarray(dq, dtype=np.float64)
     c = np.array([params.c1, params.c2])
     v = np.array([params.v1, params.v2])
@@ -157,6 +261,21 @@ def forward_dynamics(x: ArrayLike, u: ArrayLike, params: TwoLinkParams) -> Float
         Joint torques [tau1, tau2], N·m; broadcast against ``x``.
     params : TwoLinkParams
         Model constants.
+
+    Returns
+    -------
+    ndarray, shape (..., 4)
+        ``[dq1, dq2, ddq1, ddq2]``, rad/s and rad/s²; the broadcast of the
+        leading shapes of ``x`` and ``u``.
+
+    Examples
+    --------
+    NAO leaning 0.01 rad forward, unactuated: gravity accelerates the leg
+    forward and the hip back.
+
+    >>> from biped_balance.model.params import preset
+    >>> forward_dynamics([0.01, 0.0, 0.0, 0.0], [0.0, 0.0], preset("nao")).round(4)
+    array([ 0.    ,  0.    ,  0.5459, -0.6086])
     """
     x = _split(x)
     u = np.asarray(u, dtype=np.float64)
@@ -172,6 +291,18 @@ def energy(x: ArrayLike, params: TwoLinkParams) -> FloatArray:
     """Total mechanical energy T + V, shape (...,), J (V = 0 at the ankle height).
 
     ``T = dq' M(q) dq / 2`` includes the rotors' energy ``Ja_i dq_i² / 2``.
+
+    Parameters
+    ----------
+    x : array_like, shape (..., 4)
+        States [q1, q2, dq1, dq2], rad and rad/s.
+    params : TwoLinkParams
+        Model constants.
+
+    Returns
+    -------
+    ndarray, shape (...,)
+        Kinetic plus potential energy, J.
     """
     x = _split(x)
     p = params

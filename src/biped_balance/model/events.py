@@ -131,7 +131,20 @@ class Outcome(_Labelled):
 
     @classmethod
     def of(cls, event: Event, settled: bool) -> Outcome:
-        """The outcome of a run that ended with ``event`` and is (or is not) ``settled``."""
+        """The outcome of a run that ended with ``event`` and is (or is not) ``settled``.
+
+        Parameters
+        ----------
+        event : Event
+            What ended the run.
+        settled : bool
+            Whether the state was back within the settling band at the end.
+
+        Returns
+        -------
+        Outcome
+            The failure (same value as ``event``), else recovered or not settled.
+        """
         if event.failed:
             return cls(int(event))
         return cls.RECOVERED if settled else cls.NOT_SETTLED
@@ -144,7 +157,20 @@ OUTCOME_LABELS: tuple[str, ...] = tuple(o.label for o in KERNEL_OUTCOMES)
 
 
 def outcome_codes(event: ArrayLike, settled: ArrayLike) -> NDArray[np.int64]:
-    """Outcome codes (:class:`Outcome` values) from event codes and settled flags, elementwise."""
+    """Outcome codes (:class:`Outcome` values) from event codes and settled flags, elementwise.
+
+    Parameters
+    ----------
+    event : array_like of int
+        Event codes (:class:`Event` values), any shape.
+    settled : array_like of bool
+        Settled flags, broadcast against ``event``.
+
+    Returns
+    -------
+    ndarray of int64
+        Outcome codes, the broadcast shape.
+    """
     event = np.asarray(event, dtype=np.int64)
     back = np.asarray(settled, dtype=bool)
     return np.where(event > 0, event, np.where(back, int(Outcome.RECOVERED), int(Outcome.NOT_SETTLED)))
@@ -219,7 +245,18 @@ class FailureCriteria:
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> FailureCriteria:
-        """The criteria of an :meth:`as_dict` mapping (as read back from JSON: lists for tuples)."""
+        """The criteria of an :meth:`as_dict` mapping (as read back from JSON: lists for tuples).
+
+        Parameters
+        ----------
+        data : dict
+            A mapping as :meth:`as_dict` writes it.
+
+        Returns
+        -------
+        FailureCriteria
+            The criteria it describes.
+        """
         foot, ranges = data["foot"], data["joint_range"]
         return cls(
             foot=None if foot is None else Foot(**foot),
@@ -245,6 +282,28 @@ def failure_code(
     """Event code of one state (scalar version of :func:`failure_codes`, for compiled loops).
 
     ``crit`` is :meth:`FailureCriteria.vector`.
+
+    Parameters
+    ----------
+    q1, q2 : float
+        Leg and hip angles, rad.
+    dq1, dq2 : float
+        Joint velocities, rad/s.
+    ddq1, ddq2 : float
+        Joint accelerations, rad/s².
+    tau1 : float
+        Ankle motor torque, N·m.
+    push_force : float
+        Horizontal push force on the body, N.
+    p : sequence of float
+        The 16 model parameters, :func:`~biped_balance.model.dynamics.param_vector` order.
+    crit : sequence of float
+        The 13 criteria of :meth:`FailureCriteria.vector`.
+
+    Returns
+    -------
+    int
+        The :class:`Event` code (0: none).
     """
     if not (abs(q1) <= crit[11] and abs(q2) <= crit[11]):
         return int(Event.DIVERGED)
@@ -277,6 +336,26 @@ def failure_codes(
 
     ``x`` (..., 4) states, ``u`` (..., 2) joint torques, N·m, ``ddq`` (..., 2)
     the accelerations under them, rad/s², ``push_force`` (...,) N.
+
+    Parameters
+    ----------
+    x : ndarray, shape (..., 4)
+        States [q1, q2, dq1, dq2], rad and rad/s.
+    u : ndarray, shape (..., 2)
+        Joint motor torques, N·m.
+    ddq : ndarray, shape (..., 2)
+        Joint accelerations under ``u``, rad/s².
+    params : TwoLinkParams
+        Model constants.
+    criteria : FailureCriteria
+        What counts as a fall.
+    push_force : array_like, shape (...,), keyword-only
+        Horizontal push force on the body, N.
+
+    Returns
+    -------
+    ndarray of int64, shape (...,)
+        :class:`Event` codes, 0 where none holds.
     """
     x = np.asarray(x, dtype=np.float64)
     code = np.zeros(x.shape[:-1], dtype=np.int64)

@@ -105,7 +105,18 @@ class LinearModel:
 
 
 def actuation_matrix(actuation: Actuation) -> FloatArray:
-    """B_N of eq (7) for ``"hip"`` (the paper's case), ``"ankle"`` or ``"both"``."""
+    """B_N of eq (7) for ``"hip"`` (the paper's case), ``"ankle"`` or ``"both"``.
+
+    Parameters
+    ----------
+    actuation : {"hip", "ankle", "both"}
+        Which joint torques are actuated.
+
+    Returns
+    -------
+    ndarray, shape (2, 2)
+        Diagonal 0/1 selector.
+    """
     table = {"hip": [0.0, 1.0], "ankle": [1.0, 0.0], "both": [1.0, 1.0]}
     if actuation not in table:
         raise ValueError(f"actuation must be one of {', '.join(ACTUATIONS)} (got {actuation!r})")
@@ -113,7 +124,18 @@ def actuation_matrix(actuation: Actuation) -> FloatArray:
 
 
 def stiffness_paper(p: TwoLinkParams) -> FloatArray:
-    """G of eq (6) exactly as printed, N·m/rad."""
+    """G of eq (6) exactly as printed, N·m/rad.
+
+    Parameters
+    ----------
+    p : TwoLinkParams
+        Model constants.
+
+    Returns
+    -------
+    ndarray, shape (2, 2)
+        G, N·m/rad.
+    """
     moments = np.array([[p.m1 * p.lc1 + p.m2 * p.lc2, p.m2 * p.lc2], [p.m2 * p.lc2, p.m2 * p.lc2]], dtype=np.float64)
     return moments * p.g
 
@@ -122,6 +144,16 @@ def stiffness_physical(p: TwoLinkParams) -> FloatArray:
     """True G in the form of eq (1): -d(gravity torque)/dq at upright, N·m/rad.
 
     Negative definite: gravity pushes the inverted pendulum away from upright.
+
+    Parameters
+    ----------
+    p : TwoLinkParams
+        Model constants.
+
+    Returns
+    -------
+    ndarray, shape (2, 2)
+        G, N·m/rad (negative definite).
     """
     moments = np.array(
         [[p.m1 * p.lc1 + p.m2 * (p.l1 + p.lc2), p.m2 * p.lc2], [p.m2 * p.lc2, p.m2 * p.lc2]], dtype=np.float64
@@ -135,6 +167,7 @@ def linearize(params: TwoLinkParams, *, model: Model = "physical", actuation: Ac
     Parameters
     ----------
     params : TwoLinkParams
+        Model constants.
     model : {"physical", "paper"}, keyword-only
         ``"physical"``: exact Jacobian of the nonlinear model; ``"paper"``:
         eqs (2)-(15) as printed.
@@ -144,6 +177,16 @@ def linearize(params: TwoLinkParams, *, model: Model = "physical", actuation: Ac
     Returns
     -------
     LinearModel
+        ``A``, ``B`` and the matrices of eq (1) at ``x = 0``.
+
+    Examples
+    --------
+    NAO's open-loop poles (real parts, 1/s): upright is unstable, two are positive.
+
+    >>> from biped_balance.model.params import preset
+    >>> import numpy as np
+    >>> np.sort(linearize(preset("nao")).open_loop_poles.real).round(3)
+    array([-202.576,   -8.635,    0.926,    3.33 ])
     """
     if model not in MODELS:
         raise ValueError(f"model must be one of {', '.join(MODELS)} (got {model!r})")
@@ -173,6 +216,27 @@ def assemble(
     product M^-1 F is replaced by its diagonal (eq 12).  :func:`linearize`
     uses this for the two variants; :mod:`biped_balance.studies.errata` for the
     intermediate models that correct one printed error at a time.
+
+    Parameters
+    ----------
+    params : TwoLinkParams
+        Model constants.
+    actuation : {"hip", "ankle", "both"}, keyword-only
+        Which torques the controller may use (B_N of eq 7).
+    G : ndarray, shape (2, 2), keyword-only
+        Stiffness matrix of eq (1), N·m/rad.
+    friction_slope : float, keyword-only
+        Slope of the Coulomb term's sign approximation at 0, s/rad
+        (``alpha / 2`` in the paper, ``alpha`` exactly).
+    diagonal_minv_f : bool, keyword-only
+        Replace M^-1 F by its diagonal (eq 12).
+    model : str, keyword-only
+        Name of the variant, recorded in the result.
+
+    Returns
+    -------
+    LinearModel
+        The assembled model.
     """
     B_N = actuation_matrix(actuation)
     M = mass_matrix(np.zeros(2), params)  # eq (2): M(q) at q2 = 0, armature on the diagonal

@@ -198,6 +198,32 @@ class TwoLinkParams:
         relative is rounding and gives ``J = 0``).  ``I1`` and ``I2`` exclude
         the armature ``Ja1``, ``Ja2``.  The other arguments are the fields of
         :class:`TwoLinkParams`.
+
+        Parameters
+        ----------
+        m1, m2 : float, keyword-only
+            Link masses, kg.
+        l1, l2 : float, keyword-only
+            Link lengths, m.
+        lc1, lc2 : float, keyword-only
+            CoM distances from the ankle and the hip, m.
+        I1, I2 : float, keyword-only
+            Pitch inertias about the ankle and the hip axis, kg·m².
+        Ja1, Ja2 : float, keyword-only
+            Armature at the ankle and the hip, kg·m².
+        c1, c2 : float, keyword-only
+            Coulomb friction, N·m.
+        v1, v2 : float, keyword-only
+            Viscous friction, N·m·s/rad.
+        alpha : float, keyword-only
+            Sharpness of the tanh approximation of sgn, s/rad.
+        g : float, keyword-only
+            Gravitational acceleration, m/s².
+
+        Returns
+        -------
+        TwoLinkParams
+            The same model with ``J1``, ``J2`` about the centres of mass.
         """
         J = []
         for k, inertia, m, lc in (("1", I1, m1, lc1), ("2", I2, m2, lc2)):
@@ -255,6 +281,11 @@ def reflected_inertia(rotor_inertia: float, gear_ratio: float) -> float:
         its own axis, kg·m² (>= 0).
     gear_ratio : float
         Rotor turns per joint turn (> 0; e.g. NAO's leg pitch joints: 130.85).
+
+    Returns
+    -------
+    float
+        The reflected inertia at the joint, kg·m².
     """
     if not (math.isfinite(rotor_inertia) and rotor_inertia >= 0.0):
         raise ParameterError(f"rotor_inertia must be finite and >= 0 kg·m² (got {rotor_inertia})")
@@ -297,7 +328,29 @@ PRESETS: dict[str, TwoLinkParams] = {
 
 
 def preset(name: str) -> TwoLinkParams:
-    """Return the named preset; raise :class:`ParameterError` for an unknown name."""
+    """Return the named preset; raise :class:`ParameterError` for an unknown name.
+
+    Parameters
+    ----------
+    name : str
+        One of :data:`PRESETS`' keys: ``"nao"``, ``"paper-mid"``, ``"paper-golden"``.
+
+    Returns
+    -------
+    TwoLinkParams
+        The preset's (frozen) parameters.
+
+    Raises
+    ------
+    ParameterError
+        For an unknown name.
+
+    Examples
+    --------
+    >>> nao = preset("nao")
+    >>> print(f"{nao.total_mass:.4f} kg, CoM {nao.com_height:.4f} m above the ankle")
+    4.6934 kg, CoM 0.2633 m above the ankle
+    """
     try:
         return PRESETS[name]
     except KeyError:
@@ -318,6 +371,11 @@ def golden_section(params: TwoLinkParams, *, phi: float = GOLDEN_RATIO) -> TwoLi
         The model to modify.
     phi : float, keyword-only
         The ratio; default the exact golden ratio (the paper uses 1.618).
+
+    Returns
+    -------
+    TwoLinkParams
+        ``params`` with ``lc1``, ``lc2`` moved.
     """
     if not (math.isfinite(phi) and phi > 0.0):
         raise ParameterError(f"phi must be finite and > 0 (got {phi})")
@@ -340,6 +398,11 @@ def add_boots(params: TwoLinkParams, mass: float, height: float) -> TwoLinkParam
     height : float
         Height of the added mass above the ankle axis along link 1, m;
         0 <= height <= l1 (between the ankle and the knee on a real leg).
+
+    Returns
+    -------
+    TwoLinkParams
+        ``params`` with link 1's ``m1``, ``lc1``, ``J1`` combined.
     """
     if not (math.isfinite(mass) and mass >= 0.0):
         raise ParameterError(f"boot mass must be finite and >= 0 kg (got {mass})")
@@ -362,10 +425,16 @@ def perturbed_params(robot: TwoLinkParams, level: float, draw: Sequence[float]) 
     Parameters
     ----------
     robot : TwoLinkParams
+        The nominal model.
     level : float
         ±fraction, 0 <= level < 1; 0 returns ``robot`` unchanged.
     draw : sequence of 12 floats
         Values in [-1, 1], one per scaled field.
+
+    Returns
+    -------
+    TwoLinkParams
+        The perturbed model (``lc_i`` capped at 0.95 ``l_i``).
     """
     if not (math.isfinite(level) and 0.0 <= level < 1.0):
         raise ParameterError(f"model error level must satisfy 0 <= level < 1 (got {level})")
@@ -386,6 +455,20 @@ def model_error_draws(n: int, seed: int, *, stream: int = 1) -> list[list[float]
     ``stream`` separates users of the same seed: the robustness benchmark
     draws from stream 1, sweeps and tuning from stream 2, so that a design
     tuned on its draws is scored on others.
+
+    Parameters
+    ----------
+    n : int
+        Number of draws.
+    seed : int
+        Seed of the generator.
+    stream : int, keyword-only
+        Which stream of ``seed`` (1: robustness benchmark, 2: sweeps and tuning).
+
+    Returns
+    -------
+    list of list of float
+        ``n`` lists of 12 values in [-1, 1], one per :data:`SCALED_FIELDS` entry.
     """
     import numpy as np
 

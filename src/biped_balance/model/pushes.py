@@ -34,7 +34,24 @@ PUSH_KINDS: tuple[str, ...] = ("impulse", "force")
 
 
 def push_terms(q1: Any, q2: Any, height: Any, force: Any, p: Any) -> tuple[Any, Any]:
-    """Joint torques ``J_x^T F`` of a horizontal force at ``height``, elementwise (N·m)."""
+    """Joint torques ``J_x^T F`` of a horizontal force at ``height``, elementwise (N·m).
+
+    Parameters
+    ----------
+    q1, q2 : float or ndarray
+        Leg and hip angles, rad.
+    height : float or ndarray
+        Height of the pushed point above the ankle axis, m.
+    force : float or ndarray
+        Horizontal force, N (+ forward).
+    p : sequence of float
+        The 16 model parameters, :func:`~biped_balance.model.dynamics.param_vector` order.
+
+    Returns
+    -------
+    tau1, tau2 : float or ndarray
+        Equivalent ankle and hip torques, N·m; the arguments' broadcast shape.
+    """
     l1 = p[2]
     on_leg = height <= l1
     s = height - l1 * (1.0 - on_leg)  # distance along the pushed link
@@ -65,7 +82,22 @@ def _levers(
 
 
 def point_jacobian(q: ArrayLike, height: ArrayLike, params: TwoLinkParams) -> FloatArray:
-    """d(x_point)/dq and d(z_point)/dq of the pushed point, shape (..., 2, 2) as [coord, joint]."""
+    """d(x_point)/dq and d(z_point)/dq of the pushed point, shape (..., 2, 2) as [coord, joint].
+
+    Parameters
+    ----------
+    q : array_like, shape (..., 2)
+        Joint angles [q1, q2], rad.
+    height : array_like
+        Height of the pushed point above the ankle axis, m, within 0 … l1 + l2.
+    params : TwoLinkParams
+        Model constants.
+
+    Returns
+    -------
+    ndarray, shape (..., 2, 2)
+        ``[coord, joint]`` derivatives of (x, z), m/rad.
+    """
     q1, q12, lead, trunk = _levers(q, height, params)
     jx = np.stack([lead * np.cos(q1) + trunk * np.cos(q12), trunk * np.cos(q12)], -1)
     jz = np.stack([-lead * np.sin(q1) - trunk * np.sin(q12), -trunk * np.sin(q12)], -1)
@@ -73,13 +105,45 @@ def point_jacobian(q: ArrayLike, height: ArrayLike, params: TwoLinkParams) -> Fl
 
 
 def push_point(q: ArrayLike, height: ArrayLike, params: TwoLinkParams) -> FloatArray:
-    """Position (x, z) of the pushed point, shape (..., 2), m."""
+    """Position (x, z) of the pushed point, shape (..., 2), m.
+
+    Parameters
+    ----------
+    q : array_like, shape (..., 2)
+        Joint angles [q1, q2], rad.
+    height : array_like
+        Height of the pushed point above the ankle axis, m, within 0 … l1 + l2.
+    params : TwoLinkParams
+        Model constants.
+
+    Returns
+    -------
+    ndarray, shape (..., 2)
+        (x, z) of the point relative to the ankle axis, m.
+    """
     q1, q12, lead, trunk = _levers(q, height, params)
     return np.stack([lead * np.sin(q1) + trunk * np.sin(q12), lead * np.cos(q1) + trunk * np.cos(q12)], -1)
 
 
 def generalized_force(q: ArrayLike, height: ArrayLike, force: ArrayLike, params: TwoLinkParams) -> FloatArray:
-    """Joint torques equivalent to a horizontal force ``force`` (N) at ``height``, (..., 2) N·m."""
+    """Joint torques equivalent to a horizontal force ``force`` (N) at ``height``, (..., 2) N·m.
+
+    Parameters
+    ----------
+    q : array_like, shape (..., 2)
+        Joint angles [q1, q2], rad.
+    height : array_like
+        Height of the pushed point above the ankle axis, m, within 0 … l1 + l2.
+    force : array_like
+        Horizontal force, N (+ forward).
+    params : TwoLinkParams
+        Model constants.
+
+    Returns
+    -------
+    ndarray, shape (..., 2)
+        Equivalent ankle and hip torques, N·m.
+    """
     q = np.asarray(q, dtype=np.float64)
     h = _check_height(height, params)
     tau1, tau2 = push_terms(q[..., 0], q[..., 1], h, np.asarray(force, dtype=np.float64), param_vector(params))
@@ -88,7 +152,24 @@ def generalized_force(q: ArrayLike, height: ArrayLike, force: ArrayLike, params:
 
 
 def apply_impulse(x: ArrayLike, height: ArrayLike, impulse: ArrayLike, params: TwoLinkParams) -> FloatArray:
-    """State just after a horizontal impulse (N·s) at ``height``: velocities jump by M^-1 J_x^T P."""
+    """State just after a horizontal impulse (N·s) at ``height``: velocities jump by M^-1 J_x^T P.
+
+    Parameters
+    ----------
+    x : array_like, shape (..., 4)
+        States [q1, q2, dq1, dq2], rad and rad/s.
+    height : array_like
+        Height of the pushed point above the ankle axis, m, within 0 … l1 + l2.
+    impulse : array_like
+        Horizontal impulse, N·s (+ forward).
+    params : TwoLinkParams
+        Model constants.
+
+    Returns
+    -------
+    ndarray, shape (..., 4)
+        A new state array: the angles unchanged, the velocities jumped, rad/s.
+    """
     x = np.asarray(x, dtype=np.float64)
     tau = generalized_force(x[..., :2], height, impulse, params)
     out = x.copy()
@@ -132,7 +213,18 @@ class Push:
             raise ParameterError(f"a force push needs a duration > 0 s (got {self.duration})")
 
     def force_at(self, t: float) -> float:
-        """Horizontal force at time ``t`` (0 for an impulse), N."""
+        """Horizontal force at time ``t`` (0 for an impulse), N.
+
+        Parameters
+        ----------
+        t : float
+            Time, s.
+
+        Returns
+        -------
+        float
+            The force, N.
+        """
         if self.kind == "force" and self.start <= t < self.start + self.duration:
             return self.magnitude
         return 0.0
