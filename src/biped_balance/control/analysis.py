@@ -48,7 +48,27 @@ class DesignError(ValueError):
 
 
 def weight_matrix(value: ArrayLike, n: int, name: str) -> FloatArray:
-    """Build a symmetric n×n weight from a scalar, a diagonal (n,) or a matrix (n, n)."""
+    """Build a symmetric n×n weight from a scalar, a diagonal (n,) or a matrix (n, n).
+
+    Parameters
+    ----------
+    value : array_like
+        A scalar (times the identity), ``n`` diagonal entries, or an ``(n, n)`` matrix.
+    n : int
+        Size of the weight.
+    name : str
+        Name in error messages (``"Q"``, ``"R"``).
+
+    Returns
+    -------
+    ndarray, shape (n, n)
+        The symmetric weight.
+
+    Raises
+    ------
+    DesignError
+        For another shape, a value that is not finite, or an asymmetric matrix.
+    """
     arr = np.asarray(value, dtype=np.float64)
     if arr.ndim == 0:
         arr = float(arr) * np.eye(n)
@@ -64,7 +84,20 @@ def weight_matrix(value: ArrayLike, n: int, name: str) -> FloatArray:
 
 
 def controllability_matrix(A: ArrayLike, B: ArrayLike) -> FloatArray:
-    """[B, AB, A²B, …], shape (n, n·m)."""
+    """[B, AB, A²B, …], shape (n, n·m).
+
+    Parameters
+    ----------
+    A : array_like, shape (n, n)
+        State matrix.
+    B : array_like, shape (n, m)
+        Input matrix.
+
+    Returns
+    -------
+    ndarray, shape (n, n m)
+        The controllability matrix.
+    """
     A = np.asarray(A, dtype=np.float64)
     B = np.asarray(B, dtype=np.float64)
     blocks = [B]
@@ -74,7 +107,20 @@ def controllability_matrix(A: ArrayLike, B: ArrayLike) -> FloatArray:
 
 
 def is_controllable(A: ArrayLike, B: ArrayLike) -> bool:
-    """Rank test of the controllability matrix (column-scaled to tame its range)."""
+    """Rank test of the controllability matrix (column-scaled to tame its range).
+
+    Parameters
+    ----------
+    A : array_like, shape (n, n)
+        State matrix.
+    B : array_like, shape (n, m)
+        Input matrix.
+
+    Returns
+    -------
+    bool
+        The controllability matrix has full rank ``n``.
+    """
     ctrb = controllability_matrix(A, B)
     norms = np.linalg.norm(ctrb, axis=0)
     keep = norms > 0
@@ -96,8 +142,10 @@ def unstabilisable_modes(
 
     Parameters
     ----------
-    A : array_like (..., n, n)
-    B : array_like (..., n, m)
+    A : array_like, shape (..., n, n)
+        State matrices.
+    B : array_like, shape (..., n, m)
+        Input matrices.
     discrete : bool, keyword-only
         Test the unit disc instead of the left half-plane.
 
@@ -125,12 +173,40 @@ def unstabilisable_modes(
 
 
 def is_stabilisable(A: ArrayLike, B: ArrayLike) -> bool:
-    """PBH test: every mode with Re(λ) >= 0 is controllable."""
+    """PBH test: every mode with Re(λ) >= 0 is controllable.
+
+    Parameters
+    ----------
+    A : array_like, shape (n, n)
+        State matrix.
+    B : array_like, shape (n, m)
+        Input matrix.
+
+    Returns
+    -------
+    bool
+        No unstable mode is uncontrollable.
+    """
     return not unstabilisable_modes(A, B)[1].any()
 
 
 def spectral_measures(poles: ArrayLike) -> tuple[float, float, FloatArray]:
-    """Spectral radius max|λ|, spectral abscissa max Re λ, damping ratios -Re λ / |λ|."""
+    """Spectral radius max|λ|, spectral abscissa max Re λ, damping ratios -Re λ / |λ|.
+
+    Parameters
+    ----------
+    poles : array_like, shape (n,)
+        Continuous-time poles, 1/s (complex).
+
+    Returns
+    -------
+    radius : float
+        max |λ|, 1/s.
+    abscissa : float
+        max Re λ, 1/s.
+    damping : ndarray, shape (n,)
+        ``-Re λ / |λ|`` per pole (1 for a pole at 0).
+    """
     poles = np.asarray(poles, dtype=complex)
     mags = np.abs(poles)
     damping = np.where(mags > 0, -poles.real / np.where(mags > 0, mags, 1.0), 1.0)
@@ -138,7 +214,20 @@ def spectral_measures(poles: ArrayLike) -> tuple[float, float, FloatArray]:
 
 
 def closed_loop_matrix(model: LinearModel, controller: Controller) -> FloatArray:
-    """``A - B_torque K`` of a controller on a linear plant (saturation ignored), (4, 4)."""
+    """``A - B_torque K`` of a controller on a linear plant (saturation ignored), (4, 4).
+
+    Parameters
+    ----------
+    model : LinearModel
+        The plant.
+    controller : Controller
+        The law ``u = u0 - K x``.
+
+    Returns
+    -------
+    ndarray, shape (4, 4)
+        The closed-loop state matrix, 1/s.
+    """
     return model.A - model.B_torque @ controller.K
 
 
@@ -147,15 +236,24 @@ def zoh(A: ArrayLike, B: ArrayLike, period: float) -> tuple[FloatArray, FloatArr
 
     Parameters
     ----------
-    A : array_like (n, n)
-    B : array_like (n, m)
+    A : array_like, shape (n, n)
+        State matrix, 1/s.
+    B : array_like, shape (n, m)
+        Input matrix.
     period : float
         Sampling period T, s (> 0).
 
     Returns
     -------
-    Ad : ndarray (n, n)
-    Bd : ndarray (n, m)
+    Ad : ndarray, shape (n, n)
+        State transition over one period.
+    Bd : ndarray, shape (n, m)
+        Input matrix of the held input.
+
+    Raises
+    ------
+    DesignError
+        If ``period`` is not finite and > 0.
     """
     if not (math.isfinite(period) and period > 0):
         raise DesignError(f"period must be finite and > 0 s (got {period})")
@@ -173,6 +271,20 @@ def sampled_closed_loop_matrix(model: LinearModel, controller: Controller, perio
 
     ``Phi, Gamma = zoh(A, B_torque, period)``; the sampled state obeys
     ``x_{k+1} = (Phi - Gamma K) x_k`` (saturation ignored).
+
+    Parameters
+    ----------
+    model : LinearModel
+        The plant.
+    controller : Controller
+        The law ``u = u0 - K x``, held over each period.
+    period : float
+        Controller period, s.
+
+    Returns
+    -------
+    ndarray, shape (4, 4)
+        ``Phi - Gamma K``.
     """
     Phi, Gamma = zoh(model.A, model.B_torque, period)
     return Phi - Gamma @ controller.K
@@ -184,6 +296,23 @@ def sampled_abscissa(z: ArrayLike, period: float) -> float:
     The sampled loop's counterpart of the spectral abscissa: for ``z = e^(λT)``
     it is ``Re λ`` exactly, and it is negative iff every ``|z| < 1``.  A pole at
     ``z = 0`` (a deadbeat mode) counts as ``-inf``.
+
+    Parameters
+    ----------
+    z : array_like
+        z-plane poles of the sampled loop (complex).
+    period : float
+        Sampling period, s (> 0).
+
+    Returns
+    -------
+    float
+        ``max log|z| / period``, 1/s (``-inf`` if every pole is at 0).
+
+    Raises
+    ------
+    DesignError
+        If ``period`` is not finite and > 0.
     """
     if not (math.isfinite(period) and period > 0):
         raise DesignError(f"period must be finite and > 0 s (got {period})")
@@ -227,6 +356,20 @@ def loop_spectrum(model: LinearModel, controller: Controller, *, period: float |
     A gain that is stable in continuous time can be unstable when held over a
     period (the paper's R = 1e-11 design at 10 ms: |z| ~ 1e5), so with a
     controller period the sampled measure is the one to constrain.
+
+    Parameters
+    ----------
+    model : LinearModel
+        The plant.
+    controller : Controller
+        The law ``u = u0 - K x`` (saturation ignored).
+    period : float or None, keyword-only
+        Controller period, s; None: the continuous loop only.
+
+    Returns
+    -------
+    LoopSpectrum
+        Continuous radius and abscissa, and with ``period`` the sampled ones.
     """
     radius, abscissa, _ = spectral_measures(np.linalg.eigvals(closed_loop_matrix(model, controller)))
     if period is None:

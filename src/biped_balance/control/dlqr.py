@@ -67,14 +67,16 @@ def dlqr_gain(
 
     Parameters
     ----------
-    A : array_like (n, n)
-    B : array_like (n, m)
-    Q : array_like (n, n)
-        Positive semi-definite.
-    R : array_like (m, m)
-        Positive definite.
+    A : array_like, shape (n, n)
+        Continuous state matrix, 1/s.
+    B : array_like, shape (n, m)
+        Continuous input matrix.
+    Q : array_like, shape (n, n)
+        State weight per sample, positive semi-definite.
+    R : array_like, shape (m, m)
+        Input weight per sample, positive definite.
     period : float, keyword-only
-        s.
+        Sampling period, s.
 
     Returns
     -------
@@ -169,6 +171,7 @@ def dlqr(
     Parameters
     ----------
     model : LinearModel
+        The continuous plant, from :func:`biped_balance.model.linearize.linearize`.
     period : float
         Controller period T, s (e.g. NAO's DCM cycle, 0.01 s).
     Q : array_like, optional, keyword-only
@@ -176,6 +179,11 @@ def dlqr(
     R : array_like, optional, keyword-only
         Torque weight per sample: scalar, 2 diagonal entries or 2x2; default
         1e-11 I.  Only the block of the actuated joints is used.
+
+    Returns
+    -------
+    DiscreteLQRDesign
+        The gain ``K`` (2, 4), the DARE solution, the sampled matrices and poles.
 
     Notes
     -----
@@ -228,6 +236,26 @@ def discrete_controller(
 
     The same :class:`Controller` type as the continuous designs (name
     ``"dlqr"``); run it with a controller period equal to ``period``.
+
+    Parameters
+    ----------
+    model : LinearModel
+        The continuous plant.
+    period : float
+        Controller period, s.
+    Q : array_like, optional, keyword-only
+        State weight per sample (see :func:`dlqr`).
+    R : array_like, optional, keyword-only
+        Torque weight per sample (see :func:`dlqr`).
+    torque_limit : array_like, optional, keyword-only
+        Saturation per joint, N·m (scalar or 2 values); None: none.
+    velocity_limit : array_like, optional, keyword-only
+        Velocity limit per joint, rad/s; None: none.
+
+    Returns
+    -------
+    Controller
+        Named ``"dlqr"``.
     """
     design = dlqr(model, period, Q=Q, R=R)
     return Controller(

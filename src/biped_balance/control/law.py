@@ -104,7 +104,18 @@ class Controller:
         )
 
     def torque(self, x: ArrayLike) -> FloatArray:
-        """Joint torques for states ``x`` (..., 4), shape (..., 2), N·m."""
+        """Joint torques for states ``x`` (..., 4), shape (..., 2), N·m.
+
+        Parameters
+        ----------
+        x : array_like, shape (..., 4)
+            States [q1, q2, dq1, dq2], rad and rad/s.
+
+        Returns
+        -------
+        ndarray, shape (..., 2)
+            Ankle and hip torques after the limits, N·m.
+        """
         x = np.asarray(x, dtype=np.float64)
         u: FloatArray = self.u0 - x @ self.K.T
         if self.saturates:
@@ -123,6 +134,20 @@ def limit_terms(u1: Any, u2: Any, dq1: Any, dq2: Any, lim: Any) -> tuple[Any, An
 
     ``lim`` is :meth:`Controller.limit_vector`; plain arithmetic so that the
     compiled kernel applies the very same law.
+
+    Parameters
+    ----------
+    u1, u2 : float or ndarray
+        Ankle and hip torques before the limits, N·m.
+    dq1, dq2 : float or ndarray
+        Joint velocities, rad/s.
+    lim : sequence of float
+        The six limits of :meth:`Controller.limit_vector`.
+
+    Returns
+    -------
+    u1, u2 : float or ndarray
+        The limited torques, N·m; the arguments' broadcast shape.
     """
     u1 = np.minimum(np.maximum(u1, -lim[0]), lim[0])
     u2 = np.minimum(np.maximum(u2, -lim[1]), lim[1])
@@ -134,7 +159,18 @@ def limit_terms(u1: Any, u2: Any, dq1: Any, dq2: Any, lim: Any) -> tuple[Any, An
 
 
 def joint_limits(limit: ArrayLike | None) -> FloatArray:
-    """A per-joint limit (2,) from None (no limit: ``inf``), a scalar or two values."""
+    """A per-joint limit (2,) from None (no limit: ``inf``), a scalar or two values.
+
+    Parameters
+    ----------
+    limit : array_like or None
+        A scalar for both joints, two values (ankle, hip), or None.
+
+    Returns
+    -------
+    ndarray, shape (2,)
+        The limits, in the unit given (``inf`` for None).
+    """
     if limit is None:
         return np.full(2, np.inf)
     return np.broadcast_to(np.asarray(limit, dtype=np.float64), (2,)).copy()
@@ -158,7 +194,31 @@ def no_control() -> Controller:
 def lqr_controller(
     design: LQRDesign, *, torque_limit: ArrayLike | None = None, velocity_limit: ArrayLike | None = None
 ) -> Controller:
-    """``u = -K x`` from an :class:`LQRDesign`, optionally saturated (N·m, rad/s per joint)."""
+    """``u = -K x`` from an :class:`LQRDesign`, optionally saturated (N·m, rad/s per joint).
+
+    Parameters
+    ----------
+    design : LQRDesign
+        The design whose gain ``K`` (2, 4) is used.
+    torque_limit : array_like, optional, keyword-only
+        Saturation per joint, N·m (scalar or 2 values); None: none.
+    velocity_limit : array_like, optional, keyword-only
+        Velocity limit per joint, rad/s; None: none.
+
+    Returns
+    -------
+    Controller
+        Named ``"lqr"``, ``u0 = 0``.
+
+    Examples
+    --------
+    The paper's design saturates at NAO's 3.023 N·m for a 0.01 rad lean:
+
+    >>> from biped_balance import linearize, lqr, preset
+    >>> controller = lqr_controller(lqr(linearize(preset("nao"))), torque_limit=3.023)
+    >>> controller.torque([0.01, 0.0, 0.0, 0.0])
+    array([ 0.   , -3.023])
+    """
     return Controller(
         K=design.K,
         u0=np.zeros(2),
@@ -192,6 +252,11 @@ def ankle_pd(
         Saturation per joint, N·m.
     velocity_limit : array_like, optional
         rad/s per joint.
+
+    Returns
+    -------
+    Controller
+        Named ``"pd"``: ``K`` has the ankle row only.
     """
     K, u0 = _pd_terms(kp, kd, setpoint)
     return Controller(
@@ -212,6 +277,26 @@ def lqr_plus_pd(
 
     The hip row of ``design.K`` is kept; its ankle row (zero for the paper's
     hip actuation) is replaced by the PD.
+
+    Parameters
+    ----------
+    design : LQRDesign
+        The design whose hip row is kept.
+    kp : float
+        Ankle proportional gain, N·m/rad.
+    kd : float
+        Ankle derivative gain, N·m·s/rad.
+    setpoint : float, keyword-only
+        Set-point of the absolute ankle angle, rad (see :func:`ankle_pd`).
+    torque_limit : array_like, optional, keyword-only
+        Saturation per joint, N·m.
+    velocity_limit : array_like, optional, keyword-only
+        Velocity limit per joint, rad/s.
+
+    Returns
+    -------
+    Controller
+        Named ``"lqr+pd"``.
     """
     K, u0 = _pd_terms(kp, kd, setpoint)
     K[1] = design.K[1]

@@ -66,6 +66,20 @@ class ActuatedWeights:
 def actuated_weights(model: LinearModel, Q: ArrayLike | None, R: ArrayLike | None) -> ActuatedWeights:
     """Checked Q and R (paper defaults when None) and R's block on the actuated joints of ``model``.
 
+    Parameters
+    ----------
+    model : LinearModel
+        The plant (its ``B_N`` says which joints are actuated).
+    Q : array_like or None
+        State weight (scalar, 4 diagonal entries or 4x4); None: I.
+    R : array_like or None
+        Torque weight (scalar, 2 diagonal entries or 2x2), (N·m)^-2; None: 1e-11 I.
+
+    Returns
+    -------
+    ActuatedWeights
+        ``Q`` (4, 4), ``R`` (2, 2), the actuated joint indices and R's block on them.
+
     Raises
     ------
     DesignError
@@ -168,10 +182,28 @@ def lqr(model: LinearModel, *, Q: ArrayLike | None = None, R: ArrayLike | None =
         (eq 23).  Only the block of the actuated joints is used, so an
         unactuated joint never receives torque.
 
+    Returns
+    -------
+    LQRDesign
+        Gain ``K`` (2, 4; zero rows for unactuated joints), Riccati solution,
+        closed-loop poles and their measures.
+
     Raises
     ------
     DesignError
         If the weights are malformed or (A, B) is not stabilisable.
+
+    Examples
+    --------
+    The paper's design (Q = I, R = 1e-11 I, hip actuation): large hip gains,
+    no ankle torque.
+
+    >>> from biped_balance import linearize, preset
+    >>> design = lqr(linearize(preset("nao")))
+    >>> design.K[0]
+    array([0., 0., 0., 0.])
+    >>> print(f"{design.K[1, 0]:.4g} N·m/rad, abscissa {design.spectral_abscissa:.3f} 1/s")
+    1.409e+07 N·m/rad, abscissa -1.000 1/s
     """
     w = actuated_weights(model, Q, R)
     Qm, Rm, act, Ra = w.Q, w.R, w.actuated, w.R_actuated
@@ -224,10 +256,23 @@ def lqr_gains(
 
     Parameters
     ----------
-    A : array_like (N, n, n)
-    B : array_like (N, n, m)
-    Q : array_like (n, n) or (N, n, n)
-    R : array_like (m, m) or (N, m, m)
+    A : array_like, shape (N, n, n)
+        State matrices.
+    B : array_like, shape (N, n, m)
+        Input matrices.
+    Q : array_like, shape (n, n) or (N, n, n)
+        State weights, positive semi-definite.
+    R : array_like, shape (m, m) or (N, m, m)
+        Input weights, positive definite.
+    newton_steps : int, keyword-only
+        Newton-Kleinman refinement steps.
+
+    Returns
+    -------
+    K : ndarray, shape (N, m, n)
+        Gains ``R^-1 B' P``.
+    P : ndarray, shape (N, n, n)
+        Stabilising Riccati solutions.
 
     Raises
     ------
@@ -299,6 +344,27 @@ def lqr_batch(
 
     No per-model stabilisability report (a failing model raises
     :class:`DesignError` with its index); use :func:`lqr` for one design.
+
+    Parameters
+    ----------
+    models : list of LinearModel
+        Models of one actuation.
+    Q : array_like, optional, keyword-only
+        State weight for all (see :func:`lqr`).
+    R : array_like, optional, keyword-only
+        Torque weight for all (see :func:`lqr`).
+
+    Returns
+    -------
+    K : ndarray, shape (N, 2, 4)
+        Gains, zero rows for the unactuated joints, N·m per unit of the state.
+    P : ndarray, shape (N, 4, 4)
+        Riccati solutions (actuated block).
+
+    Raises
+    ------
+    DesignError
+        No models, mixed actuations, bad weights or an unstabilisable model.
     """
     if not models:
         raise DesignError("lqr_batch needs at least one model")

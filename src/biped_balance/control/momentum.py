@@ -142,7 +142,13 @@ class MomentumPolicy:
         self.infeasible = 0
 
     def start(self, batch: int) -> None:
-        """No memory but the count of infeasible steps."""
+        """No memory but the count of infeasible steps.
+
+        Parameters
+        ----------
+        batch : int
+            Number of trajectories in the batch (unused: the policy has no per-trajectory memory).
+        """
         self.infeasible = 0
 
     def limit_vector(self) -> FloatArray:
@@ -161,7 +167,20 @@ class MomentumPolicy:
         return tuple(np.array([o[i] for o in out]) for i in range(4))  # type: ignore[return-value]
 
     def torque(self, x: FloatArray, members: NDArray[np.intp]) -> FloatArray:
-        """Torques (len(members), 2), N·m."""
+        """Torques (len(members), 2), N·m.
+
+        Parameters
+        ----------
+        x : ndarray, shape (k, 4)
+            Measured states, rad and rad/s.
+        members : ndarray of int, shape (k,)
+            Which trajectories of the batch the rows are.
+
+        Returns
+        -------
+        ndarray, shape (k, 2)
+            Ankle and hip torques, N·m.
+        """
         s, p = self.settings, self.params
         mass = p.m1 + p.m2
         com, vel = com_state(x, p)

@@ -63,7 +63,20 @@ _KINDS: tuple[str, ...] = ("cop", "friction", "velocity", "joint")
 
 
 def mpc_model(params: TwoLinkParams, settings: MPCSettings) -> LinearModel:
-    """The physical linearisation with the prediction model's friction slope (both torques)."""
+    """The physical linearisation with the prediction model's friction slope (both torques).
+
+    Parameters
+    ----------
+    params : TwoLinkParams
+        Model constants.
+    settings : MPCSettings
+        The MPC's settings (its ``friction`` and ``actuation``).
+
+    Returns
+    -------
+    LinearModel
+        The prediction model.
+    """
     slope = params.alpha if settings.friction == "tangent" else 0.0
     return assemble(
         params,
@@ -84,6 +97,24 @@ def linear_contact_rows(model: LinearModel, foot: Foot = NAO_FOOT) -> tuple[Floa
     :func:`biped_balance.model.contact.foot_wrench_terms` with the model's
     accelerations ``ddq = (A x + B_torque u)[2:]``; ``Fz`` is constant to first
     order (its changes are quadratic in the velocities and angles).
+
+    Parameters
+    ----------
+    model : LinearModel
+        The prediction model.
+    foot : Foot
+        The feet; NAO V5's by default.
+
+    Returns
+    -------
+    cop_row : ndarray, shape (6,)
+        CoP per unit of ``[x, u]``, m per unit.
+    cop_offset : float
+        CoP at ``x = 0, u = 0``, m.
+    fx_row : ndarray, shape (6,)
+        Horizontal ground force per unit of ``[x, u]``, N per unit.
+    fz0 : float
+        Static normal force, N.
     """
     p = model.params
     lever = np.array([p.m1 * p.lc1 + p.m2 * (p.l1 + p.lc2), p.m2 * p.lc2])
@@ -184,19 +215,54 @@ class MPC:
         return self.settings.horizon
 
     def lqr_torque(self, x: ArrayLike) -> FloatArray:
-        """The discrete LQR's ``-K x``, clipped to the torque limit, (..., 2) N·m."""
+        """The discrete LQR's ``-K x``, clipped to the torque limit, (..., 2) N·m.
+
+        Parameters
+        ----------
+        x : array_like, shape (..., 4)
+            States, rad and rad/s.
+
+        Returns
+        -------
+        ndarray, shape (..., 2)
+            Torques, N·m.
+        """
         u = -np.asarray(x, dtype=np.float64) @ self.K.T
         lim = np.asarray(self.settings.torque_limit)
         return np.clip(u, -lim, lim)
 
     def first_move(self, U: FloatArray) -> FloatArray:
-        """The torques (..., 2) of the first input block of ``U`` (..., N nu)."""
+        """The torques (..., 2) of the first input block of ``U`` (..., N nu).
+
+        Parameters
+        ----------
+        U : ndarray, shape (..., N nu)
+            Input sequences over the horizon (``nu`` actuated torques per stage), N·m.
+
+        Returns
+        -------
+        ndarray, shape (..., 2)
+            Ankle and hip torques of the first stage, N·m (0 for an unactuated joint).
+        """
         u = np.zeros((*U.shape[:-1], 2))
         u[..., self.inputs] = U[..., : self.inputs.size]
         return u
 
     def predict(self, x_meas: ArrayLike, u_prev: ArrayLike) -> FloatArray:
-        """The state the MPC starts from: ``x_meas`` or, with a delay, ``Ad x_meas + Bd u_prev``."""
+        """The state the MPC starts from: ``x_meas`` or, with a delay, ``Ad x_meas + Bd u_prev``.
+
+        Parameters
+        ----------
+        x_meas : array_like, shape (..., 4)
+            Measured states, rad and rad/s.
+        u_prev : array_like, shape (..., 2)
+            Torques applied over the coming period, N·m (used with a delay only).
+
+        Returns
+        -------
+        ndarray, shape (..., 4)
+            The start states, rad and rad/s.
+        """
         x = np.asarray(x_meas, dtype=np.float64)
         if self.settings.delay == 0:
             return x
@@ -208,6 +274,18 @@ class MPC:
         With ``settings.contact_correction`` and a ``guess`` (b, N nu) of the
         input sequence, the contact rows are shifted by the nonlinear model's
         residual along the guessed trajectory (see :class:`MPCSettings`).
+
+        Parameters
+        ----------
+        x0 : ndarray, shape (b, 4)
+            Start states, rad and rad/s.
+        guess : ndarray, shape (b, N nu), optional
+            Guessed input sequences, N·m, for the contact correction.
+
+        Returns
+        -------
+        lower, upper : ndarray, shape (b, rows)
+            Bounds on ``G U``.
         """
         shift = x0 @ self.Gx.T
         lower, upper = self.lower - shift, self.upper - shift
@@ -244,12 +322,38 @@ class MPC:
         return lo, hi
 
     def first_guess(self, x0: FloatArray, solver: MPCSolver) -> FloatArray:
-        """A guess (1, N nu) for a trajectory's first step: the QP with the uncorrected rows."""
+        """A guess (1, N nu) for a trajectory's first step: the QP with the uncorrected rows.
+
+        Parameters
+        ----------
+        x0 : ndarray, shape (1, 4)
+            Start state, rad and rad/s.
+        solver : MPCSolver
+            The solver of the QP.
+
+        Returns
+        -------
+        ndarray, shape (1, N nu)
+            The guessed input sequence, N·m.
+        """
         step = solver.solve_qp(x0[0], self.row_bounds(x0))
         return step.U[None] if np.all(np.isfinite(step.U)) else self.guess(x0, None)
 
     def guess(self, x0: FloatArray, previous: FloatArray | None) -> FloatArray:
-        """Input sequence guess (b, N nu): ``previous`` shifted by one period, else the clipped unconstrained one."""
+        """Input sequence guess (b, N nu): ``previous`` shifted by one period, else the clipped unconstrained one.
+
+        Parameters
+        ----------
+        x0 : ndarray, shape (b, 4)
+            Start states, rad and rad/s.
+        previous : ndarray, shape (b, N nu), or None
+            The previous period's input sequences, N·m.
+
+        Returns
+        -------
+        ndarray, shape (b, N nu)
+            Guessed input sequences, N·m.
+        """
         if previous is None or not np.all(np.isfinite(previous)):
             return np.clip(x0 @ self.unconstrained.T, -self.u_max, self.u_max)
         nu = self.inputs.size
@@ -281,11 +385,18 @@ def build_mpc(
     Parameters
     ----------
     params : TwoLinkParams
+        Model constants.
     settings : MPCSettings, optional
+        Horizon, weights, limits; default ``MPCSettings()``.
     foot : Foot, keyword-only
         Foot of the CoP and friction rows.
     stance : Stance, optional, keyword-only
         Support interval (default: double support side by side).
+
+    Returns
+    -------
+    MPC
+        The condensed QP and its discrete LQR terminal cost.
 
     Raises
     ------

@@ -106,6 +106,19 @@ class MPCSolver:
         """Solve the QP from the start state ``x0`` (4,) with DAQP, without the unconstrained shortcut.
 
         ``bounds``: the row bounds (lower, upper) of :meth:`MPC.row_bounds`; default: uncorrected.
+
+        Parameters
+        ----------
+        x0 : array_like, shape (4,)
+            Start state, rad and rad/s.
+        bounds : tuple of ndarray, optional
+            ``(lower, upper)`` row bounds; default: the uncorrected ones.
+
+        Returns
+        -------
+        MPCStep
+            The first move (2,) N·m, the sequence, feasibility and solver statistics;
+            the discrete LQR's move if DAQP fails.
         """
         m = self.mpc
         x0 = np.asarray(x0, dtype=np.float64)
@@ -126,6 +139,16 @@ class MPCSolver:
 
         If the unconstrained optimum satisfies every row it is the solution
         (a convex QP) and no QP is solved: the discrete LQR's move.
+
+        Parameters
+        ----------
+        x_meas : array_like, shape (4,)
+            Measured state, rad and rad/s.
+
+        Returns
+        -------
+        MPCStep
+            The move to apply and how it was found.
         """
         m = self.mpc
         x0 = m.predict(np.asarray(x_meas, dtype=np.float64), self.u_prev)[None]
@@ -169,7 +192,13 @@ class MPCPolicy:
         self.start(0)
 
     def start(self, batch: int) -> None:
-        """Clear the memories for a new batch of ``batch`` trajectories."""
+        """Clear the memories for a new batch of ``batch`` trajectories.
+
+        Parameters
+        ----------
+        batch : int
+            Number of trajectories.
+        """
         self._solvers: dict[int, MPCSolver] = {}
         self._u_prev = np.zeros((batch, 2))
         self._U_prev = np.full((batch, self.mpc.u_max.size), np.nan)
@@ -187,7 +216,20 @@ class MPCPolicy:
         return np.array([*self.mpc.settings.torque_limit, *vlim, -math.inf, math.inf])
 
     def torque(self, x: FloatArray, members: NDArray[np.intp]) -> FloatArray:
-        """First moves (len(members), 2), N·m, for the measured states (len(members), 4)."""
+        """First moves (len(members), 2), N·m, for the measured states (len(members), 4).
+
+        Parameters
+        ----------
+        x : ndarray, shape (k, 4)
+            Measured states, rad and rad/s.
+        members : ndarray of int, shape (k,)
+            Which trajectories of the batch the rows are.
+
+        Returns
+        -------
+        ndarray, shape (k, 2)
+            Ankle and hip torques, N·m.
+        """
         m = self.mpc
         x0 = m.predict(x, self._u_prev[members])
         previous = self._U_prev[members]

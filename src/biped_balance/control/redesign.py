@@ -82,6 +82,18 @@ def discrete_gain(design: StrategyDesign, period: float) -> FloatArray:
     strategy's hip servo are kept as they are.  ``K_d -> K`` as
     ``period -> 0`` (first order).
 
+    Parameters
+    ----------
+    design : StrategyDesign
+        A strategy's design with its Q and R.
+    period : float
+        Controller period, s.
+
+    Returns
+    -------
+    ndarray, shape (2, 4)
+        ``K_d``, N·m per rad and per rad/s.
+
     Raises
     ------
     DesignError
@@ -111,5 +123,18 @@ def discrete_gain(design: StrategyDesign, period: float) -> FloatArray:
 
 
 def discrete_controller_of(design: StrategyDesign, period: float) -> Controller:
-    """``design.controller`` with its gain replaced by :func:`discrete_gain` (limits and u0 kept)."""
+    """``design.controller`` with its gain replaced by :func:`discrete_gain` (limits and u0 kept).
+
+    Parameters
+    ----------
+    design : StrategyDesign
+        A strategy's design.
+    period : float
+        Controller period, s.
+
+    Returns
+    -------
+    Controller
+        The design's controller with ``K = K_d``.
+    """
     return replace(design.controller, K=discrete_gain(design, period))

@@ -144,6 +144,32 @@ def strategy_controller(name: Strategy, params: TwoLinkParams, settings: Strateg
     """The fixed-gain controller of strategy ``name`` for ``params`` (see module docstring).
 
     For a strategy of :data:`POLICY_STRATEGIES` use :func:`strategy_law`.
+
+    Parameters
+    ----------
+    name : str
+        A strategy of :data:`STRATEGIES` not in :data:`POLICY_STRATEGIES`.
+    params : TwoLinkParams
+        Model constants.
+    settings : StrategySettings, optional
+        Weights, gains and limits; default ``StrategySettings()``.
+
+    Returns
+    -------
+    Controller
+        Named ``name``.
+
+    Raises
+    ------
+    ParameterError
+        For an unknown name or a policy strategy.
+
+    Examples
+    --------
+    >>> from biped_balance import preset
+    >>> controller = strategy_controller("combined", preset("nao"))
+    >>> controller.torque([0.01, 0.0, 0.0, 0.0]).round(3)
+    array([-0.243, -0.08 ])
     """
     s = settings or StrategySettings()
     if name in POLICY_STRATEGIES:
@@ -187,6 +213,22 @@ def strategy_law(
     NAO's 10 ms DCM period rounded to a whole number of ``settings.dt``).
     They need the ``mpc`` extra (DAQP).  ``period`` is ignored for fixed gains
     (the simulators hold them at the period they are given).
+
+    Parameters
+    ----------
+    name : str
+        A strategy of :data:`STRATEGIES`.
+    params : TwoLinkParams
+        Model constants.
+    settings : StrategySettings, optional
+        Weights, gains and limits; default ``StrategySettings()``.
+    period : float, optional, keyword-only
+        The policies' control period, s.
+
+    Returns
+    -------
+    Controller or Policy
+        A fixed-gain controller, or a fresh policy for ``mpc`` and ``capture-point``.
     """
     s = settings or StrategySettings()
     if name not in POLICY_STRATEGIES:
@@ -227,6 +269,18 @@ def locked_hip_plant(params: TwoLinkParams) -> tuple[FloatArray, FloatArray]:
     The model of the ``ankle`` strategy: the whole body about the ankle
     (inertia M11(0)), gravity stiffness and viscous slope from the physical
     linearisation.
+
+    Parameters
+    ----------
+    params : TwoLinkParams
+        Model constants.
+
+    Returns
+    -------
+    A : ndarray, shape (2, 2)
+        State matrix of (q1, dq1), 1/s.
+    B : ndarray, shape (2, 1)
+        Input matrix of the ankle torque, 1/(kg·m²).
     """
     lin = linearize(params, model="physical", actuation="ankle")
     inertia = lin.M[0, 0]  # the whole body about the ankle
@@ -240,6 +294,20 @@ def locked_hip_gain(params: TwoLinkParams, q: tuple[float, float], r: float) -> 
     """LQR gain [k_q1, k_dq1] (N·m/rad, N·m·s/rad) of the pendulum with the hip locked at q2 = 0.
 
     ``q`` weighs (q1, dq1) and ``r`` the ankle torque, (N·m)^-2.
+
+    Parameters
+    ----------
+    params : TwoLinkParams
+        Model constants.
+    q : tuple of 2 floats
+        State weights of q1 and dq1.
+    r : float
+        Ankle torque weight, (N·m)^-2.
+
+    Returns
+    -------
+    ndarray, shape (2,)
+        ``[k_q1, k_dq1]``, N·m/rad and N·m·s/rad.
     """
     A, B = locked_hip_plant(params)
     P = scipy.linalg.solve_continuous_are(A, B, np.diag(q), np.array([[r]]))
