@@ -43,6 +43,18 @@ class Pushes:
         """The arrays of one push (or None) per member; None when no member is pushed.
 
         Raises :class:`~biped_balance.sim.grid.SimulationError` for a push above the body (``l1 + l2``).
+
+        Parameters
+        ----------
+        pushes : sequence of Push or None
+            One entry per member.
+        params : TwoLinkParams
+            Model constants (the body's height bounds the pushes).
+
+        Returns
+        -------
+        Pushes or None
+            The arrays, shape (batch,) each; None when no member is pushed.
         """
         if all(p is None for p in pushes):
             return None
@@ -61,15 +73,56 @@ class Pushes:
         )
 
     def force(self, t: float) -> FloatArray:
-        """Horizontal push force at time ``t`` per member, N."""
+        """Horizontal push force at time ``t`` per member, N.
+
+        Parameters
+        ----------
+        t : float
+            Time, s.
+
+        Returns
+        -------
+        ndarray, shape (batch,)
+            Force per member, N.
+        """
         return np.where(self.is_force & (self.start <= t) & (t < self.end), self.magnitude, 0.0)
 
     def generalized(self, x: FloatArray, force: FloatArray, params: TwoLinkParams) -> FloatArray:
-        """Joint torques of the push forces, (batch, 2) N·m."""
+        """Joint torques of the push forces, (batch, 2) N·m.
+
+        Parameters
+        ----------
+        x : ndarray, shape (batch, 4)
+            States, rad and rad/s.
+        force : ndarray, shape (batch,)
+            Push forces, N.
+        params : TwoLinkParams
+            Model constants.
+
+        Returns
+        -------
+        ndarray, shape (batch, 2)
+            Equivalent ankle and hip torques, N·m.
+        """
         return generalized_force(x[..., :2], self.height, force, params)
 
     def kick(self, x: FloatArray, t0: float, t1: float, params: TwoLinkParams) -> FloatArray:
-        """Apply the impulses due in [t0, t1) to the members' states."""
+        """Apply the impulses due in [t0, t1) to the members' states.
+
+        Parameters
+        ----------
+        x : ndarray, shape (batch, 4)
+            States, rad and rad/s.
+        t0, t1 : float
+            The time window, s.
+        params : TwoLinkParams
+            Model constants.
+
+        Returns
+        -------
+        ndarray, shape (batch, 4)
+            The states after the impulses (``x`` itself when none is due).
+        """
         due = ~self.is_force & (self.start >= t0) & (self.start < t1) & (self.magnitude != 0)
         if not due.any():
             return x
@@ -86,7 +139,26 @@ def rk4_update(
     full: Callable[[FloatArray], FloatArray],
 ) -> FloatArray:
     """One classical RK4 step of ``h`` s from ``x`` whose slope is ``k1``; ``half`` and ``full`` give the slope at a
-    state half-way and at the end of the step."""
+    state half-way and at the end of the step.
+
+    Parameters
+    ----------
+    x : ndarray, shape (..., 4)
+        State at the start of the step, rad and rad/s.
+    k1 : ndarray, shape (..., 4)
+        Slope at ``x``.
+    h : float
+        Step, s.
+    half : callable
+        Slope at a state half-way through the step.
+    full : callable
+        Slope at a state at the end of the step.
+
+    Returns
+    -------
+    ndarray, shape (..., 4)
+        The state after the step.
+    """
     k2 = half(x + 0.5 * h * k1)
     k3 = half(x + 0.5 * h * k2)
     k4 = full(x + h * k3)
@@ -110,6 +182,36 @@ def rk4(
     sample nearest their time, force pulses act through their generalized torques.  Returns the states
     (batch, n, 4), torques (batch, n, 2), event codes (batch,) and event times (batch,; NaN without an event), s;
     a member's record is frozen after its event.
+
+    Parameters
+    ----------
+    f : callable
+        ``f(x, u)``, the state derivative of states (batch, 4) under torques (batch, 2).
+    controller : Controller
+        The law.
+    x0 : ndarray, shape (batch, 4)
+        Initial states, rad and rad/s.
+    t : ndarray, shape (n,)
+        The uniform grid, s.
+    hold : int or None, keyword-only
+        Steps per controller period; None: the law at every stage.
+    params : TwoLinkParams, keyword-only
+        Model constants.
+    criteria : FailureCriteria, keyword-only
+        What ends a member's run.
+    pushes : Pushes or None, keyword-only
+        One push per member, or none.
+
+    Returns
+    -------
+    x : ndarray, shape (batch, n, 4)
+        States, rad and rad/s.
+    u : ndarray, shape (batch, n, 2)
+        Torques, N·m.
+    event : ndarray of int64, shape (batch,)
+        Event codes.
+    event_time : ndarray, shape (batch,)
+        Event times, s (NaN: none).
     """
     dt = float(t[1] - t[0])
     batch = x0.shape[0]
@@ -175,6 +277,24 @@ def expm_response(
     """The affine linear closed loop sampled exactly (matrix exponential) on the grid ``t``: (t, x (n, 4)).
 
     The record is NaN from the first sample an unstable loop overflows.
+
+    Parameters
+    ----------
+    lin : LinearModel
+        The linear plant.
+    controller : Controller
+        The (unsaturated) law ``u0 - K x``.
+    x0 : ndarray, shape (4,)
+        Initial state, rad and rad/s.
+    t : ndarray, shape (n,)
+        The uniform grid, s.
+
+    Returns
+    -------
+    t : ndarray, shape (n,)
+        The grid, s.
+    x : ndarray, shape (n, 4)
+        States, rad and rad/s (NaN after an overflow).
     """
     # Augmented state [x, 1] makes the affine loop dx = Acl x + B u0 linear.
     aug = np.zeros((5, 5))
@@ -200,7 +320,34 @@ def first_event(
     criteria: FailureCriteria,
     pushes: Pushes | None,
 ) -> tuple[FloatArray, FloatArray, FloatArray, Event, float | None]:
-    """Cut a sampled record at its first failure event (the same test RK4 applies per step)."""
+    """Cut a sampled record at its first failure event (the same test RK4 applies per step).
+
+    Parameters
+    ----------
+    f : callable
+        ``f(x, u)``, the state derivative of states (n, 4) under torques (n, 2).
+    t : ndarray, shape (n,)
+        Sample times, s.
+    x : ndarray, shape (n, 4)
+        States, rad and rad/s.
+    u : ndarray, shape (n, 2)
+        Torques, N·m.
+    params : TwoLinkParams
+        Model constants.
+    criteria : FailureCriteria
+        What counts as a fall.
+    pushes : Pushes or None
+        The one member's push, or none.
+
+    Returns
+    -------
+    t, x, u : ndarray
+        The record up to and including the event's sample.
+    event : Event
+        The first event (``Event.NONE``: none).
+    event_time : float or None
+        Its time, s.
+    """
     finite = np.all(np.isfinite(x), axis=1)
     force = np.zeros(t.size) if pushes is None else np.array([pushes.force(float(tk))[0] for tk in t])
     tau = u if pushes is None else u + generalized_force(x[:, :2], pushes.height[0], force, params)
@@ -229,7 +376,36 @@ def ivp_response(
     pushes: Pushes | None,
     limit: float,
 ) -> tuple[FloatArray, FloatArray]:
-    """Adaptive integration, piecewise between push switching times so no pulse is stepped over."""
+    """Adaptive integration, piecewise between push switching times so no pulse is stepped over.
+
+    Parameters
+    ----------
+    f : callable
+        ``f(x, u)``, the state derivative of a state (4,) under torques (2,).
+    controller : Controller
+        The law.
+    x0 : ndarray, shape (4,)
+        Initial state, rad and rad/s.
+    t : ndarray, shape (n,)
+        Output times, s.
+    rtol, atol : float, keyword-only
+        solve_ivp tolerances.
+    ivp_method : str, keyword-only
+        solve_ivp method ("LSODA", "Radau", ...).
+    params : TwoLinkParams, keyword-only
+        Model constants.
+    pushes : Pushes or None, keyword-only
+        The one member's push, or none.
+    limit : float, keyword-only
+        |q| at which the integration stops (a fall), rad.
+
+    Returns
+    -------
+    t : ndarray, shape (k,)
+        Output times reached, s, with the fall's time last if it fell.
+    x : ndarray, shape (k, 4)
+        States, rad and rad/s.
+    """
     edges = [float(t[0]), float(t[-1])]
     if pushes is not None:
         edges += [float(v) for v in (pushes.start[0], pushes.end[0]) if t[0] < v < t[-1]]

@@ -327,6 +327,20 @@ def lane_table(params: TwoLinkParams, criteria: FailureCriteria, *, push_height:
 
     The model, foot and push-lever rows of one member whose pushes act at
     ``push_height`` above the ankle, m; the gains and pushes are left 0.
+
+    Parameters
+    ----------
+    params : TwoLinkParams
+        Model constants.
+    criteria : FailureCriteria
+        The failure criteria (foot rows).
+    push_height : float, keyword-only
+        Height of the pushes above the ankle axis, m.
+
+    Returns
+    -------
+    ndarray, shape (rows, 1)
+        The lane's constants.
     """
     P = param_vector(params)[None]
     C = np.zeros((_NCONST, 1))
@@ -577,7 +591,25 @@ class BatchMetrics:
         return np.equal(self.event, 0) & ~np.isnan(self.return_time)
 
     def member(self, i: int, *, band: float | None = None) -> Trajectory:
-        """Member ``i`` of a recorded run (``record=True``) as a :class:`Trajectory`, cut at its event."""
+        """Member ``i`` of a recorded run (``record=True``) as a :class:`Trajectory`, cut at its event.
+
+        Parameters
+        ----------
+        i : int
+            Member index.
+        band : float, optional, keyword-only
+            Return band of its metrics, rad.
+
+        Returns
+        -------
+        Trajectory
+            The member's run, cut at its event.
+
+        Raises
+        ------
+        SimulationError
+            If the run kept no trajectories.
+        """
         if self.t is None or self.x is None or self.u is None:
             raise SimulationError("member() needs the trajectories: run_batch(..., record=True)")
         return cut(self.t, self.x[i], self.u[i], int(self.event[i]), float(self.event_time[i]), band=band)
@@ -750,27 +782,36 @@ def run_batch(
 
     Parameters
     ----------
-    params, controller : one, or one per member
-        A batch of parameter sets and their controllers is allowed.
-    x0 : array_like (batch, 4)
-    duration, dt : float
+    params : TwoLinkParams or list of TwoLinkParams
+        One parameter set, or one per member.
+    controller : Controller or list of Controller
+        One controller, or one per member.
+    x0 : array_like, shape (batch, 4)
+        Initial states, rad and rad/s.
+    duration, dt : float, keyword-only
         Horizon and RK4 step, s (``duration`` a multiple of ``dt``).
-    pushes : list of Push or None, optional
+    pushes : list of Push or None, optional, keyword-only
         One per member.
-    criteria : FailureCriteria, optional
+    criteria : FailureCriteria, optional, keyword-only
         Default: divergence at pi/2 only.
-    band : float
+    band : float, keyword-only
         Return band, rad.
-    period : float, optional
-        Controller period (a multiple of ``dt``); default: every step.
-    record : bool
+    period : float, optional, keyword-only
+        Controller period (a multiple of ``dt``), s; default: every step.
+    record : bool, keyword-only
         Keep the full trajectories.
-    chunk : int, optional
+    chunk : int, optional, keyword-only
         Members per kernel call (memory bound for huge batches); results do
         not depend on it.
-    imperfections : Imperfections, optional
+    imperfections : Imperfections, optional, keyword-only
         Sensor noise, measurement delay, torque noise and motor lag (see
         :class:`Imperfections`); default: none.
+
+    Returns
+    -------
+    BatchMetrics
+        Per member: event, event time, return time and the other metrics
+        (arrays of shape (batch,)), and with ``record`` the trajectories.
     """
     x0 = np.ascontiguousarray(np.asarray(x0, dtype=np.float64))
     if x0.ndim != 2 or x0.shape[1] != 4 or not np.all(np.isfinite(x0)):

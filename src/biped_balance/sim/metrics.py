@@ -49,6 +49,18 @@ def default_band(x: ArrayLike, *, fraction: float = DEFAULT_BAND_FRACTION) -> fl
 
     From an upright start (a push) the initial angles are 0: then ``fraction``
     of the largest angle reached.
+
+    Parameters
+    ----------
+    x : array_like, shape (n, 4)
+        States, rad and rad/s.
+    fraction : float, keyword-only
+        The band's fraction of the disturbance.
+
+    Returns
+    -------
+    float
+        The band, rad.
     """
     x = np.asarray(x, dtype=np.float64)
     scale = float(np.abs(x[0, :2]).max())
@@ -58,7 +70,27 @@ def default_band(x: ArrayLike, *, fraction: float = DEFAULT_BAND_FRACTION) -> fl
 
 
 def return_time(t: ArrayLike, q: ArrayLike, band: float) -> float | None:
-    """Earliest time after which every column of ``q`` (n, k) stays in ``[-band, band]``, s."""
+    """Earliest time after which every column of ``q`` (n, k) stays in ``[-band, band]``, s.
+
+    Parameters
+    ----------
+    t : array_like, shape (n,)
+        Sample times, s.
+    q : array_like, shape (n, k)
+        Angles, rad.
+    band : float
+        Half-width of the band, rad.
+
+    Returns
+    -------
+    float or None
+        The time, s; None if the last sample is outside.
+
+    Examples
+    --------
+    >>> return_time([0.0, 1.0, 2.0, 3.0], [[0.5], [0.2], [0.005], [0.001]], 0.01)
+    2.0
+    """
     t = np.asarray(t, dtype=np.float64)
     outside = np.any(np.abs(np.asarray(q, dtype=np.float64)) > band, axis=-1)
     if outside[-1]:
@@ -68,7 +100,22 @@ def return_time(t: ArrayLike, q: ArrayLike, band: float) -> float | None:
 
 
 def return_times(t: ArrayLike, q: ArrayLike, band: float) -> FloatArray:
-    """:func:`return_time` for a batch ``q`` (batch, n, k) at once, (batch,) s; NaN: not returned."""
+    """:func:`return_time` for a batch ``q`` (batch, n, k) at once, (batch,) s; NaN: not returned.
+
+    Parameters
+    ----------
+    t : array_like, shape (n,)
+        Sample times, s.
+    q : array_like, shape (batch, n, k)
+        Angles, rad.
+    band : float
+        Half-width of the band, rad.
+
+    Returns
+    -------
+    ndarray, shape (batch,)
+        Return times, s (NaN: not returned).
+    """
     t = np.asarray(t, dtype=np.float64)
     outside = np.any(np.abs(np.asarray(q, dtype=np.float64)) > band, axis=-1)  # (batch, n)
     n = outside.shape[1]
@@ -79,7 +126,18 @@ def return_times(t: ArrayLike, q: ArrayLike, band: float) -> FloatArray:
 
 
 def overshoot(q: ArrayLike) -> FloatArray:
-    """Per-column overshoot of ``q`` (n, k), rad (see module docstring)."""
+    """Per-column overshoot of ``q`` (n, k), rad (see module docstring).
+
+    Parameters
+    ----------
+    q : array_like, shape (n, k)
+        Angles, rad.
+
+    Returns
+    -------
+    ndarray, shape (k,)
+        Overshoot per column, rad (>= 0).
+    """
     q = np.asarray(q, dtype=np.float64)
     dominant = q[np.abs(q).argmax(axis=0), np.arange(q.shape[1])]
     opposite = -np.sign(dominant) * q
@@ -88,7 +146,20 @@ def overshoot(q: ArrayLike) -> FloatArray:
 
 
 def zero_crossings(q: ArrayLike, band: float) -> tuple[int, ...]:
-    """Per-column sign changes of ``q`` (n, k) among samples with ``|q| > band``."""
+    """Per-column sign changes of ``q`` (n, k) among samples with ``|q| > band``.
+
+    Parameters
+    ----------
+    q : array_like, shape (n, k)
+        Angles, rad.
+    band : float
+        Samples with ``|q| <= band`` (rad) are ignored.
+
+    Returns
+    -------
+    tuple of int
+        Sign changes per column.
+    """
     q = np.asarray(q, dtype=np.float64)
     counts = []
     for col in q.T:
@@ -102,6 +173,23 @@ def feasibility(t: ArrayLike, u: ArrayLike, torque_limit: ArrayLike, *, tol: flo
 
     Returns ``peak_over_limit`` (max |u_i| / limit_i), ``time_saturated`` (s with
     |u_i| >= limit_i - tol, trapezoidal over samples) and ``fraction_saturated``.
+
+    Parameters
+    ----------
+    t : array_like, shape (n,)
+        Sample times, s.
+    u : array_like, shape (n, 2)
+        Joint torques, N·m.
+    torque_limit : array_like
+        Limit per joint (scalar or 2 values), N·m.
+    tol : float, keyword-only
+        Slack below the limit that still counts as saturated, N·m.
+
+    Returns
+    -------
+    dict of str to list of float
+        ``peak_over_limit`` (dimensionless), ``time_saturated`` (s) and
+        ``fraction_saturated``, each a value per joint.
     """
     t = np.asarray(t, dtype=np.float64)
     u = np.abs(np.asarray(u, dtype=np.float64))
@@ -192,7 +280,28 @@ def compute_metrics(
     event: Event = Event.NONE,
     event_time: float | None = None,
 ) -> Metrics:
-    """Metrics of one sampled trajectory: ``t`` (n,), ``x`` (n, 4), ``u`` (n, 2)."""
+    """Metrics of one sampled trajectory: ``t`` (n,), ``x`` (n, 4), ``u`` (n, 2).
+
+    Parameters
+    ----------
+    t : array_like, shape (n,)
+        Sample times, s.
+    x : array_like, shape (n, 4)
+        States, rad and rad/s.
+    u : array_like, shape (n, 2)
+        Joint torques, N·m.
+    band : float, optional, keyword-only
+        Return band, rad; default :func:`default_band`.
+    event : Event, keyword-only
+        What ended the run.
+    event_time : float, optional, keyword-only
+        When, s.
+
+    Returns
+    -------
+    Metrics
+        Return time, overshoot, peaks, zero crossings, effort and the event.
+    """
     t = np.asarray(t, dtype=np.float64)
     x = np.asarray(x, dtype=np.float64)
     u = np.asarray(u, dtype=np.float64)

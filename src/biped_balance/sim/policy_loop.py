@@ -60,10 +60,29 @@ class Policy(Protocol):
     period: float
 
     def start(self, batch: int) -> None:
-        """Prepare for a new batch of ``batch`` trajectories (clear memories)."""
+        """Prepare for a new batch of ``batch`` trajectories (clear memories).
+
+        Parameters
+        ----------
+        batch : int
+            Number of trajectories.
+        """
 
     def torque(self, x: FloatArray, members: NDArray[np.intp]) -> FloatArray:
-        """Torques (len(members), 2), N·m, for the measured states ``x`` (len(members), 4) of ``members``."""
+        """Torques (len(members), 2), N·m, for the measured states ``x`` (len(members), 4) of ``members``.
+
+        Parameters
+        ----------
+        x : ndarray, shape (k, 4)
+            Measured states, rad and rad/s.
+        members : ndarray of int, shape (k,)
+            Which trajectories of the batch the rows are.
+
+        Returns
+        -------
+        ndarray, shape (k, 2)
+            Ankle and hip torques, N·m (before the limits).
+        """
         ...
 
     def limit_vector(self) -> FloatArray:
@@ -84,10 +103,29 @@ class ControllerPolicy:
         self.period = period  # s: where the loop is not given one
 
     def start(self, batch: int) -> None:
-        """No memory."""
+        """No memory.
+
+        Parameters
+        ----------
+        batch : int
+            Number of trajectories (unused).
+        """
 
     def torque(self, x: FloatArray, members: NDArray[np.intp]) -> FloatArray:
-        """``u0 - K x`` (len(members), 2), N·m."""
+        """``u0 - K x`` (len(members), 2), N·m.
+
+        Parameters
+        ----------
+        x : ndarray, shape (k, 4)
+            Measured states, rad and rad/s.
+        members : ndarray of int, shape (k,)
+            Which trajectories of the batch the rows are (unused).
+
+        Returns
+        -------
+        ndarray, shape (k, 2)
+            Ankle and hip torques, N·m.
+        """
         return self.controller.u0 - x @ self.controller.K.T
 
     def limit_vector(self) -> FloatArray:
@@ -114,7 +152,18 @@ class PolicyLaw:
         policy.start(1)
 
     def torque(self, x: ArrayLike) -> FloatArray:
-        """Torques (2,), N·m, for the sensed state ``x`` (4,)."""
+        """Torques (2,), N·m, for the sensed state ``x`` (4,).
+
+        Parameters
+        ----------
+        x : array_like, shape (4,)
+            Sensed state, rad and rad/s.
+
+        Returns
+        -------
+        ndarray, shape (2,)
+            Ankle and hip torques after the policy's limits, N·m.
+        """
         state = np.asarray(x, dtype=np.float64).reshape(1, 4)
         cmd = self.policy.torque(state, self._member)
         u1, u2 = limit_terms(cmd[:, 0], cmd[:, 1], state[:, 2], state[:, 3], self._limits)
@@ -122,7 +171,18 @@ class PolicyLaw:
 
 
 def one_robot_law(law: Controller | Policy) -> Controller | PolicyLaw:
-    """``law`` as a one-robot ``torque(x)`` law: a :class:`Controller` as it is, a policy as a :class:`PolicyLaw`."""
+    """``law`` as a one-robot ``torque(x)`` law: a :class:`Controller` as it is, a policy as a :class:`PolicyLaw`.
+
+    Parameters
+    ----------
+    law : Controller or Policy
+        A fixed-gain controller or a batch policy.
+
+    Returns
+    -------
+    Controller or PolicyLaw
+        An object with ``torque(x)`` for one state (4,).
+    """
     return law if isinstance(law, Controller) else PolicyLaw(law)
 
 
@@ -158,23 +218,31 @@ def run_policy_batch(
     Parameters
     ----------
     params : TwoLinkParams
+        Model constants.
     policy : Policy
-    x0 : array_like (batch, 4)
-    duration, dt : float
+        The control law (it keeps its own memory per member).
+    x0 : array_like, shape (batch, 4)
+        Initial states, rad and rad/s.
+    duration, dt : float, keyword-only
         Horizon and RK4 step, s (``duration`` a multiple of ``dt``).
     period : float, keyword-only
         Control period, a multiple of ``dt``, s.
-    pushes : list of Push or None, optional
+    pushes : list of Push or None, optional, keyword-only
         One per member.
-    criteria : FailureCriteria, optional
+    criteria : FailureCriteria, optional, keyword-only
         Default: divergence at pi/2 only.
-    band : float
+    band : float, keyword-only
         Return band on |q1|, |q2|, rad.
-    delay : int
+    delay : int, keyword-only
         Measurement delay, control periods (the policy sees the state of
         ``delay`` updates earlier; the ``t = 0`` state before that).
-    record : bool
+    record : bool, keyword-only
         Keep the full trajectories.
+
+    Returns
+    -------
+    BatchMetrics
+        Per member: event, event time and metrics, and with ``record`` the trajectories.
     """
     x = _start_states(x0, delay)
     nb = x.shape[0]
@@ -335,6 +403,34 @@ def run_closed_loop(
     A policy runs at its own ``period`` attribute when ``period`` is None;
     of the imperfections only the measurement delay applies to it (noise and
     motor lag are the kernel's).
+
+    Parameters
+    ----------
+    params : TwoLinkParams or list of TwoLinkParams
+        One parameter set, or one per member (a policy takes one only).
+    law : Controller, Policy or list of Controller
+        The control law, or one controller per member.
+    x0 : array_like, shape (batch, 4)
+        Initial states, rad and rad/s.
+    duration, dt : float, keyword-only
+        Horizon and RK4 step, s.
+    pushes : list of Push or None, optional, keyword-only
+        One per member.
+    criteria : FailureCriteria, optional, keyword-only
+        Default: divergence at pi/2 only.
+    band : float, keyword-only
+        Return band, rad.
+    period : float, optional, keyword-only
+        Controller period, s.
+    record : bool, keyword-only
+        Keep the full trajectories.
+    imperfections : Imperfections, optional, keyword-only
+        Noise, delay and motor lag (a policy: the delay only).
+
+    Returns
+    -------
+    BatchMetrics
+        As :func:`~biped_balance.sim.kernel.run_batch` returns it.
     """
     if isinstance(law, Controller) or isinstance(law, list):
         return run_batch(
@@ -392,17 +488,20 @@ def simulate_policy(
     Parameters
     ----------
     params : TwoLinkParams
+        Model constants.
     policy : Policy
-    x0 : array_like (4,)
+        The control law.
+    x0 : array_like, shape (4,)
         Initial deviation from upright, rad and rad/s.
-    duration, dt : float
+    duration, dt : float, keyword-only
         Horizon and RK4 step, s.
-    period : float, optional
+    period : float, optional, keyword-only
         Control period, s (default: the policy's own).
-    push : Push, optional
-    criteria : FailureCriteria, optional
+    push : Push, optional, keyword-only
+        An impulse or force pulse on the body.
+    criteria : FailureCriteria, optional, keyword-only
         Default: divergence at pi/2 only.
-    band : float, optional
+    band : float, optional, keyword-only
         Return band of the metrics, rad (default 2 % of the initial disturbance).
 
     Returns

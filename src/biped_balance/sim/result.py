@@ -106,7 +106,20 @@ class TrajectoryBatch:
         return int(self.x.shape[0])
 
     def member(self, i: int, *, band: float | None = None) -> Trajectory:
-        """Member ``i`` as a :class:`Trajectory`, cut at its failure event (``band`` for its metrics)."""
+        """Member ``i`` as a :class:`Trajectory`, cut at its failure event (``band`` for its metrics).
+
+        Parameters
+        ----------
+        i : int
+            Member index.
+        band : float, optional, keyword-only
+            Return band of its metrics, rad.
+
+        Returns
+        -------
+        Trajectory
+            The member's run, cut at its event.
+        """
         return cut(
             self.t,
             self.x[i],
@@ -128,7 +141,30 @@ def cut(
     band: float | None = None,
     settings: Mapping[str, Any] | None = None,
 ) -> Trajectory:
-    """A recorded run ``t`` (n,), ``x`` (n, 4), ``u`` (n, 2) cut at ``event_time`` (NaN: no event), s."""
+    """A recorded run ``t`` (n,), ``x`` (n, 4), ``u`` (n, 2) cut at ``event_time`` (NaN: no event), s.
+
+    Parameters
+    ----------
+    t : ndarray, shape (n,)
+        Sample times, s.
+    x : ndarray, shape (n, 4)
+        States, rad and rad/s.
+    u : ndarray, shape (n, 2)
+        Joint torques, N·m.
+    event : int
+        Event code.
+    event_time : float
+        Event time, s (NaN: no event).
+    band : float, optional, keyword-only
+        Return band of the metrics, rad.
+    settings : mapping, optional, keyword-only
+        The run's settings, kept in the trajectory.
+
+    Returns
+    -------
+    Trajectory
+        The samples up to and including the event's.
+    """
     if math.isnan(event_time):
         return Trajectory(t=t, x=x, u=u, settings=settings or {}, band=band)
     end = int(np.searchsorted(t, event_time)) + 1

@@ -95,7 +95,24 @@ def _plant(
 def fastest_pole(
     params: TwoLinkParams, controller: Controller, *, dynamics: Dynamics = "nonlinear", model: Model = "physical"
 ) -> float:
-    """max |λ| of the closed loop linearised at upright, rad/s (decides RK4's dt)."""
+    """max |λ| of the closed loop linearised at upright, rad/s (decides RK4's dt).
+
+    Parameters
+    ----------
+    params : TwoLinkParams
+        Model constants.
+    controller : Controller
+        The law (saturation ignored).
+    dynamics : {"nonlinear", "linear"}, keyword-only
+        The plant (the linearisation is the same).
+    model : {"physical", "paper"}, keyword-only
+        Linear plant variant.
+
+    Returns
+    -------
+    float
+        The largest closed-loop pole magnitude, rad/s.
+    """
     _, lin = _plant(params, dynamics, model)
     return _fastest(lin, controller)
 
@@ -194,36 +211,53 @@ def simulate(
     Parameters
     ----------
     params : TwoLinkParams
+        Model constants.
     controller : Controller
+        The control law ``u = u0 - K x`` with its limits.
     x0 : array_like, shape (4,)
         Initial deviation from upright [q1, q2, dq1, dq2], rad and rad/s.
-    duration : float
+    duration : float, keyword-only
         Simulated time, s.
-    dt : float
+    dt : float, keyword-only
         RK4 step and output sampling interval, s (``duration`` a multiple).
-    dynamics : {"nonlinear", "linear"}
-    model : {"physical", "paper"}
+    dynamics : {"nonlinear", "linear"}, keyword-only
+        The plant.
+    model : {"physical", "paper"}, keyword-only
         Linear plant variant (``dynamics="linear"`` only).
-    method : {"auto", "rk4", "solve_ivp", "expm"}
-    period : float, optional
+    method : {"auto", "rk4", "solve_ivp", "expm"}, keyword-only
+        Integrator; ``"auto"`` picks one from the plant, the controller and the period.
+    period : float, optional, keyword-only
         Controller period with zero-order hold, s (a multiple of ``dt``).
-    push : Push, optional
+    push : Push, optional, keyword-only
         An impulse or force pulse on the body.
-    criteria : FailureCriteria, optional
+    criteria : FailureCriteria, optional, keyword-only
         Failure events that stop the run (default: divergence only).
         Events are checked at the output samples.
-    rtol, atol : float
+    rtol, atol : float, keyword-only
         solve_ivp tolerances.
-    ivp_method : str
+    ivp_method : str, keyword-only
         solve_ivp method, e.g. "LSODA", "Radau", "RK45".
-    divergence_limit : float
+    divergence_limit : float, keyword-only
         |q| that counts as a fall, rad (when ``criteria`` is not given).
-    band : float, optional
+    band : float, optional, keyword-only
         Absolute return band, rad; default 2 % of the initial disturbance.
 
     Returns
     -------
     Trajectory
+        ``t`` (n,) s, ``x`` (n, 4), ``u`` (n, 2) N·m, cut at a failure event,
+        with its :class:`~biped_balance.sim.metrics.Metrics` and settings.
+
+    Examples
+    --------
+    NAO under the combined strategy, released from a 0.05 rad lean:
+
+    >>> from biped_balance import preset
+    >>> from biped_balance.control.strategies import strategy_controller
+    >>> nao = preset("nao")
+    >>> run = simulate(nao, strategy_controller("combined", nao), [0.05, 0.0, 0.0, 0.0], duration=1.5)
+    >>> run.x.shape, str(run.metrics.event), run.metrics.return_time
+    ((1501, 4), 'none', 1.093)
     """
     x0 = _check_x0(x0, (4,))
     t = time_grid(duration, dt)
@@ -318,6 +352,36 @@ def simulate_batch(
     """RK4 over a batch of initial states ``x0`` (batch, 4); see :func:`simulate`.
 
     ``pushes`` gives one push (or None) per member.
+
+    Parameters
+    ----------
+    params : TwoLinkParams
+        Model constants.
+    controller : Controller
+        The control law.
+    x0 : array_like, shape (batch, 4)
+        Initial states, rad and rad/s.
+    duration : float, keyword-only
+        Simulated time, s.
+    dt : float, keyword-only
+        RK4 step, s.
+    dynamics : {"nonlinear", "linear"}, keyword-only
+        The plant.
+    model : {"physical", "paper"}, keyword-only
+        Linear plant variant (``dynamics="linear"`` only).
+    period : float, optional, keyword-only
+        Controller period with zero-order hold, s.
+    pushes : list of Push or None, optional, keyword-only
+        One per member.
+    criteria : FailureCriteria, optional, keyword-only
+        Failure events (default: divergence only).
+    divergence_limit : float, keyword-only
+        |q| that counts as a fall, rad (when ``criteria`` is not given).
+
+    Returns
+    -------
+    TrajectoryBatch
+        ``x`` (batch, n, 4), ``u`` (batch, n, 2), event codes and times (batch,).
     """
     x0 = _check_x0(x0, (1, 4))
     t = time_grid(duration, dt)
@@ -369,18 +433,19 @@ def simulate_torque(
     Parameters
     ----------
     params : TwoLinkParams
+        Model constants.
     torque : callable ``(t, x) -> u``
         Joint torques (2,), N·m.  ``t`` is the start of the RK4 step for all
         four stages (the torque is held over each step, as with a controller
         period), ``x`` the stage state (4,): an open-loop history ignores it; a
         joint lock (a constraint torque) uses it.
-    x0 : array_like (4,)
+    x0 : array_like, shape (4,)
         State at t = 0 (after any impulse), rad and rad/s.
-    duration, dt : float
+    duration, dt : float, keyword-only
         s; ``duration`` a whole multiple of ``dt``.
-    criteria : FailureCriteria, optional
+    criteria : FailureCriteria, optional, keyword-only
         Failure events (checked at every step, as :func:`simulate` does); default divergence only.
-    band : float, optional
+    band : float, optional, keyword-only
         Return band for the metrics, rad.
 
     Returns
