@@ -160,6 +160,18 @@ def c_header(design: ControllerDesign, *, period: float | None = None) -> str:
     :func:`biped_balance.control.law.limit_terms` (state and signs as in
     :data:`biped_balance.io.designs.CONVENTIONS`).  Only ``<math.h>`` is needed; it compiles with
     ``gcc -std=c99 -Wall -Wextra -Werror -pedantic``.
+
+    Parameters
+    ----------
+    design : ControllerDesign
+        The design to export.
+    period : float, optional, keyword-only
+        Controller period, s: adds ``bb_torque_discrete`` with the ZOH-redesigned gain.
+
+    Returns
+    -------
+    str
+        The header's text (ASCII).
     """
     lines = _preamble(design) + _LAW
     if period is not None:

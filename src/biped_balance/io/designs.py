@@ -234,10 +234,21 @@ def design_for(
         One of :data:`~biped_balance.control.strategies.GAIN_STRATEGIES`; the
         controller is :func:`biped_balance.control.strategies.strategy_controller`'s.
     params : TwoLinkParams
+        Model constants.
     settings : StrategySettings, optional
         Q, R, kp, kd, limits, CoP margin, hip servo (defaults: NAO's limits).
     name : str, keyword-only
         Label of the design.
+
+    Returns
+    -------
+    ControllerDesign
+        The controller with the weights and gains it was made from.
+
+    Raises
+    ------
+    ExportError
+        For a strategy that is not a fixed gain.
     """
     s = settings or StrategySettings()
     if strategy not in GAIN_STRATEGIES:
@@ -264,6 +275,25 @@ def paper_design(params: TwoLinkParams, settings: StrategySettings | None = None
     velocity limits, kp = 20 N·m/rad, kd = 2 N·m·s/rad; the paper prints no
     gains); its Q and R are replaced by the paper's.  The PD set-point is
     pi/2 (the paper prints 1.57).
+
+    Parameters
+    ----------
+    params : TwoLinkParams
+        Model constants.
+    settings : StrategySettings, optional
+        PD gains and limits (its Q and R are replaced).
+
+    Returns
+    -------
+    ControllerDesign
+        Named ``"paper"``, strategy ``"lqr+pd"``.
+
+    Examples
+    --------
+    >>> from biped_balance import preset
+    >>> design = paper_design(preset("nao"))
+    >>> design.name, design.strategy, design.kp, design.kd
+    ('paper', 'lqr+pd', 20.0, 2.0)
     """
     s = replace(settings or StrategySettings(), Q=(1.0, 1.0, 1.0, 1.0), R=PAPER_R_SCALE)
     design = design_for("lqr+pd", params, s, name="paper")
@@ -286,7 +316,21 @@ def _limits(arr: FloatArray) -> list[float | None]:
 
 
 def design_to_dict(design: ControllerDesign, *, period: float | None = None) -> dict[str, Any]:
-    """The JSON document of a design (see :data:`CONVENTIONS`), with the discrete gain for ``period``."""
+    """The JSON document of a design (see :data:`CONVENTIONS`), with the discrete gain for ``period``.
+
+    Parameters
+    ----------
+    design : ControllerDesign
+        The design.
+    period : float, optional, keyword-only
+        Controller period, s: adds the ``discrete`` block.
+
+    Returns
+    -------
+    dict
+        The document; :func:`~biped_balance.io.files.jsonable` turns its tuples and
+        non-finite floats into JSON values.
+    """
     c = design.controller
     lin = linearize(design.params, model="physical", actuation="both")
     poles = np.linalg.eigvals(lin.A - lin.B_torque @ c.K)
@@ -353,7 +397,23 @@ _OPTIONAL_PARAMS = ("Ja1", "Ja2")
 
 
 def design_from_dict(doc: dict[str, Any]) -> ControllerDesign:
-    """Rebuild a design from :func:`design_to_dict`'s document (the discrete block is not needed)."""
+    """Rebuild a design from :func:`design_to_dict`'s document (the discrete block is not needed).
+
+    Parameters
+    ----------
+    doc : dict
+        A parsed design document.
+
+    Returns
+    -------
+    ControllerDesign
+        The design it records.
+
+    Raises
+    ------
+    ExportError
+        If ``doc`` is not a design document of this format version or a field is malformed.
+    """
     if not isinstance(doc, dict) or doc.get("format") != FORMAT:
         raise ExportError(f"not a design file: its 'format' must be {FORMAT!r}")
     version = doc.get("format_version")
@@ -406,7 +466,20 @@ _NUMBER_LIST = re.compile(r"\[\s+((?:-?[0-9][0-9.eE+-]*|null)(?:,\s+(?:-?[0-9][0
 
 
 def design_json(design: ControllerDesign, *, period: float | None = None) -> str:
-    """The text of :func:`save_design`: indented JSON, a row of numbers per line, floats exact."""
+    """The text of :func:`save_design`: indented JSON, a row of numbers per line, floats exact.
+
+    Parameters
+    ----------
+    design : ControllerDesign
+        The design.
+    period : float, optional, keyword-only
+        Controller period, s: adds the discrete gain.
+
+    Returns
+    -------
+    str
+        The JSON text, newline-terminated.
+    """
     text = json.dumps(jsonable(design_to_dict(design, period=period)), indent=2, ensure_ascii=False)
     return _NUMBER_LIST.sub(lambda m: "[" + ", ".join(v.strip() for v in m.group(1).split(",")) + "]", text) + "\n"
 
@@ -415,12 +488,36 @@ def save_design(design: ControllerDesign, path: str | os.PathLike[str], *, perio
     """Write ``design`` as JSON (atomically); with ``period`` (s) include the discrete gain.
 
     Returns the path written.  :func:`load_design` reads it back exactly.
+
+    Parameters
+    ----------
+    design : ControllerDesign
+        The design.
+    path : str or os.PathLike
+        Where to write (its folder is made).
+    period : float, optional, keyword-only
+        Controller period, s: adds the discrete gain.
+
+    Returns
+    -------
+    Path
+        The path written.
     """
     return atomic_write_text(path, design_json(design, period=period))
 
 
 def load_design(path: str | os.PathLike[str]) -> ControllerDesign:
     """Read a design written by :func:`save_design` (every float bit for bit).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A design file.
+
+    Returns
+    -------
+    ControllerDesign
+        The design it records.
 
     Raises
     ------
@@ -437,7 +534,20 @@ def load_design(path: str | os.PathLike[str]) -> ControllerDesign:
 
 
 def design_yaml(design: ControllerDesign, *, period: float | None = None) -> str:
-    """The JSON document of :func:`save_design` as YAML (``yaml.safe_load`` gives the same values)."""
+    """The JSON document of :func:`save_design` as YAML (``yaml.safe_load`` gives the same values).
+
+    Parameters
+    ----------
+    design : ControllerDesign
+        The design.
+    period : float, optional, keyword-only
+        Controller period, s: adds the discrete gain.
+
+    Returns
+    -------
+    str
+        The YAML text.
+    """
     import yaml
 
     doc = jsonable(design_to_dict(design, period=period))
@@ -448,6 +558,25 @@ def export_text(design: ControllerDesign, *, fmt: ExportFormat = "json", period:
     """The design as ``fmt``: ``"json"`` (:func:`save_design`), ``"yaml"`` or ``"c"``.
 
     ``"c"`` is :func:`biped_balance.io.c_header.c_header`.
+
+    Parameters
+    ----------
+    design : ControllerDesign
+        The design.
+    fmt : {"json", "yaml", "c"}, keyword-only
+        The format.
+    period : float, optional, keyword-only
+        Controller period, s: adds the discrete gain.
+
+    Returns
+    -------
+    str
+        The text.
+
+    Raises
+    ------
+    ExportError
+        For an unknown format.
     """
     if fmt == "json":
         return design_json(design, period=period)

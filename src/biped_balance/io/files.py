@@ -35,7 +35,20 @@ def file_mode() -> int:
 
 
 def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
-    """Write ``data`` to ``path`` atomically; return the path."""
+    """Write ``data`` to ``path`` atomically; return the path.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file (its folder is made).
+    data : bytes
+        The content.
+
+    Returns
+    -------
+    Path
+        The path written.
+    """
     target = Path(path)
     target.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
@@ -53,7 +66,20 @@ def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
 
 
 def atomic_write_text(path: str | os.PathLike[str], text: str) -> Path:
-    """Write UTF-8 ``text`` to ``path`` atomically."""
+    """Write UTF-8 ``text`` to ``path`` atomically.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file (its folder is made).
+    text : str
+        The content.
+
+    Returns
+    -------
+    Path
+        The path written.
+    """
     return atomic_write_bytes(path, text.encode("utf-8"))
 
 
@@ -61,6 +87,22 @@ def jsonable(obj: Any) -> Any:
     """Convert numpy scalars/arrays, tuples, enums and non-finite floats to JSON values (NaN, inf -> None).
 
     An enum member becomes its ``label`` (its name if it has none), not its integer value.
+
+    Parameters
+    ----------
+    obj : object
+        Nested dicts, lists, tuples, numpy values, enums and scalars.
+
+    Returns
+    -------
+    object
+        The same structure in plain JSON types.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> jsonable({"a": np.arange(3), "b": (1.5, float("nan")), "c": np.float64(2.0)})
+    {'a': [0, 1, 2], 'b': [1.5, None], 'c': 2.0}
     """
     if isinstance(obj, enum.Enum):
         return getattr(obj, "label", obj.name)
@@ -76,12 +118,40 @@ def jsonable(obj: Any) -> Any:
 
 
 def write_json(path: str | os.PathLike[str], obj: Any) -> Path:
-    """Write ``obj`` as indented JSON atomically."""
+    """Write ``obj`` as indented JSON atomically.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file (its folder is made).
+    obj : object
+        Anything :func:`jsonable` converts.
+
+    Returns
+    -------
+    Path
+        The path written.
+    """
     return atomic_write_text(path, json.dumps(jsonable(obj), indent=2) + "\n")
 
 
 def write_csv(path: str | os.PathLike[str], header: Sequence[str], rows: Iterable[Sequence[Any]]) -> Path:
-    """Write a CSV table atomically (floats in full precision, None as empty)."""
+    """Write a CSV table atomically (floats in full precision, None as empty).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file (its folder is made).
+    header : sequence of str
+        Column names.
+    rows : iterable of sequence
+        One sequence of values per row.
+
+    Returns
+    -------
+    Path
+        The path written.
+    """
     buf = io.StringIO()
     writer = csv.writer(buf, lineterminator="\n")
     writer.writerow(header)
@@ -91,7 +161,22 @@ def write_csv(path: str | os.PathLike[str], header: Sequence[str], rows: Iterabl
 
 
 def save_figure(fig: Figure, stem: str | os.PathLike[str], *, formats: Sequence[str] = ("png", "svg")) -> list[Path]:
-    """Save ``fig`` as ``stem.<fmt>`` for each format, atomically; return the paths."""
+    """Save ``fig`` as ``stem.<fmt>`` for each format, atomically; return the paths.
+
+    Parameters
+    ----------
+    fig : Figure
+        A matplotlib figure.
+    stem : str or os.PathLike
+        Path without the suffix.
+    formats : sequence of str, keyword-only
+        File formats, e.g. ``("png", "svg")``.
+
+    Returns
+    -------
+    list of Path
+        The paths written, one per format.
+    """
     out = []
     for fmt in formats:
         buf = io.BytesIO()

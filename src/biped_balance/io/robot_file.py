@@ -223,7 +223,23 @@ def _keys(table: str, got: Any, required: tuple[str, ...], optional: tuple[str, 
 
 
 def robot_from_dict(doc: dict[str, Any]) -> RobotFile:
-    """A :class:`RobotFile` from the parsed TOML mapping (strict; see module docstring)."""
+    """A :class:`RobotFile` from the parsed TOML mapping (strict; see module docstring).
+
+    Parameters
+    ----------
+    doc : dict
+        The parsed TOML document.
+
+    Returns
+    -------
+    RobotFile
+        The validated robot.
+
+    Raises
+    ------
+    RobotFileError
+        The first problem, naming its table and key.
+    """
     _keys("robot file", doc, ("format", "name", "params", "foot", "limits", "source"), _TABLES[3:])
     if doc["format"] != FORMAT:
         raise RobotFileError(f"format must be {FORMAT!r} (got {doc['format']!r})")
@@ -276,7 +292,18 @@ def robot_from_dict(doc: dict[str, Any]) -> RobotFile:
 
 
 def robot_to_dict(robot: RobotFile) -> dict[str, Any]:
-    """The TOML mapping of ``robot`` (inverse of :func:`robot_from_dict`)."""
+    """The TOML mapping of ``robot`` (inverse of :func:`robot_from_dict`).
+
+    Parameters
+    ----------
+    robot : RobotFile
+        The robot.
+
+    Returns
+    -------
+    dict
+        The TOML mapping (plain types).
+    """
     limits: dict[str, Any] = {"torque": list(robot.torque_limit)}
     if all(math.isfinite(v) for v in robot.velocity_limit):
         limits["velocity"] = list(robot.velocity_limit)
@@ -308,14 +335,50 @@ def robot_to_dict(robot: RobotFile) -> dict[str, Any]:
 
 
 def robot_toml(robot: RobotFile) -> str:
-    """TOML text of ``robot``."""
+    """TOML text of ``robot``.
+
+    Parameters
+    ----------
+    robot : RobotFile
+        The robot.
+
+    Returns
+    -------
+    str
+        The TOML text.
+    """
     import tomli_w
 
     return tomli_w.dumps(robot_to_dict(robot))
 
 
 def read_robot(path: str | os.PathLike[str]) -> RobotFile:
-    """Read and validate a robot file; :class:`RobotFileError` names the first problem."""
+    """Read and validate a robot file; :class:`RobotFileError` names the first problem.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A robot file (TOML).
+
+    Returns
+    -------
+    RobotFile
+        The validated robot: two-link parameters, foot, limits, source.
+
+    Raises
+    ------
+    RobotFileError
+        Unreadable, not TOML, or a missing, unknown or out-of-range field.
+
+    Examples
+    --------
+    A shipped robot (:func:`biped_balance.robots.robot_preset` reads the same file):
+
+    >>> from importlib import resources
+    >>> robot = read_robot(resources.files("biped_balance.robots") / "nao-v5.toml")
+    >>> robot.name, round(robot.params.total_mass, 4), robot.torque_limit, robot.dcm_period
+    ('nao-v5', 4.6933, (6.046, 6.046), 0.01)
+    """
     try:
         text = Path(path).read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
@@ -333,14 +396,38 @@ def read_robot(path: str | os.PathLike[str]) -> RobotFile:
 
 
 def write_robot(robot: RobotFile, path: str | os.PathLike[str]) -> Path:
-    """Write ``robot`` atomically as TOML; return the path."""
+    """Write ``robot`` atomically as TOML; return the path.
+
+    Parameters
+    ----------
+    robot : RobotFile
+        The robot.
+    path : str or os.PathLike
+        Where to write.
+
+    Returns
+    -------
+    Path
+        The path written.
+    """
     from biped_balance.io.files import atomic_write_text
 
     return atomic_write_text(path, robot_toml(robot))
 
 
 def describe(robot: RobotFile) -> str:
-    """A human-readable summary of ``robot`` (``biped-balance robot show``)."""
+    """A human-readable summary of ``robot`` (``biped-balance robot show``).
+
+    Parameters
+    ----------
+    robot : RobotFile
+        The robot.
+
+    Returns
+    -------
+    str
+        Several lines, SI units.
+    """
     p, f, o, s = robot.params, robot.foot, robot.offsets, robot.source
 
     def pair(values: tuple[float, float], unit: str) -> str:

@@ -25,6 +25,16 @@ def cell(value: Cell, spec: str = ".4g") -> str:
         list or tuple as its cells joined by " / ".
     spec : str
         A format spec for floats, e.g. ``".4g"`` (default), ``".3f"``, ``"+.1f"``.
+
+    Returns
+    -------
+    str
+        The formatted cell.
+
+    Examples
+    --------
+    >>> cell(0.123456), cell([1.0, 2.5], ".2f"), cell(None), cell(True)
+    ('0.1235', '1.00 / 2.50', '—', 'yes')
     """
     if value is None:
         return MISSING
