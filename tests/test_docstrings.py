@@ -18,7 +18,7 @@ from numpydoc.docscrape import NumpyDocString
 
 ROOT = Path(__file__).resolve().parents[1]
 
-NUMPYDOC_PACKAGES: tuple[str, ...] = ("model", "control", "sim", "io")
+NUMPYDOC_PACKAGES: tuple[str, ...] = ("model", "control", "sim", "io", "mujoco")
 """The subpackages of biped_balance held to the numpydoc rule (next: studies, reports, cli, explore)."""
 
 
@@ -93,10 +93,11 @@ def section_problems(qualname: str, function: Callable[..., object]) -> list[str
     problems = []
     if documented != parameters:
         problems.append(f"{qualname}: Parameters {documented} != signature {parameters}")
+    # numpydoc writes ``*args`` and ``**kwargs`` without a type
     problems += [
         f"{qualname}: parameter {entry.name} has no type or no description"
         for entry in doc["Parameters"]
-        if not entry.type or not "".join(entry.desc).strip()
+        if not (entry.type or entry.name.startswith("*")) or not "".join(entry.desc).strip()
     ]
     if not _returns_none(function) and not (doc["Returns"] or doc["Yields"]):
         problems.append(f"{qualname}: no Returns (or Yields) section")
@@ -157,12 +158,33 @@ def bare(x):
 
 def nothing():
     """No arguments, so no sections needed."""
+
+def options(**options) -> None:
+    """Keyword options, untyped as numpydoc writes them.
+
+    Parameters
+    ----------
+    **options
+        Passed on.
+    """
+
+def undescribed(**options) -> None:
+    """Keyword options without a description.
+
+    Parameters
+    ----------
+    **options
+    """
 ''',
         module.__dict__,
     )
     found = {name: section_problems(name, function) for name, function in callables(module)}
     assert found["biped_balance_probe.good"] == []
     assert found["biped_balance_probe.nothing"] == []
+    assert found["biped_balance_probe.options"] == []
+    assert found["biped_balance_probe.undescribed"] == [
+        "biped_balance_probe.undescribed: parameter **options has no type or no description"
+    ]
     assert found["biped_balance_probe.renamed"] == [
         "biped_balance_probe.renamed: Parameters ['x', 'y'] != signature ['x', 'z']"
     ]

@@ -32,9 +32,33 @@ class ModelCache:
         return len(self._models)
 
     def twin(self, params: TwoLinkParams, **options: Any) -> Any:
-        """The compiled twin of ``params`` with the options of :func:`~biped_balance.mujoco.twin.twin_mjcf`."""
+        """The compiled twin of ``params`` with the options of :func:`~biped_balance.mujoco.twin.twin_mjcf`.
+
+        Parameters
+        ----------
+        params : TwoLinkParams
+            Model constants of the twin.
+        **options
+            Keyword options of :func:`~biped_balance.mujoco.twin.twin_mjcf`.
+
+        Returns
+        -------
+        mujoco.MjModel
+            The compiled model, compiled once per distinct MJCF text.
+        """
         return self._get(twin_mjcf(params, **options))
 
     def nao(self, **options: Any) -> Any:
-        """The compiled NAO model with the options of :func:`~biped_balance.mujoco.nao.nao_mjcf`."""
+        """The compiled NAO model with the options of :func:`~biped_balance.mujoco.nao.nao_mjcf`.
+
+        Parameters
+        ----------
+        **options
+            Keyword options of :func:`~biped_balance.mujoco.nao.nao_mjcf`.
+
+        Returns
+        -------
+        mujoco.MjModel
+            The compiled model, compiled once per distinct MJCF text.
+        """
         return self._get(nao_mjcf(**options))

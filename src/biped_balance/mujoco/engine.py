@@ -40,12 +40,36 @@ def load_mujoco() -> Any:
 
 
 def compile_model(mjcf: str) -> Any:
-    """Compile MJCF text into a ``mujoco.MjModel`` (the costly step: do it once per model)."""
+    """Compile MJCF text into a ``mujoco.MjModel`` (the costly step: do it once per model).
+
+    Parameters
+    ----------
+    mjcf : str
+        MJCF text.
+
+    Returns
+    -------
+    mujoco.MjModel
+        The compiled model.
+    """
     return load_mujoco().MjModel.from_xml_string(mjcf)
 
 
 def new_data(model: Any, data: Any | None = None) -> Any:
-    """``data`` reset to the model's defaults (``mj_resetData``), or a new ``MjData`` when None."""
+    """``data`` reset to the model's defaults (``mj_resetData``), or a new ``MjData`` when None.
+
+    Parameters
+    ----------
+    model : mujoco.MjModel
+        The compiled model.
+    data : mujoco.MjData, optional
+        Data of ``model`` to reset and reuse.
+
+    Returns
+    -------
+    mujoco.MjData
+        ``data`` reset, or a new one.
+    """
     mujoco = load_mujoco()
     if data is None:
         return mujoco.MjData(model)
@@ -69,6 +93,30 @@ def multibody_event(
     ``sensed`` are the lumped (q1, q2), rad; ``feet`` the feet's pitches and
     ``knees`` the knee angles, rad; ``torso_ratio`` the torso height over its
     standing height.
+
+    Parameters
+    ----------
+    sensed : sequence of float
+        The lumped (q1, q2, ...), rad; only the first two are read.
+    feet : sequence of float
+        The feet's pitches, rad.
+    knees : sequence of float
+        The knee angles, rad.
+    torso_ratio : float
+        Torso height over its standing height.
+    fall_angle : float, keyword-only
+        Largest lumped |q1|, |q2|, rad.
+    foot_tilt : float, keyword-only
+        Largest foot pitch, rad.
+    knee_bend : float, keyword-only
+        Largest knee angle, rad.
+    drop : float, keyword-only
+        Smallest ``torso_ratio``.
+
+    Returns
+    -------
+    Event
+        ``DIVERGED``, ``FOOT_TILT``, ``KNEE_BEND``, ``TORSO_DROP`` or ``NONE``.
     """
     if abs(sensed[0]) > fall_angle or abs(sensed[1]) > fall_angle:
         return Event.DIVERGED
@@ -82,18 +130,66 @@ def multibody_event(
 
 
 def mjcf_number(value: float) -> str:
-    """A float in MJCF text, every digit kept (``repr``)."""
+    """A float in MJCF text, every digit kept (``repr``).
+
+    Parameters
+    ----------
+    value : float
+        The number.
+
+    Returns
+    -------
+    str
+        Its ``repr``.
+
+    Examples
+    --------
+    >>> mjcf_number(0.1), mjcf_number(3)
+    ('0.1', '3.0')
+    """
     return repr(float(value))
 
 
 def quat_pitch(quat: Any) -> float:
-    """Pitch (rotation about y) of a unit quaternion (w, x, y, z), rad, in (-pi, pi]."""
+    """Pitch (rotation about y) of a unit quaternion (w, x, y, z), rad, in (-pi, pi].
+
+    Parameters
+    ----------
+    quat : sequence of 4 floats
+        Unit quaternion (w, x, y, z).
+
+    Returns
+    -------
+    float
+        Pitch, rad.
+
+    Examples
+    --------
+    >>> import math
+    >>> round(quat_pitch([math.cos(0.25), 0.0, math.sin(0.25), 0.0]), 12)
+    0.5
+    """
     w, x, y, z = (float(v) for v in quat)
     return math.atan2(2.0 * (w * y - z * x), 1.0 - 2.0 * (x * x + y * y))
 
 
 def contact_cop(model: Any, data: Any, geoms: set[int]) -> float:
-    """x of the centre of pressure of the contacts that touch ``geoms`` (normal-force weighted), m; NaN without any."""
+    """x of the centre of pressure of the contacts that touch ``geoms`` (normal-force weighted), m; NaN without any.
+
+    Parameters
+    ----------
+    model : mujoco.MjModel
+        The compiled model.
+    data : mujoco.MjData
+        Its data after a step (contacts current).
+    geoms : set of int
+        Geom ids of the soles.
+
+    Returns
+    -------
+    float
+        CoP x in the world frame, m (NaN without contact).
+    """
     mujoco = load_mujoco()
     total, moment = 0.0, 0.0
     wrench = np.zeros(6)
@@ -110,7 +206,19 @@ def contact_cop(model: Any, data: Any, geoms: set[int]) -> float:
 
 def keep_foot(model: Any, data: Any, foot: int, where: Any) -> None:
     """Shift the free root so that body ``foot`` stands at ``where`` (world, m) and give it the root linear
-    velocity that keeps that foot still; ``data`` holds the posed joints (``mj_forward`` is run)."""
+    velocity that keeps that foot still; ``data`` holds the posed joints (``mj_forward`` is run).
+
+    Parameters
+    ----------
+    model : mujoco.MjModel
+        The compiled model (free root joint first).
+    data : mujoco.MjData
+        Its data, joints posed; changed in place.
+    foot : int
+        Body id of the foot.
+    where : ndarray, shape (3,)
+        World position for the foot body, m.
+    """
     mujoco = load_mujoco()
     mujoco.mj_kinematics(model, data)
     data.qpos[0:3] += where - data.xpos[foot]

@@ -73,6 +73,18 @@ def load_spec(path: str | os.PathLike[str]) -> tuple[Any, tuple[str, ...]]:
     themselves) are removed; static bodies are not fused (their names stay).
     Raises :class:`RobotImportError` for an unreadable file or one without
     inertial elements.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        URDF or MJCF file.
+
+    Returns
+    -------
+    spec : mujoco.MjSpec
+        The parsed model.
+    warnings : tuple of str
+        What was dropped.
     """
     mujoco = load_mujoco()
     source = Path(path)
@@ -155,7 +167,29 @@ def _pose(mujoco: Any, model: Any, pose: str) -> np.ndarray:
 
 
 def standing_model(spec: Any, joints: JointNames, *, name: str, warnings: tuple[str, ...] = ()) -> StandingModel:
-    """Compile ``spec`` and pose it standing: ``joints.pose``, knees at ``joints.knee_angle`` (None: as posed)."""
+    """Compile ``spec`` and pose it standing: ``joints.pose``, knees at ``joints.knee_angle`` (None: as posed).
+
+    Parameters
+    ----------
+    spec : mujoco.MjSpec
+        From :func:`load_spec`.
+    joints : JointNames
+        Ankle, hip and knee joint names, the pose and the knee angle.
+    name : str, keyword-only
+        Name in error messages.
+    warnings : tuple of str, keyword-only
+        Warnings so far, kept in the result.
+
+    Returns
+    -------
+    StandingModel
+        The compiled, posed model, its data and the joint ids.
+
+    Raises
+    ------
+    RobotImportError
+        A joint not found, shared or out of place, or a pose that does not exist.
+    """
     mujoco = load_mujoco()
     model = _compile(spec, name)
     ids = {"ankle": _joint_pair(mujoco, model, "ankle-joints", joints.ankle)}
@@ -179,7 +213,20 @@ def standing_model(spec: Any, joints: JointNames, *, name: str, warnings: tuple[
 
 
 def subtree(model: Any, root: int) -> set[int]:
-    """The body ``root`` and every body below it (ids)."""
+    """The body ``root`` and every body below it (ids).
+
+    Parameters
+    ----------
+    model : mujoco.MjModel
+        The compiled model.
+    root : int
+        Body id.
+
+    Returns
+    -------
+    set of int
+        Body ids.
+    """
     out = {root}
     for b in range(root + 1, model.nbody):  # MuJoCo numbers a child after its parent
         if int(model.body_parentid[b]) in out:
@@ -188,7 +235,20 @@ def subtree(model: Any, root: int) -> set[int]:
 
 
 def collision_geoms(model: Any, bodies: set[int]) -> list[int]:
-    """Ids of the geoms of ``bodies`` that take part in contacts."""
+    """Ids of the geoms of ``bodies`` that take part in contacts.
+
+    Parameters
+    ----------
+    model : mujoco.MjModel
+        The compiled model.
+    bodies : set of int
+        Body ids.
+
+    Returns
+    -------
+    list of int
+        Geom ids.
+    """
     return [
         g
         for g in range(model.ngeom)
@@ -197,7 +257,22 @@ def collision_geoms(model: Any, bodies: set[int]) -> list[int]:
 
 
 def geom_box(data: Any, model: Any, g: int) -> np.ndarray:
-    """World corners (8, 3) of a geom's bounding box."""
+    """World corners (8, 3) of a geom's bounding box.
+
+    Parameters
+    ----------
+    data : mujoco.MjData
+        Posed data (kinematics current).
+    model : mujoco.MjModel
+        The compiled model.
+    g : int
+        Geom id.
+
+    Returns
+    -------
+    ndarray, shape (8, 3)
+        Corners in the world frame, m.
+    """
     centre, half = model.geom_aabb[g][:3], model.geom_aabb[g][3:]
     signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], dtype=float)
     local = centre + signs * half
@@ -205,7 +280,22 @@ def geom_box(data: Any, model: Any, g: int) -> np.ndarray:
 
 
 def joint_effort(mujoco: Any, model: Any, j: int) -> float:
-    """The joint's torque limit, N·m: its actuatorfrcrange, or its actuators' force or control range."""
+    """The joint's torque limit, N·m: its actuatorfrcrange, or its actuators' force or control range.
+
+    Parameters
+    ----------
+    mujoco : module
+        The ``mujoco`` package.
+    model : mujoco.MjModel
+        The compiled model.
+    j : int
+        Joint id.
+
+    Returns
+    -------
+    float
+        The limit, N·m (NaN if the file gives none).
+    """
     limits = []
     if model.jnt_actfrclimited[j]:
         limits.append(float(np.max(np.abs(model.jnt_actfrcrange[j]))))

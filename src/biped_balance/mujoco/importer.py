@@ -146,35 +146,41 @@ def import_robot(
 
     Parameters
     ----------
-    path : path-like
+    path : str or os.PathLike
+        The robot's URDF or MJCF file.
     ankle_joints, hip_joints : (str, str), keyword-only
         Left and right pitch joints.
-    knee_joints : (str, str), optional
+    knee_joints : (str, str), optional, keyword-only
         Left and right knee joints, held at ``knee_angle``.
-    knee_angle : float or None
+    knee_angle : float or None, keyword-only
         rad; None keeps the pose's knee angle.  Without ``knee_joints`` the
         knees stay as posed.
-    pose : str
+    pose : str, keyword-only
         ``"keyframe"`` (the file's first keyframe, or zero if it has none),
         ``"zero"`` (every joint at its reference) or a keyframe's name.
-    foot_bodies : (str, str), optional
+    foot_bodies : (str, str), optional, keyword-only
         Bodies whose collision geometry is the sole (default: every collision
         geom below each ankle).
-    sole : (toe, heel, sole_height), optional
+    sole : (toe, heel, sole_height), optional, keyword-only
         m, instead of the collision geometry.
-    l2 : float, optional
+    l2 : float, optional, keyword-only
         Hip to the top of the trunk, m (geometry only; default the highest
         trunk body origin, CoM or collision geom above the hip).
-    torque_limit, velocity_limit : (ankle, hip), optional
+    torque_limit, velocity_limit : (ankle, hip), optional, keyword-only
         Lumped limits, overriding the file's (N·m summed over both legs; rad/s).
-    dcm_period : float
+    dcm_period : float, keyword-only
         Joint control period, s.
-    name : str, optional
+    name : str, optional, keyword-only
         Default: the file's model name.
-    symmetry_tolerance : float
+    symmetry_tolerance : float, keyword-only
         Largest left/right difference allowed, m for positions and kg for masses.
-    provenance : Provenance, optional
+    provenance : Provenance, optional, keyword-only
         Repository, commit, licence to record (file, sha256 and date are filled in).
+
+    Returns
+    -------
+    ImportedRobot
+        The robot file and the lumping's details.
     """
     source = Path(path)
     spec, warnings = load_spec(source)

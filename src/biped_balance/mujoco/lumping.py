@@ -41,7 +41,22 @@ class LumpedGroup:
 
 
 def lump(model: Any, data: Any, ids: set[int]) -> LumpedGroup:
-    """The lumped mass properties of the bodies ``ids`` (world frame, the posed ``data``)."""
+    """The lumped mass properties of the bodies ``ids`` (world frame, the posed ``data``).
+
+    Parameters
+    ----------
+    model : mujoco.MjModel
+        The compiled model.
+    data : mujoco.MjData
+        Posed data (kinematics and ``xipos``, ``ximat`` current).
+    ids : set of int
+        Body ids of the group.
+
+    Returns
+    -------
+    LumpedGroup
+        Mass (kg), CoM (3,) in the world frame (m), pitch inertia about the CoM (kg·m²), body names.
+    """
     order = sorted(ids)
     m = model.body_mass[order]
     if m.sum() <= 0:
@@ -57,7 +72,22 @@ def lump(model: Any, data: Any, ids: set[int]) -> LumpedGroup:
 
 
 def check_symmetric(label: str, left: float, right: float, tol: float) -> None:
-    """Refuse a left/right difference over ``tol`` in ``label`` (its unit in the label)."""
+    """Refuse a left/right difference over ``tol`` in ``label`` (its unit in the label).
+
+    Parameters
+    ----------
+    label : str
+        What is compared, with its unit.
+    left, right : float
+        The two sides' values.
+    tol : float
+        Largest difference allowed, in the label's unit.
+
+    Raises
+    ------
+    RobotImportError
+        If the sides differ by more than ``tol``.
+    """
     if abs(left - right) > tol:
         raise RobotImportError(
             f"left/right asymmetry: {label} differs by {abs(left - right):.3g} (left {left:.6g}, right {right:.6g}; "
@@ -77,7 +107,25 @@ class BodyGroups:
 
 
 def body_groups(sm: StandingModel, tol: float) -> BodyGroups:
-    """Feet (below each ankle), legs (below each hip, less the feet) and trunk (the rest), left/right checked."""
+    """Feet (below each ankle), legs (below each hip, less the feet) and trunk (the rest), left/right checked.
+
+    Parameters
+    ----------
+    sm : StandingModel
+        The posed model.
+    tol : float
+        Left/right tolerance, kg and m.
+
+    Returns
+    -------
+    BodyGroups
+        The body sets and their lumped mass properties.
+
+    Raises
+    ------
+    RobotImportError
+        For joints out of place in the tree or asymmetric legs.
+    """
     model, data = sm.model, sm.data
     feet_sets = [subtree(model, int(model.jnt_bodyid[j])) for j in sm.joints["ankle"]]
     leg_sets = [subtree(model, int(model.jnt_bodyid[j])) for j in sm.joints["hip"]]

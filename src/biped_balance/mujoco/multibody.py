@@ -117,7 +117,13 @@ class MultiBody(Protocol):
         ...
 
     def actuate(self, u: FloatArray) -> None:
-        """Set the motor commands of the lumped torques ``u`` [ankle, hip], N·m."""
+        """Set the motor commands of the lumped torques ``u`` [ankle, hip], N·m.
+
+        Parameters
+        ----------
+        u : ndarray, shape (2,)
+            Lumped torques [ankle, hip], N·m.
+        """
         ...
 
     def sample(self) -> Sample:
@@ -125,12 +131,43 @@ class MultiBody(Protocol):
         ...
 
     def push_targets(self, height: float) -> list[tuple[int, FloatArray, float]]:
-        """(body, world point, share) of a horizontal push ``height`` above the ankle axis, m."""
+        """(body, world point, share) of a horizontal push ``height`` above the ankle axis, m.
+
+        Parameters
+        ----------
+        height : float
+            Height above the ankle axis, m.
+
+        Returns
+        -------
+        list of (int, ndarray, float)
+            Body id, world point (3,) in m, and the share of the push.
+        """
         ...
 
 
 def controller_steps(period: float, timestep: float, delay: int) -> int:
-    """Physics steps per controller period, once ``period`` (s) and ``delay`` (periods) are checked."""
+    """Physics steps per controller period, once ``period`` (s) and ``delay`` (periods) are checked.
+
+    Parameters
+    ----------
+    period : float
+        Controller period, s.
+    timestep : float
+        Physics step, s.
+    delay : int
+        Measurement delay, periods (>= 0).
+
+    Returns
+    -------
+    int
+        ``period / timestep``.
+
+    Raises
+    ------
+    ValueError
+        If ``period`` is not a whole multiple of ``timestep`` or ``delay < 0``.
+    """
     steps_per = round(period / timestep)
     if steps_per < 1 or abs(steps_per * timestep - period) > 1e-9 * period:
         raise ValueError(f"period must be a whole multiple of timestep {timestep} s (got {period})")
@@ -155,6 +192,32 @@ def run_multibody(
 
     A policy (MPC, capture point) is called the same way, once per ``period``
     (:class:`~biped_balance.sim.policy_loop.PolicyLaw`).
+
+    Parameters
+    ----------
+    controller : Controller or Policy
+        The two-link law.
+    robot : MultiBody
+        The placed robot.
+    duration : float, keyword-only
+        Simulated time, s.
+    period : float, keyword-only
+        Controller period, s.
+    delay : int, keyword-only
+        Measurement delay, periods.
+    push : Push or None, keyword-only
+        The push (an impulse becomes a pulse).
+    pulse : float, keyword-only
+        Duration of an impulse's force pulse, s.
+    falls : FallThresholds, keyword-only
+        When the run counts as a fall.
+    settings : dict, keyword-only
+        Recorded in the result.
+
+    Returns
+    -------
+    NaoRun
+        The sampled run (one sample per period) and its event.
     """
     law = one_robot_law(controller)
     mujoco = load_mujoco()

@@ -149,6 +149,11 @@ def nao_mjcf(
     friction : (c_ankle, c_hip, v_ankle, v_hip), keyword-only
         Lumped two-link friction, N·m and N·m·s/rad; each of the two parallel
         joints gets half (the knee the ankle's share).
+
+    Returns
+    -------
+    str
+        MJCF text.
     """
     if knee not in KNEE_MODES:
         raise ValueError(f"knee must be one of {', '.join(KNEE_MODES)} (got {knee!r})")
@@ -189,7 +194,18 @@ def nao_mjcf(
 
 
 def nao_model(**options: Any) -> Any:
-    """Compiled ``mujoco.MjModel`` of :func:`nao_mjcf` (same keyword options); pass it to :func:`run_nao`."""
+    """Compiled ``mujoco.MjModel`` of :func:`nao_mjcf` (same keyword options); pass it to :func:`run_nao`.
+
+    Parameters
+    ----------
+    **options
+        Keyword options of :func:`nao_mjcf`.
+
+    Returns
+    -------
+    mujoco.MjModel
+        The compiled model.
+    """
     return compile_model(nao_mjcf(**options))
 
 
@@ -237,6 +253,17 @@ def two_link_equivalent(model: Any | None = None) -> dict[str, float]:
 
     Returns m1, m2, l1, lc1, lc2, J1, J2 (SI), the feet mass, the total mass
     and the whole-body CoM height above the ankle axis.
+
+    Parameters
+    ----------
+    model : mujoco.MjModel, optional
+        A compiled :func:`nao_model`; default: the default one.
+
+    Returns
+    -------
+    dict of str to float
+        ``m1``, ``m2`` (kg), ``l1``, ``lc1``, ``lc2`` (m), ``J1``, ``J2``
+        (kg·m²), ``feet_mass``, ``total_mass`` (kg) and the CoM height (m).
     """
     mujoco = load_mujoco()
     model = model or nao_model()
@@ -274,6 +301,22 @@ def lumped_acceleration(
     ``qacc`` (at rest the lumped rates are linear in ``qvel``).  Compare with
     ``M(0)^-1 u`` of the two-link model.  ``model``: a compiled
     :func:`nao_model` to use instead of one made from ``knee`` and ``coulomb``.
+
+    Parameters
+    ----------
+    u : array_like, shape (2,)
+        Lumped torques [ankle, hip], N·m.
+    knee : {"servo", "locked"}, keyword-only
+        Knee model of the compiled model.
+    coulomb : bool, keyword-only
+        Joint Coulomb friction in the compiled model.
+    model : mujoco.MjModel, optional, keyword-only
+        A compiled :func:`nao_model` instead.
+
+    Returns
+    -------
+    ndarray, shape (2,)
+        [ddq1, ddq2], rad/s².
     """
     mujoco = load_mujoco()
     model = nao_model(knee=knee, coulomb=coulomb) if model is None else model
@@ -328,37 +371,43 @@ def run_nao(
         Two-link state feedback (gains on the lumped state), or a policy
         (:func:`biped_balance.control.strategies.strategy_law`: MPC, capture
         point) called every ``period`` on the same sensed state.
-    x0 : array_like (4,), optional
+    x0 : array_like, shape (4,), optional, keyword-only
         Initial lumped state, rad, rad/s; both feet flat (default upright at rest).
-    push : Push, optional
+    push : Push, optional, keyword-only
         An impulse becomes a force pulse of ``pulse`` s with the same impulse; a
         force acts for its duration.  It acts horizontally at ``push.height``
         above the ankle axis, half on each leg below the hip, on the torso above.
-    duration, period, timestep, pulse : float
-        s; ``period`` must be a whole number of the physics step.
-    delay : int
+    duration, period : float, keyword-only
+        Simulated time and controller period, s; ``period`` must be a whole
+        number of the physics step.
+    delay : int, keyword-only
         Measurement delay in controller periods (>= 0).
-    knee : {"servo", "locked"}
-    sensing : {"imu", "foot"}
+    pulse, timestep : float, keyword-only
+        Duration of an impulse's force pulse and the physics step, s.
+    knee : {"servo", "locked"}, keyword-only
+        Knees held by a position servo, or welded.
+    sensing : {"imu", "foot"}, keyword-only
         Torso IMU down the leg encoders, or foot attitude up them (:meth:`NaoRobot.sense`).
-    coulomb : bool
+    coulomb : bool, keyword-only
         Joint Coulomb friction as ``frictionloss`` (else viscous only).
-    mu : float
+    mu : float, keyword-only
         Sole-floor friction coefficient.
-    fall_angle, foot_tilt, knee_bend : float
+    fall_angle, foot_tilt, knee_bend : float, keyword-only
         Fall thresholds, rad (see :class:`NaoRun`).
-    drop : float
+    drop : float, keyword-only
         Fall when the torso is below this fraction of its standing height.
-    model : mujoco.MjModel, optional
+    model : mujoco.MjModel, optional, keyword-only
         A compiled :func:`nao_model`, made once and passed to many runs;
         then ``timestep``, ``knee``, ``coulomb`` and ``mu`` are the model's own
         and must be left at their defaults.  Default: compiled here from them.
-    data : mujoco.MjData, optional
+    data : mujoco.MjData, optional, keyword-only
         An ``MjData`` of ``model``, reset and reused.
 
     Returns
     -------
     NaoRun
+        The run sampled once per period: lumped state and torques, motor
+        torques, knees, feet, CoP and CoM, and the fall event.
     """
     if model is None:
         model = nao_model(mu=mu, timestep=timestep, knee=knee, coulomb=coulomb)

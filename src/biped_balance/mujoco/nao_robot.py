@@ -44,7 +44,20 @@ class NaoRobot:
         self.soles = {model.geom(f"{s}_sole").id for s in "lr"}
 
     def angle(self, data: Any, name: str) -> tuple[float, float]:
-        """Position (rad) and rate (rad/s) of joint ``name`` (e.g. ``l_knee``); zeros if welded."""
+        """Position (rad) and rate (rad/s) of joint ``name`` (e.g. ``l_knee``); zeros if welded.
+
+        Parameters
+        ----------
+        data : mujoco.MjData
+            The model's data.
+        name : str
+            Joint key, e.g. ``"l_knee"``.
+
+        Returns
+        -------
+        tuple of float
+            Position, rad, and rate, rad/s.
+        """
         qa, va = self.joint[name]
         return (float(data.qpos[qa]), float(data.qvel[va])) if qa >= 0 else (0.0, 0.0)
 
@@ -56,6 +69,18 @@ class NaoRobot:
         the AnklePitch and KneePitch encoders (the foot's kinematics must be
         current).  Both give the leg line (ankle to hip) from the vertical
         and the torso relative to it.
+
+        Parameters
+        ----------
+        data : mujoco.MjData
+            The model's data.
+        route : {"imu", "foot"}
+            Which sensors.
+
+        Returns
+        -------
+        ndarray, shape (4,)
+            Lumped [q1, q2, dq1, dq2], rad and rad/s.
         """
         imu = quat_pitch(data.qpos[3:7])  # the root's own attitude, not last step's kinematics
         imu_rate = float(data.qvel[4])  # free-joint angular velocity, torso frame, about y
@@ -81,18 +106,45 @@ class NaoRobot:
         return out
 
     def apply(self, data: Any, u: FloatArray) -> None:
-        """Lumped torques [ankle, hip] to the four motors: half each, q = -pitch."""
+        """Lumped torques [ankle, hip] to the four motors: half each, q = -pitch.
+
+        Parameters
+        ----------
+        data : mujoco.MjData
+            The model's data (its ``ctrl`` is set).
+        u : ndarray, shape (2,)
+            Lumped torques [ankle, hip], N·m.
+        """
         for s in "lr":
             data.ctrl[self.act[f"{s}_ankle_pitch"]] = -0.5 * u[0]
             data.ctrl[self.act[f"{s}_hip_pitch"]] = -0.5 * u[1]
 
     def motor_torques(self, data: Any) -> FloatArray:
-        """Pitch actuator torques (N·m), shape (6,): l/r hip, l/r ankle, l/r knee (0 where absent)."""
+        """Pitch actuator torques (N·m), shape (6,): l/r hip, l/r ankle, l/r knee (0 where absent).
+
+        Parameters
+        ----------
+        data : mujoco.MjData
+            The model's data after a step.
+
+        Returns
+        -------
+        ndarray, shape (6,)
+            Actuator torques, N·m.
+        """
         names = [f"{s}_{j}_pitch" for j in ("hip", "ankle", "knee") for s in "lr"]
         return np.array([float(data.actuator_force[self.act[n]]) if n in self.act else 0.0 for n in names])
 
     def place(self, data: Any, x0: FloatArray) -> None:
-        """Pose the robot at the lumped state ``x0`` with both soles flat at their standing place."""
+        """Pose the robot at the lumped state ``x0`` with both soles flat at their standing place.
+
+        Parameters
+        ----------
+        data : mujoco.MjData
+            The model's data; posed in place.
+        x0 : ndarray, shape (4,)
+            Lumped state, rad and rad/s.
+        """
         mujoco, model = self.mujoco, self.model
         mujoco.mj_resetData(model, data)
         for s in "lr":
@@ -107,7 +159,20 @@ class NaoRobot:
         keep_foot(model, data, self.feet[0], foot0)
 
     def push_targets(self, data: Any, height: float) -> list[tuple[int, FloatArray, float]]:
-        """(body, world point, share) of a push ``height`` above the ankle axis on each side's leg line or the torso."""
+        """(body, world point, share) of a push ``height`` above the ankle axis on each side's leg line or the torso.
+
+        Parameters
+        ----------
+        data : mujoco.MjData
+            The model's data (kinematics current).
+        height : float
+            Height above the ankle axis, m.
+
+        Returns
+        -------
+        list of (int, ndarray, float)
+            Body id, world point (3,) in m, and the share (0.5 per side).
+        """
         targets = []
         for i, s in enumerate("lr"):
             ankle = data.xanchor[self.model.joint(f"{s}_ankle_pitch").id]

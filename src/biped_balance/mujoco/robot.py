@@ -176,6 +176,11 @@ def robot_model(
         Keep the file's joint ``frictionloss`` (else none).
     knee_servo : (float, float), keyword-only
         Knee servo gains per N·m of the knee's torque limit (see :data:`KNEE_SERVO`).
+
+    Returns
+    -------
+    RobotModel
+        The compiled model posed standing, with its joint, actuator and body ids.
     """
     mujoco = load_mujoco()
     j = robot.joints
@@ -346,7 +351,13 @@ class RobotBody:
         return out
 
     def apply(self, u: FloatArray) -> None:
-        """Lumped torques [ankle, hip], half to each side's joint, in the joint's sign."""
+        """Lumped torques [ankle, hip], half to each side's joint, in the joint's sign.
+
+        Parameters
+        ----------
+        u : ndarray, shape (2,)
+            Lumped torques [ankle, hip], N·m.
+        """
         rm = self.rm
         for k, value in (("ankle", u[0]), ("hip", u[1])):
             for s in range(2):
@@ -363,7 +374,13 @@ class RobotBody:
         )
 
     def place(self, x0: FloatArray) -> None:
-        """Pose at the lumped state ``x0``, both soles flat where they stand."""
+        """Pose at the lumped state ``x0``, both soles flat where they stand.
+
+        Parameters
+        ----------
+        x0 : ndarray, shape (4,)
+            Lumped state, rad and rad/s.
+        """
         mujoco, model, data, rm = self.mujoco, self.model, self.data, self.rm
         mujoco.mj_resetData(model, data)
         data.qpos[:] = rm.qpos0
@@ -382,7 +399,20 @@ class RobotBody:
         keep_foot(model, data, rm.feet[0], foot0)
 
     def push_targets(self, height: float, l1: float) -> list[tuple[int, np.ndarray, float]]:
-        """(body, world point, share): ``height`` above the ankle on each leg line, or on the trunk above the hip."""
+        """(body, world point, share): ``height`` above the ankle on each leg line, or on the trunk above the hip.
+
+        Parameters
+        ----------
+        height : float
+            Height above the ankle axis, m.
+        l1 : float
+            The two-link leg length, m (legs below, trunk above).
+
+        Returns
+        -------
+        list of (int, ndarray, float)
+            Body id, world point (3,) in m, and the share (0.5 per side).
+        """
         rm, data = self.rm, self.data
         targets = []
         for s in range(2):
@@ -425,6 +455,36 @@ def run_robot(
     the ankle axis, half on each leg below the hip, on the trunk above; an
     impulse becomes a pulse of ``pulse`` s.  Returns a :class:`NaoRun`
     (``joint_torque``: l/r hip, l/r ankle, l/r knee actuator forces).
+
+    Parameters
+    ----------
+    controller : Controller
+        The two-link law.
+    rm : RobotModel
+        From :func:`robot_model`.
+    robot : RobotFile
+        The robot file ``rm`` was made from (DCM period, limits).
+    x0 : array_like, shape (4,), optional, keyword-only
+        Initial lumped state, rad and rad/s (default upright at rest).
+    push : Push, optional, keyword-only
+        The push.
+    duration : float, keyword-only
+        Simulated time, s.
+    period : float, optional, keyword-only
+        Controller period, s (default the robot's DCM period).
+    delay : int, keyword-only
+        Measurement delay, periods.
+    pulse : float, keyword-only
+        Duration of an impulse's force pulse, s.
+    fall_angle, foot_tilt, knee_bend : float, keyword-only
+        Fall thresholds, rad.
+    drop : float, keyword-only
+        Fall when the trunk is below this fraction of its standing height.
+
+    Returns
+    -------
+    NaoRun
+        The run sampled once per period and its event.
     """
     period = robot.dcm_period if period is None else period
     controller_steps(period, float(rm.model.opt.timestep), delay)

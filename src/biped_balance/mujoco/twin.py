@@ -56,7 +56,32 @@ def twin_mjcf(
     joint_range: tuple[tuple[float, float], tuple[float, float]] | None = NAO_JOINT_RANGE,
     timestep: float = 1e-3,
 ) -> str:
-    """MJCF text of the twin (see module docstring)."""
+    """MJCF text of the twin (see module docstring).
+
+    Parameters
+    ----------
+    params : TwoLinkParams
+        Model constants.
+    foot : Foot, keyword-only
+        The foot (its box and mass); NAO V5's by default.
+    floor : bool, keyword-only
+        Foot on a floor; False: the ankle pinned to the world.
+    coulomb : bool, keyword-only
+        Joint Coulomb friction as ``frictionloss``.
+    mu : float, keyword-only
+        Sole-floor friction coefficient.
+    torque_limit : (float, float), keyword-only
+        Ankle and hip torque limits, N·m.
+    joint_range : ((q1_min, q1_max), (q2_min, q2_max)) or None, keyword-only
+        Joint ranges, rad; None: unlimited.
+    timestep : float, keyword-only
+        Physics step, s.
+
+    Returns
+    -------
+    str
+        MJCF text.
+    """
     p = params
     h = foot.sole_height
 
@@ -112,7 +137,20 @@ def twin_mjcf(
 
 
 def twin_model(params: TwoLinkParams, **options: Any) -> Any:
-    """Compiled ``mujoco.MjModel`` of :func:`twin_mjcf` (same keyword options); pass it to :func:`run_twin`."""
+    """Compiled ``mujoco.MjModel`` of :func:`twin_mjcf` (same keyword options); pass it to :func:`run_twin`.
+
+    Parameters
+    ----------
+    params : TwoLinkParams
+        Model constants.
+    **options
+        Keyword options of :func:`twin_mjcf`.
+
+    Returns
+    -------
+    mujoco.MjModel
+        The compiled model.
+    """
     return compile_model(twin_mjcf(params, **options))
 
 
@@ -220,6 +258,42 @@ def run_twin(
     and ``model_options`` (:func:`twin_mjcf`; ``floor=False``: the pinned
     twin, no foot, no CoP).  ``data`` (an ``MjData`` of ``model``) is reset
     and reused when given.
+
+    Parameters
+    ----------
+    params : TwoLinkParams
+        Model constants of the twin.
+    controller : Controller or Policy
+        The law.
+    x0 : array_like, shape (4,)
+        Initial state, rad and rad/s.
+    duration : float, keyword-only
+        Simulated time, s.
+    period : float, keyword-only
+        Controller period, s (a whole number of physics steps).
+    push : Push, optional, keyword-only
+        The push.
+    pulse : float, keyword-only
+        Duration of an impulse's force pulse, s.
+    delay : int, keyword-only
+        Measurement delay, periods.
+    foot : Foot, keyword-only
+        The foot of a model compiled here.
+    fall_angle, foot_tilt : float, keyword-only
+        Fall thresholds, rad.
+    tanh_coulomb : bool, keyword-only
+        The toolkit's ``c tanh(alpha dq)`` friction instead of ``frictionloss``.
+    model_options : dict, optional, keyword-only
+        Options of :func:`twin_mjcf` for a model compiled here.
+    model : mujoco.MjModel, optional, keyword-only
+        A compiled :func:`twin_model` of ``params``.
+    data : mujoco.MjData, optional, keyword-only
+        An ``MjData`` of ``model``, reset and reused.
+
+    Returns
+    -------
+    TwinRun
+        The run sampled once per period and its event.
     """
     mujoco = load_mujoco()
     law = one_robot_law(controller)

@@ -112,6 +112,30 @@ def one_step_limit(
     stance CoP at the pendulum's reach (``"foot+torque"``, ``cop_margin`` of
     the toe / heel kept free in both).  The bracket starts at ``span`` times
     the predicted limit; recovery is assumed monotone in the impulse.
+
+    Parameters
+    ----------
+    params : TwoLinkParams
+        The two-link model of the prediction.
+    height : float, keyword-only
+        Push height above the ankle axis, m.
+    direction : int, keyword-only
+        +1 forward, -1 backward.
+    steps : StepLimits, keyword-only
+        Step length and time, stance ankle torque.
+    cop_margin : float, keyword-only
+        Fraction of the foot kept free at the toe and heel.
+    span : (float, float), keyword-only
+        The bracket, as multiples of the predicted limit.
+    iterations : int, keyword-only
+        Bisection steps.
+    model : mujoco.MjModel, optional, keyword-only
+        A compiled :func:`~biped_balance.mujoco.step.planar.planar_nao_model`.
+
+    Returns
+    -------
+    OneStepCheck
+        The predicted and the bisected limit (N·s) and the trials.
     """
     region = capture_region(params, direction=direction, steps=steps, cop_margin=cop_margin)
     limit = next(

@@ -32,6 +32,18 @@ def planar_nao_model(*, mu: float = 0.7, timestep: float = 1e-3) -> Any:
     biped): the model's legs have no roll joints, so in single support it
     would tip sideways about the stance sole's inner edge, which is no part
     of the sagittal question.  All joints at 0 is the standing pose.
+
+    Parameters
+    ----------
+    mu : float, keyword-only
+        Sole-floor friction coefficient.
+    timestep : float, keyword-only
+        Physics step, s.
+
+    Returns
+    -------
+    mujoco.MjModel
+        The compiled planar model.
     """
     mjcf = nao_mjcf(mu=mu, timestep=timestep)
     if '<freejoint name="root"/>' not in mjcf:  # pragma: no cover - guards a change of nao_mjcf
@@ -47,6 +59,20 @@ def leg_angles(dx: float, dz: float, torso_pitch: float, foot_pitch: float = 0.0
     tibia's ``torso + hip + knee`` (knee >= 0 bends), the foot's that plus the
     ankle.  ``dx, dz``: m, world frame (dz < 0); the reach is clipped to the
     straight leg.
+
+    Parameters
+    ----------
+    dx, dz : float
+        The ankle's place relative to the hip, m, world frame.
+    torso_pitch : float
+        Torso pitch, rad.
+    foot_pitch : float
+        Wanted foot pitch, rad.
+
+    Returns
+    -------
+    hip, knee, ankle : float
+        Joint angles, rad.
     """
     dist = min(math.hypot(dx, dz), THIGH + TIBIA - 1e-9)
     cos_knee = (dist * dist - THIGH * THIGH - TIBIA * TIBIA) / (2.0 * THIGH * TIBIA)

@@ -238,18 +238,24 @@ def run_step(
         An impulse (applied as a force pulse of ``pulse`` s) at ``push.height``
         above the ankle, its sign the direction; its start must be 0.
     plan : StepPlan
-    period : float
+        Where and when the swing foot lands and the stance CoP.
+    period : float, keyword-only
         Control period (NAO's DCM: 10 ms), s; a whole number of physics steps.
-    pulse : float
-        s.
-    fall_angle, foot_tilt : float
-        rad.
-    drop : float
+    pulse : float, keyword-only
+        Duration of the force pulse, s.
+    fall_angle, foot_tilt : float, keyword-only
+        Fall thresholds, rad.
+    drop : float, keyword-only
         Fraction of the standing torso height.
-    rest_speed : float
-        m/s.
-    model, data : optional
+    rest_speed : float, keyword-only
+        CoM speed below which the robot is at rest, m/s.
+    model, data : mujoco.MjModel and mujoco.MjData, optional, keyword-only
         A compiled :func:`planar_nao_model` and its data (default: made here).
+
+    Returns
+    -------
+    StepRun
+        The run and its outcome.
     """
     if push.kind != "impulse" or push.start != 0.0:
         raise ParameterError("the scripted step takes an impulse at t = 0")
