@@ -50,14 +50,52 @@ def _path(name: str) -> Path:
 
 
 def robot_preset(name: str) -> RobotFile:
-    """The named robot; :class:`ParameterError` for an unknown name."""
+    """The named robot; :class:`ParameterError` for an unknown name.
+
+    Parameters
+    ----------
+    name : str
+        One of :data:`ROBOT_NAMES`.
+
+    Returns
+    -------
+    RobotFile
+        The shipped robot file, read and validated.
+
+    Raises
+    ------
+    ParameterError
+        For an unknown name.
+
+    Examples
+    --------
+    >>> robot = robot_preset("unitree-h1")
+    >>> robot.name, f"{robot.params.total_mass:.2f} kg"
+    ('unitree-h1', '50.54 kg')
+    """
     if name not in ROBOT_NAMES:
         raise ParameterError(f"unknown robot {name!r}; choose one of {', '.join(ROBOT_NAMES)}")
     return read_robot(_path(name))
 
 
 def robot_source(name: str) -> Path | None:
-    """The shipped model file of robot ``name`` (None: numbers only; NAO's comes from :func:`nao_mjcf`)."""
+    """The shipped model file of robot ``name`` (None: numbers only; NAO's comes from :func:`nao_mjcf`).
+
+    Parameters
+    ----------
+    name : str
+        One of :data:`ROBOT_NAMES`.
+
+    Returns
+    -------
+    Path or None
+        The shipped source file, or None.
+
+    Raises
+    ------
+    ParameterError
+        For an unknown name.
+    """
     if name not in ROBOT_NAMES:
         raise ParameterError(f"unknown robot {name!r}; choose one of {', '.join(ROBOT_NAMES)}")
     file = _SOURCES.get(name)

@@ -208,7 +208,20 @@ PRESET_SPECS: dict[str, PresetSpec] = {
 
 
 def build(spec: PresetSpec, path: str | Path) -> RobotFile:
-    """The robot file of ``spec`` imported from ``path`` (the spec's source file)."""
+    """The robot file of ``spec`` imported from ``path`` (the spec's source file).
+
+    Parameters
+    ----------
+    spec : PresetSpec
+        The preset's recipe.
+    path : str or Path
+        Its source file.
+
+    Returns
+    -------
+    RobotFile
+        The preset.
+    """
     from biped_balance.mujoco.importer import import_robot
 
     prov = Provenance(
@@ -241,7 +254,22 @@ def build(spec: PresetSpec, path: str | Path) -> RobotFile:
 
 
 def source_path(spec: PresetSpec, menagerie: Path | None, scratch: Path) -> Path:
-    """Where the source file of ``spec`` is: NAO's generated, the shipped copy, or the Menagerie checkout."""
+    """Where the source file of ``spec`` is: NAO's generated, the shipped copy, or the Menagerie checkout.
+
+    Parameters
+    ----------
+    spec : PresetSpec
+        The preset's recipe.
+    menagerie : Path or None
+        A MuJoCo Menagerie checkout.
+    scratch : Path
+        A folder for generated files.
+
+    Returns
+    -------
+    Path
+        The source file.
+    """
     from biped_balance.robots import robot_source
 
     if spec.file == "nao_mjcf":
@@ -287,7 +315,18 @@ def _with_inertials(path: Path, inertials: Sequence[Inertial], out: Path) -> Pat
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Rebuild the presets named (default all) into this package's folder or ``--out``."""
+    """Rebuild the presets named (default all) into this package's folder or ``--out``.
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        Command-line arguments (default ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        Exit status, 0.
+    """
     from biped_balance.robots import ROBOT_NAMES
 
     parser = argparse.ArgumentParser(prog="python -m biped_balance.robots.build")
