@@ -86,7 +86,7 @@ def test_an_output_path_that_cannot_be_created_is_one_line(tmp_path, capsys):
     blocker.write_text("x")
     assert main(["simulate", "--out", str(blocker / "run.csv"), "--duration", "0.1"]) == 2
     err = capsys.readouterr().err
-    assert "cannot write output" in err and err.count("\n") == 1
+    assert f"{str(blocker)!r} is a file, not a directory" in err and err.count("\n") == 1  # before simulating
 
 
 @pytest.mark.parametrize("missing", ["pyarrow", "pandas"])

@@ -4,7 +4,8 @@ One module per subcommand (``cli/<name>.py``), each with ``add_parser(subparsers
 returning its parser and ``run(args) -> int``; :mod:`biped_balance.cli.common` holds
 the shared argument types and option groups. Every bad input ends with exit code 2
 and one line on stderr naming the problem; nothing is written before the inputs are
-known to be valid.
+known to be valid. Ctrl-C ends any command with exit code 130 and one line
+(``biped-balance: interrupted``), leaving no partial output.
 """
 
 from __future__ import annotations
@@ -72,10 +73,11 @@ def parser() -> argparse.ArgumentParser:
 def _errors() -> tuple[type[Exception], ...]:
     """Exceptions that mean bad input (one line, exit 2)."""
     from biped_balance.control.analysis import DesignError
+    from biped_balance.io.files import OutputConflict
     from biped_balance.model.params import ParameterError
     from biped_balance.sim.grid import SimulationError
 
-    return (UsageError, ParameterError, DesignError, SimulationError)
+    return (UsageError, ParameterError, DesignError, SimulationError, OutputConflict)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -95,6 +97,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         where = f": {exc.filename}" if exc.filename else ""
         print(f"{PROG}: error: cannot write output ({exc.strerror or exc}){where}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:  # Ctrl-C: one line, the shell's code for SIGINT; a partial output was removed
+        pass
+    # after the except block: its traceback is gone, so a progress bar it held has closed (and drawn its last line)
+    print(f"{PROG}: interrupted", file=sys.stderr)
+    return 130
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -3,10 +3,9 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 from typing import Any
 
-from biped_balance.cli.common import UsageError, check_out_dir, design_options, positive, size_within
+from biped_balance.cli.common import UsageError, add_force, design_options, output_dir, positive, size_within, writing
 from biped_balance.cli.loop import run_options, run_simulation
 
 HELP = "stick-figure GIF/MP4 and key-frame strip"
@@ -24,6 +23,7 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         "upright, a 1 N·s push at the trunk's CoM, 3 s (--paper: the paper's design).",
     )
     parser.add_argument("--out", default="animate-output", help="output directory (default ./animate-output)")
+    add_force(parser)
     parser.add_argument(
         "--fps", type=positive, default=30.0, help=f"frames per second (default 30; at most {MAX_FRAMES} frames)"
     )
@@ -47,17 +47,18 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError(f"--strip must be within 1 … 20 frames (got {args.strip})")
     if args.dynamics != "nonlinear":
         raise UsageError("animate draws the nonlinear model (--dynamics nonlinear)")
-    check_out_dir(args.out)
+    out = output_dir(args)
     size_within("--duration", args.duration * args.fps, MAX_FRAMES, "frames (duration x fps)")
     result = run_simulation(args)
     traj, robot, push, criteria = result.trajectory, result.params, result.push, result.criteria
     foot = NAO_FOOT if criteria is None or criteria.foot is None else criteria.foot
     stance = None if criteria is None else criteria.stance
     frames = animation.render_frames(traj, robot, fps=args.fps, push=push, foot=foot, stance=stance)
-    out = Path(args.out)
-    paths = animation.write_animation(frames, out / "animation", fps=args.fps, formats=formats)
     key_frames = animation.strip(traj, robot, frames=args.strip, push=push, foot=foot, stance=stance)
-    paths += save_figure(key_frames, out / "strip")
+    with writing(args) as tmp:
+        written = animation.write_animation(frames, tmp / "animation", fps=args.fps, formats=formats)
+        written += save_figure(key_frames, tmp / "strip")
+    paths = [out / p.name for p in written]
     m = traj.metrics
     outcome = f"{m.event} at {m.event_time:.3f} s" if m.failed else "no failure"
     print(f"{len(frames)} frames of {traj.t[-1]:.3f} s ({outcome}); wrote " + ", ".join(str(p) for p in paths))

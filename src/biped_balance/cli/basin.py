@@ -7,12 +7,14 @@ from typing import Any
 
 from biped_balance.cli.common import (
     UsageError,
-    check_out_dir,
+    add_force,
+    output_dir,
     pair,
     params,
     size_within,
     trial_options,
     trial_settings,
+    writing,
 )
 
 HELP = "recoverable region over a 2-D grid"
@@ -31,6 +33,7 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         "--grid", default="41x41", help=f"NxM grid points (default 41x41; at most {MAX_GRID_POINTS:,} points)"
     )
     parser.add_argument("--out", default="basin-output", help="output directory")
+    add_force(parser)
     return parser
 
 
@@ -63,11 +66,12 @@ def run(args: argparse.Namespace) -> int:
     grid = _grid(args.grid)  # sizes first: nothing is built for a grid beyond the cap
     robot = params(args)
     settings = trial_settings(args)
-    check_out_dir(args.out)
+    output_dir(args)
     axes = pair(args.axes, ",", "--axes")
     ranges = _ranges(args.range)
     report = basin.run(robot, args.strategy, axes=axes, ranges=ranges, grid=grid, settings=settings)  # type: ignore[arg-type]
-    basin.write(report, args.out)
+    with writing(args) as tmp:
+        basin.write(report, tmp)
     print(basin.render(report), end="")
     print(f"wrote {args.out}/basin.npz, basin.csv, basin.json, basin.png, basin.svg")
     return 0

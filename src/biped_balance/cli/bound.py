@@ -8,16 +8,18 @@ from typing import Any
 from biped_balance.cli.common import (
     UsageError,
     actuator_limits,
+    add_force,
     add_quiet,
     add_source_options,
     add_support_options,
-    check_out_dir,
     failure_criteria,
     floats,
     integer_in,
     joint_limit,
+    output_dir,
     params,
     positive,
+    writing,
 )
 from biped_balance.model.nao import NAO_TORQUE_LIMIT
 
@@ -48,6 +50,7 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     parser.add_argument("--no-jit", action="store_true", help="interpret the NLP (default: compile it with cc)")
     add_quiet(parser)
     parser.add_argument("--out", default="bound-output", help="output directory (default ./bound-output)")
+    add_force(parser)
     return parser
 
 
@@ -58,7 +61,7 @@ def run(args: argparse.Namespace) -> int:
     from biped_balance.studies.recovery_model import MODES, OcpSettings
 
     robot = params(args)
-    check_out_dir(args.out)
+    output_dir(args)
     modes = tuple(m.strip() for m in args.modes.split(","))
     for m in modes:
         if m not in MODES:
@@ -81,7 +84,8 @@ def run(args: argparse.Namespace) -> int:
     # The re-simulation integrates with the optimiser's own step (see studies/bound.py).
     settings = BoundSettings(ocp=ocp, resim_dt=args.dt / args.substeps, upper=search_upper(robot))
     result = bound.run(robot, modes=modes, heights=heights, settings=settings, owner=owner, progress=not args.quiet)
-    bound.write(result, args.out, animation=not args.no_animation)
+    with writing(args) as tmp:
+        bound.write(result, tmp, animation=not args.no_animation)
     print(bound.render(result))
     print(f"wrote {args.out}/bound.json, bound.md, figures in {result.seconds:.1f} s")
     return 0

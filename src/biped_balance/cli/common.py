@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import math
 from collections.abc import Callable
+from contextlib import AbstractContextManager
 from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING, NoReturn, cast
@@ -121,10 +122,39 @@ def pair(text: str, sep: str, name: str) -> tuple[str, str]:
     return parts[0].strip(), parts[1].strip()
 
 
-def check_out_dir(out: str | Path) -> None:
-    """Refuse an output folder that exists as something else (before anything is computed)."""
-    if Path(out).exists() and not Path(out).is_dir():
-        raise UsageError(f"--out {str(out)!r} exists and is not a directory")
+def add_force(parser: argparse.ArgumentParser) -> None:
+    """--force: replace an existing output (see :func:`output_dir`)."""
+    parser.add_argument(
+        "--force", action="store_true", help="replace an existing output (a file, or an earlier run's folder)"
+    )
+
+
+def robot_inputs(args: argparse.Namespace) -> list[str]:
+    """The robot files ``--robot`` names (not the library's robots): inputs no output may replace."""
+    from biped_balance.robots import ROBOT_NAMES
+
+    given = getattr(args, "robot", None)
+    texts = given if isinstance(given, list) else [given]
+    return [t for t in texts if t is not None and t not in ROBOT_NAMES]
+
+
+def output_dir(args: argparse.Namespace, *inputs: str | Path | None) -> Path:
+    """``--out`` as an output folder, checked (:func:`~biped_balance.io.files.check_output`) before any computation.
+
+    Refused (one line, exit 2): an empty name or ``-``, a path under a regular file, a folder
+    that is or holds an input (``--robot FILE`` and ``inputs``), a folder holding an earlier
+    run's files unless ``--force``. Write into it with :func:`writing`.
+    """
+    from biped_balance.io.files import check_output
+
+    return check_output(args.out, folder=True, inputs=[*robot_inputs(args), *inputs], force=args.force)
+
+
+def writing(args: argparse.Namespace) -> AbstractContextManager[Path]:
+    """The temporary folder a run writes into, moved to ``--out`` when the block ends without an error."""
+    from biped_balance.io.files import output_folder
+
+    return output_folder(args.out, force=args.force)
 
 
 def require_mujoco() -> None:

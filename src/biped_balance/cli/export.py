@@ -5,16 +5,17 @@ from __future__ import annotations
 import argparse
 import sys
 from dataclasses import replace
-from pathlib import Path
 from typing import TYPE_CHECKING, Any, cast
 
 from biped_balance.cli.common import (
     UsageError,
+    add_force,
     add_source_options,
     finite,
     joint_limit,
     params,
     positive,
+    robot_inputs,
     weights,
 )
 
@@ -51,6 +52,7 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     )
     parser.add_argument("--format", choices=EXPORT_FORMATS, default="json", help="json (default), c or yaml")
     parser.add_argument("--out", default=None, help="output file, - for stdout (default controller.json/.h/.yaml)")
+    add_force(parser)
     return parser
 
 
@@ -110,21 +112,21 @@ def _design(args: argparse.Namespace) -> Any:
 def run(args: argparse.Namespace) -> int:
     """Run ``biped-balance export`` with the parsed ``args``; return the exit code."""
     from biped_balance.io.designs import ExportError, export_text
-    from biped_balance.io.files import atomic_write_text
+    from biped_balance.io.files import atomic_write_text, check_output
 
     period = _period(args.period)
+    out = "controller." + {"json": "json", "c": "h", "yaml": "yaml"}[args.format] if args.out is None else args.out
+    if out != "-":  # '-' is stdout; anything else is a file, checked before the design is made
+        check_output(out, folder=False, inputs=[args.design, *robot_inputs(args)], force=args.force)
     design = _design(args)
     try:
         text = export_text(design, fmt=args.format, period=period)
     except ExportError as exc:
         hint = "; --period none exports the continuous gain only" if period is not None else ""
         raise UsageError(f"{exc}{hint}") from None
-    out = args.out or "controller." + {"json": "json", "c": "h", "yaml": "yaml"}[args.format]
     if out == "-":
         sys.stdout.write(text)
         return 0
-    if Path(out).is_dir():
-        raise UsageError(f"--out {out!r} is a directory; give a file name (or - for stdout)")
     atomic_write_text(out, text)
     gains = "continuous K" if period is None else f"continuous K and discrete K for a {period:g} s period"
     print(f"wrote {out} ({args.format}): design {design.name!r}, strategy {design.strategy}, {gains}")

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from biped_balance.cli.common import add_quiet, check_out_dir
+from biped_balance.cli.common import add_force, add_quiet, output_dir, writing
 
 HELP = "reproduce the paper's experiments (figs 2-5, claims, report)"
 
@@ -14,6 +14,7 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     """Add the ``reproduce`` subcommand and its options to ``subparsers``."""
     parser: argparse.ArgumentParser = subparsers.add_parser("reproduce", help=HELP)
     parser.add_argument("--out", default="reproduce-output", help="output directory (default ./reproduce-output)")
+    add_force(parser)
     add_quiet(parser)
     return parser
 
@@ -22,9 +23,10 @@ def run(args: argparse.Namespace) -> int:
     """Run ``biped-balance reproduce`` with the parsed ``args``; return the exit code."""
     from biped_balance.reports import reproduce
 
-    check_out_dir(args.out)
+    output_dir(args)
     result = reproduce.run(progress=not args.quiet)
-    reproduce.write(result, args.out)
+    with writing(args) as tmp:
+        reproduce.write(result, tmp)
     for claim in result.claims:
         print(f"[{claim.verdict}] ({claim.variant}) {claim.claim}: {claim.measured}")
     print(

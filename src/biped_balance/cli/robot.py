@@ -7,7 +7,7 @@ import math
 from pathlib import Path
 from typing import Any
 
-from biped_balance.cli.common import Parser, UsageError, floats, positive, require_mujoco, robot_file
+from biped_balance.cli.common import Parser, UsageError, add_force, floats, positive, require_mujoco, robot_file
 
 HELP = "import a URDF/MJCF humanoid as a robot file, or show one"
 
@@ -54,12 +54,14 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     imp.add_argument("--name", default=None, help="robot name (default: the file's model name)")
     imp.add_argument("--symmetry-tolerance", type=positive, default=1e-3, help="left/right, m and kg (1e-3)")
     imp.add_argument("--out", default=None, help="robot file to write (default: FILE's stem + .toml here)")
+    add_force(imp)
     show = sub.add_parser("show", help="print a robot file or a library robot")
     show.add_argument("robot", help="robot file (TOML) or a library name")
     return parser
 
 
 def _import(args: argparse.Namespace) -> int:
+    from biped_balance.io.files import check_output
     from biped_balance.io.robot_file import describe, write_robot
     from biped_balance.mujoco.importer import import_robot
 
@@ -77,9 +79,12 @@ def _import(args: argparse.Namespace) -> int:
             knee_angle = math.nan
         if not abs(knee_angle) <= math.pi:
             raise UsageError(f"--knee-angle must be within ±pi rad or 'pose' (got {args.knee_angle})")
-    out = Path(args.out) if args.out else Path(Path(args.file).stem + ".toml")
-    if out.is_dir():
-        raise UsageError(f"--out {str(out)!r} is a directory; give a file name such as robot.toml")
+    out = check_output(
+        Path(Path(args.file).stem + ".toml") if args.out is None else args.out,
+        folder=False,
+        inputs=[args.file],
+        force=args.force,
+    )
     result = import_robot(
         args.file,
         ankle_joints=_names(args.ankle_joints, "--ankle-joints"),  # type: ignore[arg-type]

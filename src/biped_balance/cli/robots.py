@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from biped_balance.cli.common import add_quiet, check_out_dir, positive, robot_file
+from biped_balance.cli.common import add_force, add_quiet, output_dir, positive, robot_file, writing
 
 HELP = "largest recoverable push per strategy across the robot library, normalised by m sqrt(g h)"
 
@@ -22,6 +22,7 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     )
     parser.add_argument("--max-push", type=positive, default=1.5, help="search limit, units of m sqrt(g h) (1.5)")
     parser.add_argument("--out", default="robots-output", help="output directory")
+    add_force(parser)
     add_quiet(parser)
     return parser
 
@@ -31,10 +32,11 @@ def run(args: argparse.Namespace) -> int:
     from biped_balance.reports import robots as study
     from biped_balance.robots import STUDY_NAMES, robot_preset
 
-    check_out_dir(args.out)
+    output_dir(args)
     robots = [robot_file(r) for r in (args.robot or STUDY_NAMES)]
     result = study.run(robots, reference=robot_preset("nao-v5"), max_push=args.max_push, progress=not args.quiet)
-    study.write(result, args.out)
+    with writing(args) as tmp:
+        study.write(result, tmp)
     print(study.render(result), end="")
     print(f"wrote {args.out}/robots.json, .csv, .md, .png, .svg in {result.elapsed_s:.1f} s")
     return 0

@@ -9,14 +9,16 @@ from typing import Any
 
 from biped_balance.cli.common import (
     UsageError,
+    add_force,
     add_quiet,
     add_source_options,
-    check_out_dir,
     count,
+    output_dir,
     params,
     positive,
     require_mujoco,
     seed,
+    writing,
 )
 
 HELP = "push recovery under model error, noise, lag, delay, period, limits"
@@ -46,6 +48,7 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     parser.add_argument("--samples", type=count, default=None, help="model draws / noise realisations per push")
     parser.add_argument("--quick", action="store_true", help="few pushes and levels (a smoke test)")
     parser.add_argument("--out", default="robustness-output", help="output directory")
+    add_force(parser)
     add_quiet(parser)
     return parser
 
@@ -62,7 +65,7 @@ def run(args: argparse.Namespace) -> int:
     if args.engine != "two-link":
         require_mujoco()
     robot = params(args)
-    check_out_dir(args.out)
+    output_dir(args, *args.design)
     spec = default_spec(args.engine, robot=robot, seed=args.seed, period=args.period, quick=args.quick)
     if args.samples is not None:
         spec = replace(spec, samples=args.samples)
@@ -78,7 +81,8 @@ def run(args: argparse.Namespace) -> int:
             design = replace(design, name=f"{design.name} ({Path(path).name})")
         designs.append(design)
     result = robustness.run(designs, spec, progress=not args.quiet)
-    robustness.write(result, args.out)
+    with writing(args) as tmp:
+        robustness.write(result, tmp)
     print(robustness.render(result))
     print(f"wrote {args.out}/robustness.json, .csv, .md, .png, .svg in {result.elapsed_s:.1f} s")
     return 0

@@ -8,7 +8,7 @@ import os
 from pathlib import Path
 from typing import Any
 
-from biped_balance.cli.common import UsageError, design_options
+from biped_balance.cli.common import UsageError, add_force, design_options, robot_inputs
 from biped_balance.cli.loop import run_options, run_simulation
 from biped_balance.io.files import jsonable
 from biped_balance.reports import simulation
@@ -30,26 +30,35 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         help="write t,q1,q2,dq1,dq2,tau1,tau2 (+ CoM, ZMP, CoP, capture point, margins, GRF); "
         f"a path ending in / is a folder (then FOLDER/{DEFAULT_NAME})",
     )
+    add_force(parser)
     parser.add_argument("--json", action="store_true", help="print the metrics as JSON")
     return parser
 
 
-def output_file(text: str, default_name: str) -> Path:
-    """The file an ``--out`` names: a path ending in a separator is a folder, to hold ``default_name``."""
+def output_file(text: str, default_name: str, args: argparse.Namespace) -> Path:
+    """The file an ``--out`` names: a path ending in a separator is a folder, to hold ``default_name``.
+
+    Checked by :func:`biped_balance.io.files.check_output` (not an input, not an existing file
+    unless ``--force``) before anything is computed.
+    """
+    from biped_balance.io.files import check_output
+
+    if text.strip() in ("", "-"):
+        return check_output(text, folder=False)  # refused: no name, and no stdout output
     path = Path(text)
     if text.endswith(("/", os.sep)):
         # Path() drops the trailing separator: check the folder before it can be mistaken for a file
         if path.exists() and not path.is_dir():
             raise UsageError(f"--out {text!r} names a folder, but {str(path)!r} is a file")
-        return path / default_name
+        return check_output(path / default_name, folder=False, inputs=robot_inputs(args), force=args.force)
     if path.is_dir():
         raise UsageError(f"--out {text!r} is a directory; give a file name such as run.csv (or end it with /)")
-    return path
+    return check_output(text, folder=False, inputs=robot_inputs(args), force=args.force)
 
 
 def run(args: argparse.Namespace) -> int:
     """Run ``biped-balance simulate`` with the parsed ``args``; return the exit code."""
-    out = None if args.out is None else output_file(args.out, DEFAULT_NAME)
+    out = None if args.out is None else output_file(args.out, DEFAULT_NAME, args)
     report = run_simulation(args)
     if out is not None:
         simulation.write(report, out)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from biped_balance.cli.common import add_quiet, check_out_dir, positive
+from biped_balance.cli.common import add_force, add_quiet, output_dir, positive, writing
 
 HELP = "how far stepping extends recovery: N-step capture limits, strategy-selection map, MuJoCo one-step check"
 
@@ -36,6 +36,7 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     parser.add_argument("--no-mujoco", action="store_true", help="skip the MuJoCo one-step check")
     add_quiet(parser)
     parser.add_argument("--out", default="stepping-output", help="output directory (default ./stepping-output)")
+    add_force(parser)
     return parser
 
 
@@ -49,7 +50,7 @@ def run(args: argparse.Namespace) -> int:
     from biped_balance.reports import stepping
     from biped_balance.studies.stepping.capturability import NAO_STEPS
 
-    check_out_dir(args.out)
+    output_dir(args)
     ankle_hip = tuple(n.strip() for n in args.ankle_hip.split(","))
     for n in ankle_hip:
         if n not in STRATEGIES:
@@ -74,7 +75,8 @@ def run(args: argparse.Namespace) -> int:
         mujoco=not args.no_mujoco,
         progress=not args.quiet,
     )
-    stepping.write(result, args.out)
+    with writing(args) as tmp:
+        stepping.write(result, tmp)
     print(stepping.render(result))
     print(f"wrote {args.out}/stepping.json, stepping.md, stepping-map.png, .svg in {result.elapsed_s:.1f} s")
     return 0

@@ -5,7 +5,16 @@ from __future__ import annotations
 import argparse
 from typing import Any, Literal
 
-from biped_balance.cli.common import UsageError, check_out_dir, params, positive, trial_options, trial_settings
+from biped_balance.cli.common import (
+    UsageError,
+    add_force,
+    output_dir,
+    params,
+    positive,
+    trial_options,
+    trial_settings,
+    writing,
+)
 
 HELP = "largest recoverable push per strategy"
 
@@ -16,6 +25,7 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     parser.add_argument("--height", type=float, default=None, help="the chosen push height, m (default: hip, l1)")
     parser.add_argument("--max-impulse", type=positive, default=4.0, help="search limit, N·s (default 4)")
     parser.add_argument("--out", default="strategies-output", help="output directory")
+    add_force(parser)
     parser.add_argument(
         "--bound",
         default=None,
@@ -32,7 +42,7 @@ def run(args: argparse.Namespace) -> int:
 
     robot = params(args)
     settings = trial_settings(args)
-    check_out_dir(args.out)
+    output_dir(args, None if args.bound in (None, "none") else args.bound)
     if args.height is not None and not 0 <= args.height <= robot.l1 + robot.l2:
         raise UsageError(f"--height must be within 0 … l1 + l2 = {robot.l1 + robot.l2:g} m (got {args.height})")
     bound: strategies.Bound | Literal["shipped"] | None = "shipped" if args.bound is None else None
@@ -49,7 +59,8 @@ def run(args: argparse.Namespace) -> int:
         bound=bound,
         progress=not args.quiet,
     )
-    strategies.write(result, args.out)
+    with writing(args) as tmp:
+        strategies.write(result, tmp)
     print(strategies.render(result))
     print(f"wrote {args.out}/strategies.csv, .json, .md, .png, .svg in {result.elapsed_s:.1f} s")
     return 0

@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import argparse
+import shutil
 import sys
 from pathlib import Path
 from typing import Any
 
-from biped_balance.cli.common import PROG, UsageError, add_quiet, check_out_dir, executor_options
+from biped_balance.cli.common import PROG, UsageError, add_quiet, executor_options
 
 HELP = "design-space sweep from a TOML spec (resumable Parquet output)"
 
@@ -23,6 +24,11 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         help="continue an existing output folder of this spec: keep its finished chunks, compute the rest "
         "(without it an existing sweep folder is refused)",
     )
+    parser.add_argument(
+        "--force",
+        action="store_true",
+        help="delete an existing output folder (an earlier sweep's included) and start over",
+    )
     parser.add_argument("--no-figures", action="store_true", help="write the tables only")
     add_quiet(parser)
     return parser
@@ -30,15 +36,22 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``biped-balance sweep`` with the parsed ``args``; return the exit code."""
+    from biped_balance.io.files import check_output
     from biped_balance.reports import sweep as sweeps
     from biped_balance.studies.executor import ExecutorError, ExtraMissing
     from biped_balance.studies.sweep.parse import load_spec
     from biped_balance.studies.sweep.spec import SpecError
 
+    if args.force and args.resume:
+        raise UsageError("--force starts the sweep over, --resume continues it: give one")
+    out = str(Path("sweep-output") / Path(args.spec).stem) if args.out is None else args.out
+    # The folder is the sweep's checkpoint: an earlier sweep of it is the runner's to refuse (it says --resume)
+    earlier = (Path(out) / "spec.json").is_file() and not args.force
+    check_output(out, folder=True, inputs=[args.spec], force=args.force, keep=earlier)
     try:
         spec = load_spec(args.spec)
-        out = args.out or str(Path("sweep-output") / Path(args.spec).stem)
-        check_out_dir(out)
+        if args.force and Path(out).is_dir():
+            shutil.rmtree(out)  # --force: the earlier folder goes, this run starts over
         report = sweeps.run(
             spec,
             out,

@@ -5,18 +5,19 @@ from __future__ import annotations
 import argparse
 import math
 from dataclasses import replace
-from pathlib import Path
 from typing import Any
 
 from biped_balance.cli.common import (
     UsageError,
+    add_force,
     add_quiet,
-    check_out_dir,
     count,
     executor_options,
     finite,
+    output_dir,
     positive,
     seed,
+    writing,
 )
 
 HELP = "search LQR weights, PD gains (and mass distribution) for the best design"
@@ -50,6 +51,7 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     parser.add_argument("--popsize", type=count, default=8, help="population per variable (8)")
     parser.add_argument("--seed", type=seed, default=0, help="random seed, 0 … 2**32-1 (0)")
     parser.add_argument("--out", default="tune-output", help="output directory (default ./tune-output)")
+    add_force(parser)
     add_quiet(parser)
     return parser
 
@@ -72,7 +74,7 @@ def run(args: argparse.Namespace) -> int:
     from biped_balance.studies.sweep.spec import SpecError
     from biped_balance.studies.tune import TuneSettings, default_variables
 
-    check_out_dir(args.out)
+    output_dir(args)
     base: dict[str, float] = {"boot_height": args.boot_height} if args.mass_distribution else {}
     if not 0.0 <= args.model_error < 1.0:
         raise UsageError(f"--model-error must satisfy 0 <= fraction < 1 (got {args.model_error})")
@@ -93,11 +95,11 @@ def run(args: argparse.Namespace) -> int:
             trial=replace(tune_trial(args.period), model_draws=args.model_draws),
         )
         executor = Executor(args.executor, scheduler=args.scheduler, workers=args.workers)
-        Path(args.out).mkdir(parents=True, exist_ok=True)  # a folder that cannot be made fails before the search
         report = tuning.run(settings, executor=executor, progress=not args.quiet)
     except (SpecError, ExtraMissing, ExecutorError) as exc:
         raise UsageError(str(exc)) from None
-    tuning.write(report, args.out)
+    with writing(args) as tmp:
+        tuning.write(report, tmp)
     print(tuning.render(report), end="")
     print(f"wrote {args.out}/tune.json, tune.md, best-design.json, paper-design.json, convergence.png/.svg")
     return 0

@@ -7,15 +7,17 @@ from typing import Any
 
 from biped_balance.cli.common import (
     UsageError,
+    add_force,
     add_quiet,
     add_source_options,
-    check_out_dir,
     floats,
     integer_in,
+    output_dir,
     params,
     positive,
     require_mujoco,
     robot_file,
+    writing,
 )
 
 HELP = "two-link predictions against the MuJoCo twin and NAO (extra [mujoco])"
@@ -41,6 +43,7 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         "file's source beside it)",
     )
     parser.add_argument("--out", default="validate-output", help="output directory")
+    add_force(parser)
     add_quiet(parser)
     return parser
 
@@ -54,7 +57,7 @@ def _robot_check(args: argparse.Namespace) -> int:
     from biped_balance.robots import ROBOT_NAMES, robot_source
 
     robot = robot_file(args.robot)
-    check_out_dir(args.out)
+    output_dir(args, args.model)
     if args.impulses is not None or args.delay:
         raise UsageError("--impulses and --delay are for NAO's validation; --robot uses a grid in m sqrt(g h)")
     with tempfile.TemporaryDirectory() as scratch:
@@ -75,7 +78,8 @@ def _robot_check(args: argparse.Namespace) -> int:
                 f"({robot.source.repository} {robot.source.file} @ {robot.source.commit or 'any'})"
             )
         check = robot_check.run(robot, model, duration=args.duration, progress=not args.quiet)
-    robot_check.write(check, args.out)
+    with writing(args) as tmp:
+        robot_check.write(check, tmp)
     print(robot_check.render(check), end="")
     print(f"wrote {args.out}/robot_check.json, robot_check.md in {check.elapsed_s:.1f} s")
     return 0
@@ -89,7 +93,7 @@ def run(args: argparse.Namespace) -> int:
     if args.robot is not None:
         return _robot_check(args)
     robot = params(args)
-    check_out_dir(args.out)
+    output_dir(args, args.model)
     if abs(round(args.period / 1e-3) * 1e-3 - args.period) > 1e-12:
         raise UsageError(f"--period must be a whole number of milliseconds (got {args.period})")
     impulses = validate.IMPULSES if args.impulses is None else tuple(floats(args.impulses, None, "--impulses"))
@@ -101,7 +105,8 @@ def run(args: argparse.Namespace) -> int:
         impulses=impulses,
         progress=not args.quiet,
     )
-    validate.write(result, args.out)
+    with writing(args) as tmp:
+        validate.write(result, tmp)
     print(validate.render(result))
     print(
         f"wrote {args.out}/validation.json, validation.md and the validation_*.png/.svg figures "

@@ -26,7 +26,9 @@ from __future__ import annotations
 import contextlib
 import os
 import shutil
+import signal
 import tempfile
+import threading
 import weakref
 from dataclasses import dataclass
 from typing import Any
@@ -44,6 +46,34 @@ from biped_balance.studies.recovery_model import (
 )
 
 __all__ = ["OcpSolution", "RecoveryProblem", "casadi"]
+
+
+def _interruptible(solver: Any, **args: Any) -> Any:
+    """``solver(**args)``, with a Ctrl-C during it raised as KeyboardInterrupt once IPOPT has returned.
+
+    CasADi polls Python's signals between its function evaluations and turns the
+    KeyboardInterrupt into a failed solve (``NonIpopt_Exception_Thrown``), which a search
+    would take for an infeasible push and go on from. Here the interrupt is noted, still
+    ends the IPOPT run at CasADi's next poll (milliseconds), and is raised after it.
+    """
+    if threading.current_thread() is not threading.main_thread() or (
+        signal.getsignal(signal.SIGINT) is not signal.default_int_handler
+    ):
+        return solver(**args)  # signals are the main thread's; a custom handler is the caller's
+    hit: list[int] = []
+
+    def note(signum: int, frame: Any) -> None:
+        hit.append(signum)
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGINT, note)
+    try:
+        sol = solver(**args)
+    finally:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+    if hit:
+        raise KeyboardInterrupt
+    return sol
 
 
 def casadi() -> Any:
@@ -270,7 +300,7 @@ class RecoveryProblem:
             args = {"x0": np.clip(warm["x"], lbx, ubx)}
             if "lam_g" in warm and len(warm["lam_g"]) == len(self.lbg):  # duals only from the same problem
                 args |= {"lam_x0": warm["lam_x"], "lam_g0": warm["lam_g"]}
-        sol = self.solver(lbx=lbx, ubx=ubx, lbg=self.lbg, ubg=self.ubg, p=np.append(v, weights), **args)
+        sol = _interruptible(self.solver, lbx=lbx, ubx=ubx, lbg=self.lbg, ubg=self.ubg, p=np.append(v, weights), **args)
         stats = self.solver.stats()
         w, g = np.asarray(sol["x"]).ravel(), np.asarray(sol["g"]).ravel()
         violation = max(

@@ -82,7 +82,7 @@ class SweepStore:
                 if not resume:
                     raise SpecError(
                         f"{self.folder} already holds this sweep ({len(self.done())} of {self.spec.n_chunks} "
-                        "chunks finished); pass --resume to continue it, or use another --out"
+                        "chunks finished); pass --resume to continue it, --force to start over, or use another --out"
                     )
             elif self.folder.exists() and any(p.name != "chunks" for p in self.folder.iterdir()):
                 raise SpecError(f"{self.folder} exists and is not a sweep folder; use another --out")

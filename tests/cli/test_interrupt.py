@@ -1,0 +1,93 @@
+"""Ctrl-C: every long command stops with exit code 130 and one line, and leaves no partial output.
+
+A real ``biped-balance`` process gets SIGINT once it has started computing (its first
+progress output on stderr), as a terminal's Ctrl-C would send it.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import threading
+from pathlib import Path
+
+import pytest
+
+SWEEP = 'name = "slow"\nmetrics = ["push_forward"]\nchunk_size = 1\n[axes.lc_ratio]\nlinspace = [0.3, 0.6, 40]\n'
+
+# command line, and what its progress shows once the interrupt would land in the computation
+COMMANDS = {
+    "strategies": (["strategies"], ""),
+    "stepping": (["stepping", "--no-mujoco"], ""),
+    "validate": (["validate"], ""),
+    # in an IPOPT solve (the search's first): CasADi would take the interrupt for a failed solve and go on
+    "bound": (["bound", "--no-jit", "--no-animation"], "forward"),
+    "robustness": (["robustness", "--quick"], ""),
+}
+
+
+def _interrupt(argv: list[str], cwd: Path, marker: str = "") -> tuple[int, str, str]:
+    """Run ``biped-balance argv`` in ``cwd``, send SIGINT once its stderr shows ``marker``; (code, stdout, stderr)."""
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(sys.path))
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "biped_balance", *argv],
+        cwd=cwd,
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    assert proc.stderr is not None and proc.stdout is not None
+    first = proc.stderr.read(1)  # the progress bar: the command is computing
+    while marker not in first and (char := proc.stderr.read(1)):
+        first += char
+    interrupted = threading.Timer(0.5, proc.send_signal, (signal.SIGINT,))
+    interrupted.start()
+    try:
+        out, err = proc.communicate(timeout=120)  # a hang guard, not a timing
+    finally:
+        interrupted.cancel()
+        proc.kill()
+    return proc.returncode, out, first + err
+
+
+def _check(code: int, out: str, err: str) -> None:
+    ours = [line for line in err.splitlines() if line.startswith("biped-balance")]
+    assert code == 130, (code, out, err[-2000:])
+    assert ours == ["biped-balance: interrupted"] and err.rstrip().endswith("biped-balance: interrupted"), err
+    assert "Traceback" not in err and "wrote" not in out
+
+
+@pytest.mark.parametrize("name", sorted(COMMANDS))
+def test_ctrl_c_stops_with_130_one_line_and_no_output(name, tmp_path):
+    pytest.importorskip("casadi") if name == "bound" else None
+    pytest.importorskip("mujoco") if name == "validate" else None
+    argv, marker = COMMANDS[name]
+    code, out, err = _interrupt([*argv, "--out", "run"], tmp_path, marker)
+    _check(code, out, err)
+    assert list(tmp_path.iterdir()) == []  # no output folder, no temporary one
+
+
+def test_ctrl_c_keeps_an_earlier_run(tmp_path):
+    earlier = tmp_path / "run"
+    earlier.mkdir()
+    (earlier / "strategies.json").write_text("{}\n")
+    stat = (earlier / "strategies.json").stat()
+    code, out, err = _interrupt(["strategies", "--out", "run", "--force"], tmp_path)
+    _check(code, out, err)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]
+    assert (earlier / "strategies.json").read_text() == "{}\n"
+    assert (earlier / "strategies.json").stat().st_mtime_ns == stat.st_mtime_ns
+
+
+def test_ctrl_c_leaves_a_sweep_that_resumes(tmp_path):
+    pytest.importorskip("pyarrow")
+    (tmp_path / "slow.toml").write_text(SWEEP)
+    code, out, err = _interrupt(["sweep", "slow.toml", "--out", "sw", "--no-figures"], tmp_path)
+    _check(code, out, err)
+    # the sweep's folder is its checkpoint: the finished chunks stay, --resume continues them
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["slow.toml", "sw"]
+    assert (tmp_path / "sw" / "spec.json").is_file()
+    assert not list((tmp_path / "sw" / "chunks").glob(".*"))  # no half-written chunk
