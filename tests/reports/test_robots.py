@@ -44,3 +44,24 @@ def test_the_shipped_bound_appears_for_its_robot_only():
         assert light.normalised["combined"][i] < light.bound[i]
     md = study.render(result)
     assert f"{light.bound[0]:.3f} / {light.bound[1]:.3f}" in md and "| — |" in md
+
+
+def test_the_body_plan_table_has_a_heading_and_says_what_each_column_is():
+    nao = robot_preset("nao-v5")
+    md = study.render(study.run([nao], reference=nao, strategies=("ankle",), max_push=0.05, progress=False))
+    assert md.startswith("# Push recovery across the robot library\n\n")
+    legend = md.split("| robot |")[0]
+    for column in ("m1/m", "lc1/l1", "r2/h", "τa/mgh", "τh/mgh", "toe/h", "heel/h"):
+        assert f"{column} " in legend, column
+
+
+def test_the_study_scales_the_design_with_the_shared_function():
+    from biped_balance.control.strategies import StrategySettings, scaled_design
+
+    h1, nao = robot_preset("unitree-h1"), robot_preset("nao-v5")
+    s = study.design_scale(h1, nao)
+    assert s == study.body_plan(h1)[2] / study.body_plan(nao)[2] and study.design_scale(nao, nao) == 1.0
+    settings = study.study_settings(h1, s)
+    assert (settings.R, settings.kp, settings.kd) == (1.0 / s**2, 20.0 * s, 2.0 * s)
+    assert settings.hip_servo == (60.0 * s, 3.0 * s) and settings.torque_limit == h1.torque_limit
+    assert scaled_design(StrategySettings(R=4.0), 2.0).R == 1.0

@@ -1,6 +1,7 @@
 """The strategies report: run computes, write writes what render and as_dict give."""
 
 import csv
+import itertools
 import json
 from dataclasses import replace
 
@@ -127,3 +128,93 @@ def test_a_push_that_never_leaves_the_band_says_so():
     row = next(r for r in result.rows if (r.direction, r.where) == ("forward", "chosen"))
     assert row.return_time == 0.0 and row.failure == "slip"  # at the hip's height the foot slips first
     assert "| 0 (never left the band) | slip |" in strategies.render(result)
+
+
+def test_the_default_search_limit_follows_the_robot():
+    from biped_balance.robots import robot_preset
+
+    # NAO's 4 N·s stays 4 N·s on NAO (the README's table), on the preset and on the NAO V5 files
+    for params in (preset("nao"), robot_preset("nao-v5").params, robot_preset("nao-v5-armature").params):
+        assert strategies.default_max_impulse(params) == 4.0
+    # the H1: scaled by m sqrt(g h), well above its shipped bound (25.59 N·s forward), not capped at 4 N·s
+    h1 = robot_preset("unitree-h1").params
+    assert strategies.default_max_impulse(h1) == 82.0
+    result = strategies.run(
+        preset("nao"), settings=StrategySettings(duration=0.5, dt=4e-3), strategies=("ankle",), progress=False
+    )
+    assert result.max_impulse == 4.0 and "Search up to 4 N·s." in strategies.render(result)
+
+
+def _row(strategy, direction, impulse, where="trunk CoM"):
+    return strategies.StrategyRow(strategy, direction, where, 0.3283, impulse, impulse, impulse + 0.01, 1.0, "slip")
+
+
+def _result(rows, **kw):
+    nao = preset("nao")
+    return strategies.StrategiesResult(
+        params=nao,
+        settings=StrategySettings(),
+        heights={"trunk CoM": nao.l1 + nao.lc2, "chosen": nao.l1},
+        rows=tuple(rows),
+        lip_estimate=(2.6, 1.3),
+        rigid_estimate=(2.6, 1.3),
+        max_impulse=4.0,
+        elapsed_s=1.0,
+        **kw,
+    )
+
+
+def test_the_weakest_strategy_is_read_from_the_table():
+    rows = [_row("ankle", "forward", 0.9), _row("ankle", "backward", 0.5)]
+    rows += [_row("hip", "forward", 1.2), _row("hip", "backward", 1.1)]
+    rows += [_row("hip", "forward", 0.01, where="chosen"), _row("hip", "backward", 0.01, where="chosen")]
+    text = strategies.render(_result(rows))
+    assert strategies.weakest_strategy(rows) == ("ankle", 0.9, 0.5)
+    assert "The weakest strategy here is ankle (0.900 / 0.500 N·s" in text
+    assert "hip strategy (the paper's under-actuated case; 1.200 / 1.100 N·s) relies" in text
+    assert "is the weakest" not in text
+    assert "no Coulomb friction" not in text  # no such row: no sentence about it
+    rows += [_row("hip", "forward", 0.1), _row("hip", "backward", 0.1)]
+    weak_hip = [*rows[:2], *rows[-2:], _row("hip, no Coulomb friction", "forward", 0.05)]
+    assert strategies.weakest_strategy(weak_hip) == ("hip", 0.1, 0.1)
+    text = strategies.render(_result(weak_hip))
+    assert "The weakest strategy here is hip" in text and "no Coulomb friction' shows" in text
+
+
+def test_the_design_is_scaled_and_said(tmp_path):
+    result = strategies.run(
+        preset("nao"),
+        settings=StrategySettings(duration=0.5, dt=4e-3),
+        strategies=("ankle",),
+        max_impulse=0.5,
+        progress=False,
+        robot="big",
+        design_scale=2.0,
+    )
+    s = result.settings
+    assert (s.R, s.kp, s.kd, s.hip_servo) == (0.25, 40.0, 4.0, (120.0, 6.0))
+    text = strategies.render(result)
+    assert text.startswith("# Largest recoverable push per strategy on big's limits")
+    assert "s = m g h / (m g h) of NAO V5 = 2" in text
+    assert json.loads(json.dumps(result.as_dict()))["design_scale"] == 2.0
+
+
+def test_the_figure_draws_the_bound_names_the_heights_and_its_labels_do_not_overlap():
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    names = ["ankle", "ankle-only", "hip", "combined", "lqr+pd", "mpc", "capture-point", "hip, no Coulomb friction"]
+    rows = [_row(n, d, 1.0, where=w) for n in names for d in ("forward", "backward") for w in ("trunk CoM", "chosen")]
+    result = _result(rows, bound=strategies.Bound("ankle+hip", 0.3283, 2.848, 1.501, True))
+    fig = strategies.plot_push_limits(
+        rows, lip=result.lip_estimate, bound=result.bound, where=strategies.where_labels(result)
+    )
+    ax = fig.axes[0]
+    levels = {float(line.get_ydata()[0]) for line in ax.get_lines()}
+    assert {2.848, 1.501} <= levels  # the bound, both directions
+    legend = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert not any("chosen" in t for t in legend)
+    assert "forward, at hip, 0.203 m" in legend and "forward, at trunk CoM, 0.328 m" in legend
+    renderer = FigureCanvasAgg(fig).get_renderer()
+    fig.draw(renderer)
+    boxes = [t.get_window_extent(renderer) for t in ax.get_xticklabels()]
+    assert all(a.x1 < b.x0 for a, b in itertools.pairwise(boxes)), "x labels overlap"

@@ -3,9 +3,18 @@
 from __future__ import annotations
 
 import argparse
+import math
 from typing import Any, Literal
 
-from biped_balance.cli.common import UsageError, check_out_dir, params, positive, trial_options, trial_settings
+from biped_balance.cli.common import (
+    UsageError,
+    check_out_dir,
+    chosen_robot,
+    params,
+    positive,
+    trial_options,
+    trial_settings,
+)
 
 HELP = "largest recoverable push per strategy"
 
@@ -14,7 +23,12 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     """Add the ``strategies`` subcommand and its options to ``subparsers``."""
     parser: argparse.ArgumentParser = subparsers.add_parser("strategies", parents=[trial_options()], help=HELP)
     parser.add_argument("--height", type=float, default=None, help="the chosen push height, m (default: hip, l1)")
-    parser.add_argument("--max-impulse", type=positive, default=4.0, help="search limit, N·s (default 4)")
+    parser.add_argument(
+        "--max-impulse",
+        type=positive,
+        default=None,
+        help="search limit, N·s (default: 4 on NAO, scaled to the robot by m sqrt(g h) and rounded to 2 digits)",
+    )
     parser.add_argument("--out", default="strategies-output", help="output directory")
     parser.add_argument(
         "--bound",
@@ -41,8 +55,20 @@ def run(args: argparse.Namespace) -> int:
             bound = strategies.load_bound(args.bound, robot.l1 + robot.lc2)
         except (OSError, ValueError, KeyError, TypeError) as exc:
             raise UsageError(f"--bound: {exc}") from None
+    # --robot gets NAO's design scaled to its weight moment m g h, as `biped-balance robots` does;
+    # NAO itself (the nao preset, the NAO V5 files: within 0.1 %) keeps it as given.
+    chosen = chosen_robot(args)
+    scale, name = 1.0, "NAO"
+    if chosen is not None:
+        from biped_balance.reports.robots import design_scale
+        from biped_balance.robots import robot_preset
+
+        scale, name = design_scale(chosen, robot_preset("nao-v5")), chosen.name
+        scale = 1.0 if math.isclose(scale, 1.0, rel_tol=1e-3) else scale
     result = strategies.run(
         robot,
+        robot=name,
+        design_scale=scale,
         height=args.height,
         settings=settings,
         max_impulse=args.max_impulse,

@@ -70,6 +70,7 @@ __all__ = [
     "StrategySettings",
     "locked_hip_gain",
     "locked_hip_plant",
+    "scaled_design",
     "strategy_controller",
     "strategy_law",
 ]
@@ -138,6 +139,27 @@ class StrategySettings:
     def foot(self) -> Foot:
         """The foot of the failure criteria (NAO's if none)."""
         return self.criteria.foot or NAO_FOOT
+
+
+def scaled_design(settings: StrategySettings, scale: float) -> StrategySettings:
+    """``settings`` with its design scaled to a robot ``scale`` times as heavy and tall.
+
+    ``scale`` is the ratio of weight moments ``s = m g h / (m g h)_ref``: the ankle PD
+    and hip-lock gains are multiplied by ``s`` and the torque weight R divided by ``s²``,
+    so that the robot gets the same design relative to its own weight and size (the
+    cross-robot study, :mod:`biped_balance.reports.robots`, and ``strategies --robot``).
+    Limits, trial and criteria are kept.
+    """
+    if not (math.isfinite(scale) and scale > 0):
+        raise ParameterError(f"design scale must be finite and > 0 (got {scale})")
+    stiffness, damping = settings.hip_servo
+    return replace(
+        settings,
+        R=settings.R / scale**2,
+        kp=settings.kp * scale,
+        kd=settings.kd * scale,
+        hip_servo=(stiffness * scale, damping * scale),
+    )
 
 
 def strategy_controller(name: Strategy, params: TwoLinkParams, settings: StrategySettings | None = None) -> Controller:

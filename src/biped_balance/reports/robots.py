@@ -31,14 +31,20 @@ import numpy as np
 from matplotlib.figure import Figure
 from tqdm import tqdm
 
-from biped_balance.control.strategies import LQR_STRATEGIES, Strategy, StrategySettings, strategy_controller
+from biped_balance.control.strategies import (
+    LQR_STRATEGIES,
+    Strategy,
+    StrategySettings,
+    scaled_design,
+    strategy_controller,
+)
 from biped_balance.io.files import atomic_write_text, save_figure, write_csv, write_json
 from biped_balance.io.robot_file import RobotFile
 from biped_balance.model.events import FailureCriteria
 from biped_balance.studies.bound_records import shipped_bound
 from biped_balance.studies.push import lip_push_limit, push_limits
 
-__all__ = ["RobotRow", "RobotsResult", "body_plan", "plot", "render", "run", "study_settings", "write"]
+__all__ = ["RobotRow", "RobotsResult", "body_plan", "design_scale", "plot", "render", "run", "study_settings", "write"]
 
 
 @dataclass(frozen=True)
@@ -115,18 +121,16 @@ def body_plan(robot: RobotFile) -> tuple[float, float, float]:
     return m, h, m * p.g * h
 
 
+def design_scale(robot: RobotFile, reference: RobotFile) -> float:
+    """s = m g h / (m g h)_reference: the factor of the designs scaled to ``robot`` (:func:`body_plan`)."""
+    return body_plan(robot)[2] / body_plan(reference)[2]
+
+
 def study_settings(robot: RobotFile, scale: float) -> StrategySettings:
     """NAO's strategy settings scaled by ``scale`` (gains times s, R over s²) on ``robot``'s limits and foot."""
     criteria = FailureCriteria(foot=robot.foot, joint_range=robot.joint_range)
-    return StrategySettings(
-        R=1.0 / scale**2,
-        kp=20.0 * scale,
-        kd=2.0 * scale,
-        hip_servo=(60.0 * scale, 3.0 * scale),
-        torque_limit=robot.torque_limit,
-        velocity_limit=robot.velocity_limit,
-        criteria=criteria,
-    )
+    unscaled = StrategySettings(torque_limit=robot.torque_limit, velocity_limit=robot.velocity_limit, criteria=criteria)
+    return scaled_design(unscaled, scale)
 
 
 def run(
@@ -150,12 +154,11 @@ def run(
     progress : bool
     """
     start = time.perf_counter()
-    ref_weight = body_plan(reference)[2]
     rows = []
     for robot in tqdm(robots, desc="robots", disable=not progress, unit="robot"):
         p = robot.params
         m, h, weight = body_plan(robot)
-        scale = weight / ref_weight
+        scale = design_scale(robot, reference)
         settings = study_settings(robot, scale)
         unit = m * math.sqrt(p.g * h)
         controllers = [strategy_controller(name, p, settings) for name in strategies]
@@ -200,6 +203,14 @@ def run(
 def render(result: RobotsResult) -> str:
     """Markdown: the body plans, then the normalised push limits (forward / backward)."""
     lines = [
+        "# Push recovery across the robot library",
+        "",
+        "Each robot's two-link equivalent: m = m1 + m2 the moving mass, h the two-link CoM height above the sole; "
+        "m1/m the legs' share of it; lc1/l1 and lc2/l2 where the legs' and the trunk's CoMs sit along their links; "
+        "r2/h the trunk's radius of gyration sqrt(J2 / m2) in units of h; τa/mgh and τh/mgh the ankle and hip "
+        "torque limits over the weight moment m g h (how far, in units of h, each torque can move the CoP); "
+        "toe/h and heel/h the sole ahead of and behind the ankle in units of h.",
+        "",
         "| robot | m (kg) | h (m) | m1/m | lc1/l1 | lc2/l2 | r2/h | τa/mgh | τh/mgh | toe/h | heel/h |",
         "|---|---|---|---|---|---|---|---|---|---|---|",
     ]

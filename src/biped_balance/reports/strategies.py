@@ -13,6 +13,7 @@ parameters, limits and failure criteria are exactly the ones of the run.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass, replace
@@ -28,11 +29,12 @@ from biped_balance.control.strategies import (
     POLICY_STRATEGIES,
     Strategy,
     StrategySettings,
+    scaled_design,
     strategy_law,
 )
 from biped_balance.io.files import atomic_write_text, save_figure, write_csv, write_json
 from biped_balance.io.tables import cell
-from biped_balance.model.params import TwoLinkParams
+from biped_balance.model.params import TwoLinkParams, preset
 from biped_balance.studies.bound_records import Bound, load_bound, shipped_bound
 from biped_balance.studies.push import lip_push_limit, recoverable_push
 
@@ -42,11 +44,14 @@ __all__ = [
     "Bound",
     "StrategiesResult",
     "StrategyRow",
+    "default_max_impulse",
     "load_bound",
     "percent_of_bound",
     "plot_push_limits",
     "render",
     "run",
+    "weakest_strategy",
+    "where_labels",
     "write",
 ]
 
@@ -64,6 +69,25 @@ COLUMNS = (
     "return_time",
     "failure",
 )
+
+
+NAO_SEARCH_LIMIT = 4.0
+"""The search limit on NAO, N·s (0.53 of its natural impulse m sqrt(g h))."""
+
+
+def default_max_impulse(params: TwoLinkParams) -> float:
+    """The default search limit for ``params``, N·s: NAO's 4 N·s scaled by the natural impulse ``m sqrt(g h)``.
+
+    ``m = m1 + m2`` and ``h`` the CoM height above the ankle (as
+    :func:`biped_balance.studies.bound.search_upper`), relative to the ``nao``
+    preset's, rounded to two significant digits (NAO V5's robot files: 4 N·s;
+    the Unitree H1: 82 N·s).
+    """
+    nao = preset("nao")
+    ratio = (params.total_mass * math.sqrt(params.g * params.com_height)) / (
+        nao.total_mass * math.sqrt(nao.g * nao.com_height)
+    )
+    return float(f"{NAO_SEARCH_LIMIT * ratio:.2g}")
 
 
 @dataclass(frozen=True)
@@ -129,6 +153,10 @@ class StrategiesResult:
         Run time, s.
     bound : Bound or None
         The ``ankle+hip`` bound at the trunk's CoM height, if given.
+    robot : str
+        Whose limits (``"NAO"``, or the robot file's name).
+    design_scale : float
+        s of :func:`~biped_balance.control.strategies.scaled_design` the designs were scaled by (1: as given).
     """
 
     params: TwoLinkParams
@@ -140,6 +168,8 @@ class StrategiesResult:
     max_impulse: float
     elapsed_s: float
     bound: Bound | None = None
+    robot: str = "NAO"
+    design_scale: float = 1.0
 
     def as_dict(self) -> dict[str, Any]:
         """The ``strategies.json`` contents."""
@@ -152,6 +182,8 @@ class StrategiesResult:
             "lip_estimate": {"forward": self.lip_estimate[0], "backward": self.lip_estimate[1]},
             "rigid_estimate_at_trunk_com": {"forward": self.rigid_estimate[0], "backward": self.rigid_estimate[1]},
             "max_impulse": self.max_impulse,
+            "robot": self.robot,
+            "design_scale": self.design_scale,
             "bound": None if self.bound is None else asdict(self.bound),
             "percent_of_bound": [percent_of_bound(r, self.bound) for r in self.rows],
             "elapsed_s": self.elapsed_s,
@@ -164,11 +196,18 @@ def run(
     height: float | None = None,
     settings: StrategySettings | None = None,
     strategies: tuple[Strategy, ...] = DEFAULT_STRATEGIES,
-    max_impulse: float = 4.0,
+    max_impulse: float | None = None,
     bound: Bound | Literal["shipped"] | None = "shipped",
     progress: bool = True,
+    robot: str = "NAO",
+    design_scale: float = 1.0,
 ) -> StrategiesResult:
     """Search each strategy's largest recoverable push at the trunk's CoM and at ``height`` (m; default l1).
+
+    ``max_impulse``: the search limit, N·s (default :func:`default_max_impulse`).
+    ``design_scale``: ``settings``' design is scaled by it
+    (:func:`~biped_balance.control.strategies.scaled_design`; ``strategies --robot`` gives
+    m g h over NAO V5's); ``robot`` names whose limits these are, for the text.
 
     ``bound``: the ``ankle+hip`` bound at the trunk's CoM height (:func:`load_bound`); each row at its
     height is then also given as a percentage of it.  ``"shipped"`` (the default) takes the record
@@ -176,6 +215,9 @@ def run(
     (:func:`~biped_balance.studies.bound_records.shipped_bound`); None: no bound.
     """
     s = settings or StrategySettings()
+    if design_scale != 1.0:
+        s = scaled_design(s, design_scale)
+    max_impulse = default_max_impulse(params) if max_impulse is None else max_impulse
     start = time.perf_counter()
     trunk = params.l1 + params.lc2
     if bound == "shipped":
@@ -190,9 +232,9 @@ def run(
     runs: list[tuple[str, TwoLinkParams]] = [(name, params) for name in strategies]
     if "hip" in strategies and (params.c1 > 0 or params.c2 > 0):
         runs.append(("hip, no Coulomb friction", replace(params, c1=0.0, c2=0.0)))
-    for name, robot in tqdm(runs, desc="strategies", disable=not progress, unit="strategy"):
-        controller = strategy_law(cast(Strategy, name.split(",")[0]), robot, s)
-        limits = recoverable_push(robot, controller, list(heights.values()), settings=s, max_impulse=max_impulse)
+    for name, body in tqdm(runs, desc="strategies", disable=not progress, unit="strategy"):
+        controller = strategy_law(cast(Strategy, name.split(",")[0]), body, s)
+        limits = recoverable_push(body, controller, list(heights.values()), settings=s, max_impulse=max_impulse)
         for lim in limits:
             rows.append(
                 StrategyRow(
@@ -217,6 +259,8 @@ def run(
         max_impulse=max_impulse,
         elapsed_s=time.perf_counter() - start,
         bound=bound,
+        robot=robot,
+        design_scale=design_scale,
     )
 
 
@@ -233,20 +277,24 @@ def write(result: StrategiesResult, out: str | Path = "strategies-output") -> li
         ),
         atomic_write_text(out / "strategies.md", render(result)),
     ]
-    return paths + save_figure(plot_push_limits(result.rows, lip=result.lip_estimate), out / "strategies")
+    figure = plot_push_limits(
+        result.rows, lip=result.lip_estimate, bound=result.bound, where=where_labels(result), robot=result.robot
+    )
+    return paths + save_figure(figure, out / "strategies")
 
 
 def render(result: StrategiesResult) -> str:
     """Markdown table and the capture-point comparison."""
     lip, rigid = result.lip_estimate, result.rigid_estimate
     lines = [
-        "# Largest recoverable push per strategy",
+        f"# Largest recoverable push per strategy on {result.robot}'s limits",
         "",
         "Impulse at t = 0 on the upright robot; heights: "
         + ", ".join(f"{k} {v:.4f} m" for k, v in result.heights.items())
         + ".",
         f"Recovered = no failure event and |q1|, |q2| back within {result.settings.band} rad within "
-        f"{result.settings.duration} s. Search up to {result.max_impulse} N·s.",
+        f"{result.settings.duration} s. Search up to {result.max_impulse:g} N·s.",
+        *_render_scale(result),
         "",
         "| strategy | direction | where | height (m) | largest recovered impulse (N·s) | bracket "
         "| % of ankle+hip bound | time to recover (s) | failure just above |",
@@ -281,9 +329,7 @@ def render(result: StrategiesResult) -> str:
         f"recovers {ankle.get(('forward', 'trunk CoM'), float('nan')):.3f} N·s forward and "
         f"{ankle.get(('backward', 'trunk CoM'), float('nan')):.3f} N·s backward there.",
         "",
-        "The hip strategy (the paper's under-actuated case) is the weakest: its LQR relies on the linearised",
-        "ankle friction (c alpha + v) as damping at the passive ankle, which the saturating tanh cannot deliver;",
-        "the row 'hip, no Coulomb friction' shows the same design on a robot without dry friction.",
+        *_render_weakest(result),
         "",
         "Why they differ: the estimate puts the CoP on the toe at once and keeps it there (bang-bang, unlimited",
         f"torque, no rotational inertia); the robot's ankle torque is capped ({ankle_limit:.3g} N·m and the "
@@ -296,12 +342,56 @@ def render(result: StrategiesResult) -> str:
         "",
         "## Beyond the in-place limit: stepping",
         "",
-        "Which pushes need a step, and how far one or two steps extend recovery with NAO's step limits, is",
+        "Which pushes need a step, and how far one or two steps extend recovery within the step limits, is",
         "`biped-balance stepping` (N-step capturability, the strategy-selection map over impulse and push height",
         "built on these in-place limits, and a MuJoCo check of the one-step prediction).",
         "",
     ]
     return "\n".join(lines)
+
+
+def _render_scale(result: StrategiesResult) -> list[str]:
+    """The sentence on the design scale (none when the designs are as given)."""
+    if result.design_scale == 1.0:
+        return []
+    s = result.settings
+    return [
+        f"Designs scaled to the robot as in `biped-balance robots`: s = m g h / (m g h) of NAO V5 = "
+        f"{result.design_scale:.4g}, so R = {s.R:.4g}, ankle PD {s.kp:.4g} N·m/rad, {s.kd:.4g} N·m·s/rad, "
+        f"hip lock {s.hip_servo[0]:.4g} N·m/rad, {s.hip_servo[1]:.4g} N·m·s/rad."
+    ]
+
+
+def weakest_strategy(rows: Sequence[StrategyRow]) -> tuple[str, float, float] | None:
+    """(strategy, forward, backward N·s) of the smallest forward + backward push recovered at the trunk's CoM.
+
+    The frictionless variant of the hip strategy (a different robot) is left out; None without rows.
+    """
+    pairs: dict[str, dict[str, float]] = {}
+    for r in rows:
+        if r.where == "trunk CoM" and "," not in r.strategy:
+            pairs.setdefault(r.strategy, {})[r.direction] = r.impulse
+    full = [(n, d["forward"], d["backward"]) for n, d in pairs.items() if {"forward", "backward"} <= d.keys()]
+    return min(full, key=lambda t: t[1] + t[2], default=None)
+
+
+def _render_weakest(result: StrategiesResult) -> list[str]:
+    """Which strategy is the weakest here (from the table), and why the hip strategy is weak."""
+    weakest = weakest_strategy(result.rows)
+    if weakest is None:
+        return []
+    name, fwd, bwd = weakest
+    lines = [f"The weakest strategy here is {name} ({fwd:.3f} / {bwd:.3f} N·s at the trunk's CoM, forward / backward)."]
+    hip = {r.direction: r.impulse for r in result.rows if r.strategy == "hip" and r.where == "trunk CoM"}
+    if {"forward", "backward"} <= hip.keys():
+        pair = "" if name == "hip" else f"; {hip['forward']:.3f} / {hip['backward']:.3f} N·s"
+        lines += [
+            f"The hip strategy (the paper's under-actuated case{pair}) relies in its LQR on the linearised",
+            "ankle friction (c alpha + v) as damping at the passive ankle, which the saturating tanh cannot deliver.",
+        ]
+    if any(r.strategy == "hip, no Coulomb friction" for r in result.rows):
+        lines.append("The row 'hip, no Coulomb friction' shows the same design on a robot without dry friction.")
+    return lines
 
 
 def _render_bound(result: StrategiesResult) -> list[str]:
@@ -328,28 +418,53 @@ def _render_bound(result: StrategiesResult) -> list[str]:
     return lines
 
 
-def plot_push_limits(rows: Sequence[StrategyRow], *, lip: tuple[float, float] | None = None, ax: Any = None) -> Figure:
-    """Bar chart of the largest recovered impulse per strategy, direction and height."""
+def where_labels(result: StrategiesResult) -> dict[str, str]:
+    """The heights' names for a figure: the trunk's CoM and the hip (or the ``--height`` given), with metres."""
+    p, chosen = result.params, result.heights["chosen"]
+    other = f"hip, {chosen:.3f} m" if chosen == p.l1 else f"{chosen:.3f} m"
+    return {"trunk CoM": f"trunk CoM, {result.heights['trunk CoM']:.3f} m", "chosen": other}
+
+
+def plot_push_limits(
+    rows: Sequence[StrategyRow],
+    *,
+    lip: tuple[float, float] | None = None,
+    ax: Any = None,
+    bound: Bound | None = None,
+    where: Mapping[str, str] | None = None,
+    robot: str = "NAO",
+) -> Figure:
+    """Bar chart of the largest recovered impulse per strategy, direction and height.
+
+    ``bound`` (N·s, at the trunk's CoM) and the capture-point estimate ``lip`` are drawn
+    as horizontal lines; ``where`` names the heights in the legend (default: as in the rows).
+    """
     if ax is None:
-        fig = Figure(figsize=(9, 4.8), layout="constrained")
+        fig = Figure(figsize=(9, 5.4), layout="constrained")
         ax = fig.subplots()
     else:
         fig = ax.get_figure()
     names = list(dict.fromkeys(r.strategy for r in rows))
     keys = [("forward", "trunk CoM"), ("backward", "trunk CoM"), ("forward", "chosen"), ("backward", "chosen")]
+    labels = dict(where or {})
     width = 0.2
     xs = np.arange(len(names))
     for j, key in enumerate(keys):
         vals = [
             next((r.impulse for r in rows if r.strategy == n and (r.direction, r.where) == key), 0.0) for n in names
         ]
-        ax.bar(xs + (j - 1.5) * width, vals, width, label=f"{key[0]}, {key[1]}")
+        ax.bar(xs + (j - 1.5) * width, vals, width, label=f"{key[0]}, at {labels.get(key[1], key[1])}")
     if lip is not None:
         ax.axhline(lip[0], color="k", ls="--", lw=0.8, label=f"capture point, forward {lip[0]:.2f} N·s")
         ax.axhline(lip[1], color="k", ls=":", lw=0.8, label=f"capture point, backward {lip[1]:.2f} N·s")
-    ax.set_xticks(xs, names)
+    if bound is not None:
+        at = f"at {bound.height:.3f} m"
+        ax.axhline(bound.forward, color="C3", ls="-", lw=1.2, label=f"bound, forward {bound.forward:.2f} N·s {at}")
+        ax.axhline(bound.backward, color="C3", ls="-.", lw=1.2, label=f"bound, backward {bound.backward:.2f} N·s {at}")
+    # one word per line: the longest names ("hip, no Coulomb friction") would overlap their neighbours
+    ax.set_xticks(xs, [n.replace(", ", ",\n").replace(" ", "\n") for n in names], fontsize=8)
     ax.set_ylabel("largest recovered impulse (N·s)")
-    ax.set_title("Recoverable push per strategy (NAO limits)")
+    ax.set_title(f"Recoverable push per strategy ({robot}'s limits)")
     ax.grid(True, axis="y", alpha=0.3)
-    ax.legend(fontsize=7)
+    ax.legend(fontsize=7, ncols=2, loc="upper center", bbox_to_anchor=(0.5, -0.22))
     return fig
