@@ -64,12 +64,40 @@ def test_broken_files_are_one_line(usage_error, tmp_path):
 
 
 def test_strategies_run_on_a_library_robot_with_its_limits(run_cli, tmp_path):
-    argv = ["strategies", "--robot", "unitree-h1", "--max-impulse", "30", "--duration", "1.5", "--dt", "0.004"]
+    import json
+
+    from biped_balance.reports.robots import design_scale
+    from biped_balance.robots import robot_preset
+
+    argv = ["strategies", "--robot", "unitree-h1", "--duration", "1.5", "--dt", "0.004"]
     code, text, err = run_cli(*argv, "--quiet", "--out", str(tmp_path))
     assert code == 0, err
     assert "wrote" in text and (tmp_path / "strategies.json").is_file()
     # The H1's own limits, foot and ranges: the bound shipped for it applies, and the % column is filled.
     assert "shipped: robots/bounds/unitree-h1.json" in text
+    data = json.loads((tmp_path / "strategies.json").read_text())
+    # its search limit and design follow the robot: 4 N·s scaled by m sqrt(g h), gains by m g h as `robots`
+    s = design_scale(robot_preset("unitree-h1"), robot_preset("nao-v5"))
+    assert data["max_impulse"] == 82.0 and data["design_scale"] == s and data["settings"]["kp"] == 20.0 * s
+    ankle = [r["impulse"] for r in data["rows"] if (r["strategy"], r["where"]) == ("ankle", "trunk CoM")]
+    assert min(ankle) > 1.0, ankle  # unscaled NAO gains: 0.000 (diverged, slip)
+    assert ">=" not in text  # nothing recovered at the search's end
+    assert "The weakest strategy here is" in text and "on unitree-h1's limits" in text
+
+
+def test_strategies_robot_nao_is_the_default_design(run_cli, tmp_path):
+    import json
+
+    argv = ["strategies", "--duration", "0.5", "--dt", "0.004", "--max-impulse", "0.2", "--quiet"]
+    runs = []
+    for extra in ([], ["--robot", "nao"], ["--robot", "nao-v5"]):
+        code, _, err = run_cli(*argv, *extra, "--out", str(tmp_path / str(len(runs))))
+        assert code == 0, err
+        runs.append(json.loads((tmp_path / str(len(runs)) / "strategies.json").read_text()))
+    assert [r["design_scale"] for r in runs] == [1.0, 1.0, 1.0]
+    assert runs[0]["settings"] == runs[1]["settings"] and runs[0]["rows"] == runs[1]["rows"]
+    design = ("Q", "R", "kp", "kd", "hip_servo", "torque_limit")
+    assert [runs[0]["settings"][k] for k in design] == [runs[2]["settings"][k] for k in design]  # its own foot
 
 
 def test_validate_robot_needs_its_model_file(usage_error, tmp_path):
@@ -83,3 +111,37 @@ def test_robots_compares_the_robots_given(run_cli, tmp_path):
     assert code == 0, err
     assert "| nao-v5 |" in text and "| robotis-op3 |" in text and "capture point" in text
     assert (tmp_path / "robots.png").is_file() and (tmp_path / "robots.csv").is_file()
+
+
+@pytest.mark.parametrize("name", ["nao", "paper-mid", "nao-v5"])
+def test_robot_show_takes_every_name_of_one_name_space(run_cli, name):
+    code, shown, err = run_cli("robot", "show", name)
+    assert code == 0, err
+    assert shown.startswith(f"robot {name}: two-link equivalent") and "m1 = 1.3822 kg" in shown
+
+
+def test_a_preset_as_a_robot_is_the_preset_on_naos_limits():
+    from biped_balance.control.strategies import StrategySettings
+    from biped_balance.model.events import FailureCriteria
+    from biped_balance.model.params import preset
+    from biped_balance.robots import named_robot
+
+    robot = named_robot("nao")
+    assert robot.params == preset("nao") and robot.torque_limit == StrategySettings().torque_limit
+    assert (robot.foot, robot.joint_range) == (FailureCriteria().foot, FailureCriteria().joint_range)
+
+
+def test_import_from_the_library_source_and_validate_finds_it(run_cli, usage_error, tmp_path, monkeypatch):
+    from biped_balance.robots import robot_preset, robot_source, shipped_source
+
+    monkeypatch.chdir(tmp_path)
+    joints = ["--ankle-joints", "LL_FFE,LR_FFE", "--hip-joints", "LL_HFE,LR_HFE", "--pose", "zero"]
+    code, text, err = run_cli("robot", "import", "--library-source", "berkeley-humanoid", *joints)
+    assert code == 0, err
+    assert f"model: {robot_source('berkeley-humanoid')}" in text and "wrote berkeley_humanoid.toml" in text
+    robot = read_robot(tmp_path / "berkeley_humanoid.toml")
+    assert robot.params.m1 == pytest.approx(robot_preset("berkeley-humanoid").params.m1, rel=1e-9)
+    assert shipped_source(robot.source) == robot_source("berkeley-humanoid")  # validate --robot FILE finds it
+    usage_error(["robot", "import", "--library-source", "unitree-h1", *joints], "ships only for berkeley-humanoid")
+    usage_error(["robot", "import", *joints], "give either FILE or --library-source NAME")
+    usage_error(["robot", "import", "x.xml", "--library-source", "berkeley-humanoid", *joints], "not both")

@@ -141,14 +141,14 @@ def require_mujoco() -> None:
 
 
 def robot_file(text: str, option: str = "--robot") -> RobotFile:
-    """A library robot by name (:data:`biped_balance.robots.ROBOT_NAMES`) or a robot file (TOML) by path."""
+    """A robot by name (:data:`biped_balance.robots.NAMES`: the presets and the library) or a robot file by path."""
     from biped_balance.io.robot_file import read_robot
-    from biped_balance.robots import ROBOT_NAMES, robot_preset
+    from biped_balance.robots import NAMES, named_robot
 
-    if text in ROBOT_NAMES:
-        return robot_preset(text)
+    if text in NAMES:
+        return named_robot(text)
     if not Path(text).is_file():
-        raise UsageError(f"{option} {text!r} is neither a robot file nor one of {', '.join(ROBOT_NAMES)}")
+        raise UsageError(f"{option} {text!r} is neither a robot file nor one of {', '.join(NAMES)}")
     return read_robot(text)
 
 

@@ -1,11 +1,15 @@
-"""``biped-balance robot import FILE`` and ``robot show FILE``: two-link equivalents of any humanoid."""
+"""``biped-balance robot import FILE`` and ``robot show FILE|NAME``: two-link equivalents of any humanoid.
+
+``robot import --library-source NAME`` imports the model file shipped for a library robot
+(:func:`biped_balance.robots.robot_source`), the README's example.
+"""
 
 from __future__ import annotations
 
 import argparse
 import math
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 from biped_balance.cli.common import Parser, UsageError, floats, positive, require_mujoco, robot_file
 
@@ -35,7 +39,13 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     parser: argparse.ArgumentParser = subparsers.add_parser("robot", help=HELP, description=HELP)
     sub = parser.add_subparsers(dest="robot_command", required=True, parser_class=Parser)
     imp = sub.add_parser("import", help="two-link equivalent of a URDF or MJCF file (extra [mujoco])")
-    imp.add_argument("file", help="URDF or MJCF file (meshes may be absent)")
+    imp.add_argument("file", nargs="?", default=None, help="URDF or MJCF file (meshes may be absent)")
+    imp.add_argument(
+        "--library-source",
+        default=None,
+        metavar="NAME",
+        help="instead of FILE: the model file shipped for library robot NAME (berkeley-humanoid)",
+    )
     imp.add_argument("--ankle-joints", required=True, metavar="L,R", help="left and right ankle pitch joints")
     imp.add_argument("--hip-joints", required=True, metavar="L,R", help="left and right hip pitch joints")
     imp.add_argument("--knee-joints", default=None, metavar="L,R", help="knee joints, held at --knee-angle")
@@ -55,8 +65,25 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     imp.add_argument("--symmetry-tolerance", type=positive, default=1e-3, help="left/right, m and kg (1e-3)")
     imp.add_argument("--out", default=None, help="robot file to write (default: FILE's stem + .toml here)")
     show = sub.add_parser("show", help="print a robot file or a library robot")
-    show.add_argument("robot", help="robot file (TOML) or a library name")
+    show.add_argument("robot", help="robot file (TOML) or a name: a preset (nao, ...) or a library robot")
     return parser
+
+
+def _source_file(args: argparse.Namespace) -> Path:
+    """The model file to import: FILE, or the one shipped for ``--library-source NAME``."""
+    from biped_balance.robots import ROBOT_NAMES, robot_source
+
+    if (args.file is None) == (args.library_source is None):
+        raise UsageError("give either FILE or --library-source NAME (not both)")
+    if args.library_source is None:
+        return Path(args.file)
+    shipped = [n for n in ROBOT_NAMES if robot_source(n) is not None]
+    if args.library_source not in shipped:
+        raise UsageError(
+            f"--library-source {args.library_source!r}: a model file ships only for {', '.join(shipped)} "
+            "(the other library robots are numbers only)"
+        )
+    return cast(Path, robot_source(args.library_source))
 
 
 def _import(args: argparse.Namespace) -> int:
@@ -77,11 +104,12 @@ def _import(args: argparse.Namespace) -> int:
             knee_angle = math.nan
         if not abs(knee_angle) <= math.pi:
             raise UsageError(f"--knee-angle must be within ±pi rad or 'pose' (got {args.knee_angle})")
-    out = Path(args.out) if args.out else Path(Path(args.file).stem + ".toml")
+    source = _source_file(args)
+    out = Path(args.out) if args.out else Path(source.stem + ".toml")
     if out.is_dir():
         raise UsageError(f"--out {str(out)!r} is a directory; give a file name such as robot.toml")
     result = import_robot(
-        args.file,
+        source,
         ankle_joints=_names(args.ankle_joints, "--ankle-joints"),  # type: ignore[arg-type]
         hip_joints=_names(args.hip_joints, "--hip-joints"),  # type: ignore[arg-type]
         knee_joints=_names(args.knee_joints, "--knee-joints"),
@@ -98,6 +126,8 @@ def _import(args: argparse.Namespace) -> int:
     )
     for warning in result.warnings:
         print(f"warning: {warning}")
+    if args.library_source is not None:
+        print(f"model: {source} (shipped for {args.library_source})")
     print(describe(result.robot))
     print(f"wrote {write_robot(result.robot, out)}")
     return 0

@@ -51,7 +51,7 @@ def _robot_check(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from biped_balance.reports import robot_check
-    from biped_balance.robots import ROBOT_NAMES, robot_source
+    from biped_balance.robots import ROBOT_NAMES, robot_source, shipped_source
 
     robot = robot_file(args.robot)
     check_out_dir(args.out)
@@ -67,8 +67,9 @@ def _robot_check(args: argparse.Namespace) -> int:
                 source = Path(scratch) / "nao.xml"
                 source.write_text(nao_mjcf(), encoding="utf-8")
             model = source
-        elif model is None:
+        elif model is None:  # beside the robot file, or the shipped file it was imported from
             model = Path(args.robot).parent / robot.source.file
+            model = model if model.is_file() else shipped_source(robot.source) or model
         if model is None or not Path(model).is_file():
             raise UsageError(
                 f"--robot {args.robot}: its model file is not at hand (numbers only); give --model FILE "

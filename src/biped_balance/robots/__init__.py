@@ -14,10 +14,10 @@ from __future__ import annotations
 from importlib import resources
 from pathlib import Path
 
-from biped_balance.io.robot_file import RobotFile, read_robot
-from biped_balance.model.params import ParameterError
+from biped_balance.io.robot_file import Offsets, Provenance, RobotFile, read_robot
+from biped_balance.model.params import PRESETS, ParameterError, preset
 
-__all__ = ["ROBOT_NAMES", "STUDY_NAMES", "robot_preset", "robot_source"]
+__all__ = ["NAMES", "ROBOT_NAMES", "STUDY_NAMES", "named_robot", "robot_preset", "robot_source", "shipped_source"]
 
 ROBOT_NAMES: tuple[str, ...] = (
     "robotis-op3",
@@ -42,6 +42,9 @@ STUDY_NAMES: tuple[str, ...] = (
 """One robot per body plan (the NAO variants share nao-v5's two-link equivalent; they differ in the DCM
 period and the armature, which the multi-body check sees)."""
 
+NAMES: tuple[str, ...] = (*PRESETS, *ROBOT_NAMES)
+"""Every name ``--robot`` and ``robot show`` take: the parameter presets (``nao``, the paper's) and the library."""
+
 _SOURCES = {"berkeley-humanoid": "berkeley_humanoid.xml"}
 
 
@@ -62,3 +65,51 @@ def robot_source(name: str) -> Path | None:
         raise ParameterError(f"unknown robot {name!r}; choose one of {', '.join(ROBOT_NAMES)}")
     file = _SOURCES.get(name)
     return None if file is None else Path(str(resources.files(__package__).joinpath("sources", file)))
+
+
+def named_robot(name: str) -> RobotFile:
+    """The robot ``name`` of :data:`NAMES`: a library robot, or a parameter preset as a robot.
+
+    A preset (:data:`biped_balance.model.params.PRESETS`) is what ``--preset NAME``
+    runs on: its parameters with NAO's foot, joint ranges, torque and velocity
+    limits and DCM period.  :class:`ParameterError` for an unknown name.
+    """
+    if name in ROBOT_NAMES:
+        return robot_preset(name)
+    if name not in PRESETS:
+        raise ParameterError(f"unknown robot {name!r}; choose one of {', '.join(NAMES)}")
+    from biped_balance.model.nao import DCM_PERIOD, NAO_FOOT, NAO_JOINT_RANGE, NAO_TORQUE_LIMIT, NAO_VELOCITY_LIMIT
+
+    params = preset(name)
+    total = params.total_mass + NAO_FOOT.mass
+    com = params.total_mass * (params.com_height + NAO_FOOT.sole_height)
+    com += NAO_FOOT.mass * (NAO_FOOT.sole_height + NAO_FOOT.com_z)
+    return RobotFile(
+        name=name,
+        params=params,
+        foot=NAO_FOOT,
+        torque_limit=NAO_TORQUE_LIMIT,
+        velocity_limit=NAO_VELOCITY_LIMIT,
+        joint_range=NAO_JOINT_RANGE,
+        dcm_period=DCM_PERIOD,
+        offsets=Offsets(total_mass=total, com_height=com / total),
+        source=Provenance(
+            file="biped_balance.model.params",
+            sha256="",
+            date="built in",
+            repository="biped-balance",
+            licence="MIT",
+            notes=f"the parameter preset {name!r} (--preset {name}) on NAO's foot, ranges and limits",
+        ),
+    )
+
+
+def shipped_source(source: Provenance) -> Path | None:
+    """The shipped model file a robot file was imported from (same name and sha256), if one is."""
+    import hashlib
+
+    for file in _SOURCES.values():
+        path = Path(str(resources.files(__package__).joinpath("sources", file)))
+        if file == source.file and hashlib.sha256(path.read_bytes()).hexdigest() == source.sha256:
+            return path
+    return None
