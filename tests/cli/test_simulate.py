@@ -174,7 +174,7 @@ def test_default_run_recovers_on_nao(run_cli):
 def test_paper_design_fails_and_says_why(run_cli):
     code, out, _ = run_cli("simulate", "--paper")
     assert code == 0
-    failed = next(line for line in out.splitlines() if line.startswith("failed:"))
+    failed = next(line for line in out.splitlines() if line.startswith("failed at once:"))
     # the paper's R = 1e-11 gain asks for far more than NAO's torque at the first instant
     assert "at t = 0 s" in failed and "too aggressive" in failed and "x NAO's" in failed
 
@@ -262,3 +262,20 @@ def test_simulate_a_policy_equals_the_library_run(run_cli, tmp_path, name):
 def test_policy_controllers_refuse_what_they_ignore(usage_error, argv, needle):
     pytest.importorskip("daqp")
     usage_error(argv, needle)
+
+
+def test_simulate_says_the_push_and_that_it_recovered(run_cli):
+    code, out, _ = run_cli("simulate")
+    assert code == 0
+    assert "push: impulse 1 N·s forward at 0.3283 m above the ankle (the trunk's CoM), t = 0 s" in out
+    assert "recovered: return time" in out and "overshoot" in out
+
+
+def test_a_failure_at_once_prints_no_meaningless_metrics(run_cli):
+    code, out, _ = run_cli("simulate", "--paper")
+    assert code == 0
+    assert "failed at once: slip at t = 0 s" in out
+    for meaningless in ("band 0 rad", "effort", "overshoot", "return time"):
+        assert meaningless not in out, meaningless
+    code, out, _ = run_cli("simulate", "--push-impulse", "0", "--duration", "0.5")
+    assert code == 0 and "push: none" in out and "nothing to recover from" in out and "band" not in out

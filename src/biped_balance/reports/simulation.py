@@ -31,7 +31,17 @@ from biped_balance.sim.policy_loop import Policy, simulate_policy
 from biped_balance.sim.result import Trajectory
 from biped_balance.sim.simulate import Dynamics, Method, simulate
 
-__all__ = ["EVENT_CAUSES", "SimulationReport", "as_dict", "explain_failure", "render", "run", "table", "write"]
+__all__ = [
+    "EVENT_CAUSES",
+    "SimulationReport",
+    "as_dict",
+    "describe_push",
+    "explain_failure",
+    "render",
+    "run",
+    "table",
+    "write",
+]
 
 EVENT_CAUSES: Mapping[str, str] = {
     "tip-toe": "the centre of pressure reached the toe: the ankle torque and the body's inertia ask for more "
@@ -156,18 +166,47 @@ def explain_failure(report: SimulationReport) -> str | None:
     return text + "."
 
 
+def describe_push(push: Push | None, params: TwoLinkParams) -> str:
+    """The push applied, in words (``"none"`` without one)."""
+    if push is None:
+        return "none"
+    direction = "forward" if push.magnitude > 0 else "backward"
+    where = " (the trunk's CoM)" if abs(push.height - (params.l1 + params.lc2)) <= 1e-12 else ""
+    at = f"{push.height:.4g} m above the ankle{where}"
+    if push.kind == "impulse":
+        return f"impulse {abs(push.magnitude):.4g} N·s {direction} at {at}, t = {push.start:.4g} s"
+    return (
+        f"force {abs(push.magnitude):.4g} N {direction} at {at}, "
+        f"t = {push.start:.4g} … {push.start + push.duration:.4g} s"
+    )
+
+
 def render(report: SimulationReport, *, label: str) -> str:
-    """The text summary; ``label`` names the controller (e.g. ``"lqr"``)."""
+    """The text summary; ``label`` names the controller (e.g. ``"lqr"``).
+
+    It names the push applied and the outcome (recovered, not back within the band, or
+    failed and why); a run that fails at its first sample is said to fail at once, without
+    the return time, effort and overshoot, which mean nothing there.
+    """
     traj = report.trajectory
     m = traj.metrics
     s = traj.settings
-    ret = "not within the horizon" if m.return_time is None else f"{m.return_time:.4g} s"
     lines = [
         f"{label} on the {s['dynamics']} model ({s['method']}), x0 = {s['x0']}",
-        f"return time {ret} (band {m.band:.3g} rad)",
+        f"push: {describe_push(report.push, report.params)}",
     ]
+    if m.failed and m.event_time is not None and m.event_time <= float(traj.t[0]):
+        lines.append(f"failed at once: {_event_name(m.event)} at t = {m.event_time:.4g} s: {explain_failure(report)}")
+        return "\n".join(lines)
+    if not m.failed and m.band == 0.0:
+        lines.append("nothing to recover from: upright, at rest and no push")
+        return "\n".join(lines)
     if m.failed:
         lines.append(f"failed: {_event_name(m.event)} at t = {m.event_time:.4g} s: {explain_failure(report)}")
+    elif m.return_time is None:
+        lines.append(f"not recovered: no failure, but not back within the band ({m.band:.3g} rad) by the horizon")
+    else:
+        lines.append(f"recovered: return time {m.return_time:.4g} s (back within the band, {m.band:.3g} rad)")
     lines += [
         f"peak torque ankle {m.peak_torque[0]:.4g} N·m, hip {m.peak_torque[1]:.4g} N·m; "
         f"effort {m.effort[0]:.4g}, {m.effort[1]:.4g} N²·m²·s",
