@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
+from matplotlib.ticker import MaxNLocator
 
 from biped_balance.sim.result import Trajectory
 
@@ -47,6 +48,9 @@ def plot_states(
     title : str, optional
     styles : sequence of dict, optional
         Extra ``Axes.plot`` keywords per trajectory.
+
+    A trajectory that ends at a failure event is marked × at its last sample, and its
+    legend entry names the event and its time.
     """
     if len(labels) != len(trajectories):
         raise ValueError("one label per trajectory is needed")
@@ -57,8 +61,14 @@ def plot_states(
         fig = _figure_of(axes[0])
     styles = styles or [{} for _ in trajectories]
     for traj, label, style in zip(trajectories, labels, styles, strict=True):
+        m = traj.metrics
+        if m.failed and m.event_time is not None:
+            # a run that stops at a failure event may last a fraction of the others: mark its end and say why
+            label = f"{label}: {getattr(m.event, 'label', m.event)} at {m.event_time:.2g} s (×)"
         for i, ax in enumerate(axes):
-            ax.plot(traj.t, traj.x[:, i], label=label, **style)
+            (line,) = ax.plot(traj.t, traj.x[:, i], label=label, **style)
+            if m.failed and traj.t.size:
+                ax.plot(traj.t[-1], traj.x[-1, i], marker="X", ms=8, color=line.get_color(), ls="none", zorder=5)
     for i, ax in enumerate(axes):
         ax.set_ylabel(STATE_LABELS[i])
         ax.grid(True, alpha=0.3)
@@ -109,6 +119,9 @@ def plot_r_sweep(
     twin = ax.twinx()
     twin.semilogx(r_values, oscillations, "d-", color="C3", label="zero crossings")
     twin.set_ylabel("zero crossings of q1, q2")
+    # counts: whole numbers from 0, so that a constant count is not spread over a hair's range
+    twin.set_ylim(0, max([*np.asarray(oscillations, float), 0.0]) + 1)
+    twin.yaxis.set_major_locator(MaxNLocator(integer=True))
     lines = ax.get_legend_handles_labels()
     more = twin.get_legend_handles_labels()
     ax.legend(lines[0] + more[0], lines[1] + more[1], fontsize=7, loc="best")

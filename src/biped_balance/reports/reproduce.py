@@ -345,7 +345,14 @@ def _write_figures(
         ("physical", "nonlinear-saturated", "lqr"): "physical K, NAO torque limits",
         ("physical", "nonlinear", "lqr+pd"): "physical K hip + ankle PD",
     }
-    styles: list[dict[str, Any]] = [{"lw": 1.6}, {"lw": 1.6}, {"ls": "--"}, {"ls": "--"}, {"ls": ":"}, {"ls": "-."}]
+    styles: list[dict[str, Any]] = [
+        {"lw": 1.6},
+        {"lw": 1.6},
+        {"ls": "--"},
+        {"ls": "--"},
+        {"ls": ":", "lw": 2.2},
+        {"ls": "-."},
+    ]
     for fig_no, (name, dist) in FIGURES.items():
         chosen = [(trajs[(fig_no, *key)], text) for key, text in labels.items()]
         lc = preset(name).lc1
