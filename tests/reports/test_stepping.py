@@ -49,3 +49,21 @@ def test_mujoco_rows_and_files(result: stepping.SteppingResult, tmp_path: Path) 
     assert data["steps"]["step_length"] == 0.08 and len(data["mujoco_one_step"]) == 2
     text = (tmp_path / "out" / "stepping.md").read_text()
     assert "MuJoCo check of the one-step prediction" in text and "agreement" in text
+
+
+MAP_TOLERANCE = 0.05
+"""N·s: the map's search (up to 5 N·s) and strategies' (up to 4 N·s) each bracket the limit to 1/208 of theirs."""
+
+
+def test_the_map_at_the_trunk_com_is_the_strategies_table(result: stepping.SteppingResult) -> None:
+    from biped_balance.control.strategies import StrategySettings, strategy_law
+    from biped_balance.studies.push import recoverable_push
+
+    trunk = NAO.l1 + NAO.lc2
+    table = recoverable_push(NAO, strategy_law("ankle", NAO, StrategySettings()), [trunk], max_impulse=4.0)
+    assert [round(lim.impulse, 3) for lim in table] == [0.979, 0.521]  # the README's ankle row
+    for m, lim in zip(result.maps, table, strict=True):
+        assert m.direction == lim.direction
+        assert trunk in m.heights  # a computed height, not a line drawn between two
+        drawn = np.interp(trunk, m.heights, m.thresholds[:, 0])  # the ankle region's edge as the figure draws it
+        assert abs(drawn - lim.impulse) <= MAP_TOLERANCE, (drawn, lim.impulse)

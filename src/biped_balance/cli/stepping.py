@@ -27,7 +27,9 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         default=NAO_STEPS.step_time,
         help=f"push to touchdown, s (default {NAO_STEPS.step_time:g}: a NAO walk engine's step)",
     )
-    parser.add_argument("--heights", type=int, default=6, help="push heights of the map (default 6, at least 2)")
+    parser.add_argument(
+        "--heights", type=int, default=6, help="push heights of the map (default 6, at least 2; and the trunk's CoM)"
+    )
     parser.add_argument(
         "--ankle-hip",
         default="combined,mpc",

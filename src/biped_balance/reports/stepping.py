@@ -194,7 +194,7 @@ def run(
     """Capture regions, limits at the trunk's CoM, the selection map over ``heights`` heights, the MuJoCo check.
 
     ``heights``: number of push heights of the map, evenly spaced in
-    [l1 / 2, l1 + l2] (>= 2); ``impulses``: the map's impulse resolution
+    [l1 / 2, l1 + l2] (>= 2), and the trunk's CoM height besides; ``impulses``: the map's impulse resolution
     (>= 10); ``max_impulse``: the in-place search's limit, N·s (a limit equal
     to it is at least that); ``ankle_hip``: the strategies of the map's
     ankle+hip limit (:func:`~biped_balance.studies.stepping.selection.in_place_limits`);
@@ -208,7 +208,9 @@ def run(
     regions = tuple(capture_region(params, direction=d, support=s, steps=steps) for s in SUPPORTS for d in (1, -1))
     limits = tuple(lim for s in SUPPORTS for lim in stepping_limits(params, [trunk], support=s, steps=steps))
     # From half the leg up: lower pushes barely move the CoM and need impulses beyond the search.
-    hs = np.linspace(params.l1 / 2, params.l1 + params.l2, heights)
+    # The trunk's CoM is one of the heights, so that the map there is the limit `strategies` gives,
+    # not a line drawn between its neighbours.
+    hs = np.union1d(np.linspace(params.l1 / 2, params.l1 + params.l2, heights), [trunk])
     in_place = in_place_limits(params, hs, ankle_hip=ankle_hip, max_impulse=max_impulse, progress=progress)
     maps = []
     for ip in in_place:
