@@ -35,7 +35,7 @@ for row in trunk:
 print("capture-point estimate (forward, backward):", [round(v, 3) for v in result.lip_estimate], "N·s")
 
 # %%
-fig, ax = plt.subplots(figsize=(10, 4.5))
-strategies.plot_push_limits(result.rows, lip=result.lip_estimate, ax=ax)
-ax.tick_params(axis="x", labelrotation=15)
-fig.tight_layout()
+fig, ax = plt.subplots(figsize=(10, 5.5), layout="constrained")
+strategies.plot_push_limits(
+    result.rows, lip=result.lip_estimate, bound=result.bound, where=strategies.where_labels(result), ax=ax
+)
