@@ -1,4 +1,8 @@
-"""``biped-balance strategies``: the largest recoverable push of each strategy on NAO's limits.
+"""``biped-balance strategies``: the largest recoverable push of each strategy on a robot's limits.
+
+NAO's by default; ``--robot`` takes the robot's limits, scales NAO's design to it
+(:func:`~biped_balance.control.strategies.scaled_design`) and the search limit
+(:func:`default_max_impulse`).
 
 For every strategy of :mod:`biped_balance.control.strategies`, impulses forward and
 backward at the trunk's CoM height and at a chosen height are searched for the
