@@ -39,6 +39,14 @@ class Parser(argparse.ArgumentParser):
         # One line, no usage block: the message already names the problem.
         raise UsageError(message)
 
+    def format_help(self) -> str:
+        """The help text; a long subcommand's ends with its measured run time (:mod:`.run_times`)."""
+        if self.epilog is None and self.prog.startswith(f"{PROG} "):
+            from biped_balance.cli.run_times import note  # read only when help is shown
+
+            self.epilog = note(self.prog.removeprefix(f"{PROG} "))
+        return super().format_help()
+
 
 # ----------------------------------------------------------------------------- argument types
 
