@@ -11,8 +11,9 @@ names, such as ``examples/golden.toml``, copied in; ``tests`` and ``docs`` run i
 tracked tree), timing its wall clock and its CPU (user + system of the process and its
 children, from ``resource.getrusage``).  By default each command first runs once untimed so
 that the numba cache it uses is built ("warm caches"); ``--cold`` instead gives every run a
-fresh ``NUMBA_CACHE_DIR``.  The load average is read before and after every run: on a shared
-machine a load above the core count stretches every time.
+fresh ``NUMBA_CACHE_DIR``, and ``--no-warmup`` skips the warm-up (caches "as found": what
+earlier runs compiled, or compiled during the timed run).  The load average is read before and
+after every run: on a shared machine a load above the core count stretches every time.
 
 Writes ``benchmarks/commands.json`` (atomically; a command not run this time keeps its earlier
 entry) and ``src/biped_balance/data/run_times.json`` (the few commands whose ``--help`` states
@@ -265,13 +266,14 @@ def _stop(child: subprocess.Popen[bytes]) -> None:
 # ----------------------------------------------------------------------------- the recording
 
 
-def measure(command: Command, *, repeat: int, cold: bool, timeout: float, bar: tqdm) -> dict[str, Any]:
-    """The best of ``repeat`` timed runs of ``command`` (after one untimed warm-up unless ``cold``).
+def measure(command: Command, *, repeat: int, cold: bool, warmup: bool, timeout: float, bar: tqdm) -> dict[str, Any]:
+    """The best of ``repeat`` timed runs of ``command``, after one untimed warm-up run if ``warmup``.
 
     Returns the entry for ``commands.json``, or one with ``exit_code`` != 0 (and ``tail``) if a
-    run failed.
+    run failed.  Its ``context["caches"]`` is ``"cold"`` (a fresh numba cache per run), ``"warm"``
+    (after the warm-up) or ``"as found"`` (no warm-up: compiled in earlier runs, or compiled now).
     """
-    if not cold:
+    if warmup:
         bar.set_postfix_str(f"{command.name} (warm-up)")
         warm = run_once(command, cold=False, timeout=timeout)
         bar.update()
@@ -302,7 +304,7 @@ def measure(command: Command, *, repeat: int, cold: bool, timeout: float, bar: t
             "load_before": best["load_before"],
             "load_after": best["load_after"],
             "load_max": max(loads),
-            "caches": "cold" if cold else "warm",
+            "caches": "cold" if cold else "warm" if warmup else "as found",
             "versions": versions(),
         },
     }
@@ -382,6 +384,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument(
         "--cold", action="store_true", help="fresh numba cache per run, no warm-up (default: warm-up first)"
     )
+    ap.add_argument("--no-warmup", action="store_true", help="skip the warm-up run (caches recorded 'as found')")
     ap.add_argument("--timeout", type=float, default=3600.0, help="per run, s (default 3600)")
     ap.add_argument("--out", type=Path, default=RESULTS, help="the recording (default benchmarks/commands.json)")
     ap.add_argument("--packaged", type=Path, default=PACKAGED, help="the --help table (default src/.../run_times.json)")
@@ -392,13 +395,17 @@ def main(argv: list[str] | None = None) -> int:
         ap.error(f"--timeout must be > 0 (got {args.timeout})")
     commands = selection(args.only)
     recording = read(args.out)
-    runs = len(commands) * (args.repeat + (0 if args.cold else 1))
+    warmup = not (args.cold or args.no_warmup)
+    runs = len(commands) * (args.repeat + warmup)
     done: dict[str, dict[str, Any]] = {}
-    print(f"{cpu_model()}, {os.cpu_count()} cores, load {load():.2f}; {'cold' if args.cold else 'warm'} caches")
+    caches = "cold" if args.cold else "warm" if warmup else "as found"
+    print(f"{cpu_model()}, {os.cpu_count()} cores, load {load():.2f}; caches {caches}")
     try:
         with tqdm(total=runs, unit="run", dynamic_ncols=True) as bar:
             for command in commands:
-                entry = measure(command, repeat=args.repeat, cold=args.cold, timeout=args.timeout, bar=bar)
+                entry = measure(
+                    command, repeat=args.repeat, cold=args.cold, warmup=warmup, timeout=args.timeout, bar=bar
+                )
                 done[command.name] = entry
                 if entry["exit_code"] == 0:  # each command's entry is whole: written as soon as it is measured
                     record(recording, command.name, entry, args.out, args.packaged)

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from biped_balance.cli.run_times import format_seconds
+from biped_balance.cli.run_times import CACHES, format_seconds
 from biped_balance.io.files import atomic_write_text
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -40,8 +40,9 @@ PROSE = ("README.md", "docs/cli.md", "docs/getting-started.md", "docs/stepping.m
 NUMBER = r"\d+(?:\.\d+)?"
 TIME = rf"{NUMBER}(?:\s?[-–]\s?{NUMBER})?\s?(?:s|sec|seconds?|min|minutes?|h|hours?)\b"
 """A stated duration: ``35 s``, ``2-3 min``, ``1.5 minutes`` (not ``N·s``, ``ms``, ``1e7``)."""
-MARKED = re.compile(r"<!-- time:(?P<name>[\w-]+) -->(?P<text>.*?)<!-- /time -->")
-PROVENANCE = re.compile(r"<!-- times -->(?P<text>.*?)<!-- /times -->")
+# (a marker quoted in a code span, `<!-- time:NAME -->`, is text, not a marker)
+MARKED = re.compile(r"(?<!`)<!-- time:(?P<name>[\w-]+) -->(?P<text>.*?)<!-- /time -->")
+PROVENANCE = re.compile(r"(?<!`)<!-- times -->(?P<text>.*?)<!-- /times -->")
 TILDE = re.compile(rf"(?:~\s?|\babout )(?P<time>{TIME})")
 UNMARKED_PROSE = re.compile(rf"(?:~\s?|\babout |\btakes? )(?:{TIME})|\((?:{TIME})\)")
 FENCE = re.compile(r"^\s*(```|~~~)")
@@ -81,19 +82,29 @@ def lines_of(commands: dict[str, dict[str, Any]]) -> dict[str, str]:
     return out
 
 
-def provenance(entries: list[dict[str, Any]]) -> str:
-    """Where ``entries`` were measured, in one phrase: machine, date(s), load, caches."""
-    ctx = [e["context"] for e in entries]
+def provenance(names: dict[str, dict[str, Any]]) -> str:
+    """Where the entries ``names`` (name -> entry) were measured, in one phrase: machine, date(s), load, caches."""
+    ctx = [e["context"] for e in names.values()]
     machines = sorted({f"{c['machine']}, {c['cores']} cores" for c in ctx})
     dates = sorted({c["date"][:10] for c in ctx})
     loads = [c["load_max"] for c in ctx]
-    caches = sorted({c["caches"] for c in ctx})
     low, high = f"{min(loads):.2g}", f"{max(loads):.2g}"
     return (
         f"measured by `benchmarks/commands.py` on {' and '.join(machines)}, "
         f"{dates[0] if len(dates) == 1 else f'{dates[0]} to {dates[-1]}'}, "
-        f"load average {low if low == high else f'{low}-{high}'}, {' and '.join(caches)} caches"
+        f"load average {low if low == high else f'{low}-{high}'}, {_caches(names)}"
     )
+
+
+def _caches(entries: dict[str, dict[str, Any]]) -> str:
+    """The cache state of ``entries`` (name -> entry): the most common one, the others by name."""
+    groups: dict[str, list[str]] = {}
+    for name, entry in entries.items():
+        groups.setdefault(entry["context"]["caches"], []).append(name)
+    ranked = sorted(groups, key=lambda kind: -len(groups[kind]))
+    phrase = CACHES.get(ranked[0], ranked[0])
+    others = [f"{CACHES.get(kind, kind)} for {', '.join(groups[kind])}" for kind in ranked[1:]]
+    return phrase if not others else f"{phrase} ({'; '.join(others)})"
 
 
 def _split_comment(line: str) -> tuple[str, str]:
@@ -173,7 +184,7 @@ def rewrite(text: str, page: str, commands: dict[str, dict[str, Any]]) -> tuple[
         where = "no" if not spots else f"{len(spots)}"
         problems.append(Problem(page, 1, f"{where} provenance line (`<!-- times -->...<!-- /times -->`), one needed"))
     elif spots:
-        phrase = provenance([commands[n] for n in dict.fromkeys(used)]) if used else None
+        phrase = provenance({n: commands[n] for n in dict.fromkeys(used)}) if used else None
         if phrase is None:
             line = out.count("\n", 0, spots[0].start()) + 1
             problems.append(Problem(page, line, "a provenance line on a page that states no measured time"))

@@ -20,6 +20,9 @@ TABLE = Path(__file__).resolve().parent.parent / "data" / "run_times.json"
 MINUTES_FROM = 90.0
 """Times from this many seconds on are stated in minutes."""
 
+CACHES = {"warm": "warm caches", "cold": "cold caches", "as found": "no warm-up run"}
+"""How each cache state of a measurement (``warm``, ``cold``, ``as found``) is written."""
+
 
 def format_seconds(seconds: float) -> str:
     """A run time to two significant figures: seconds under 90 s, minutes from there.
@@ -79,7 +82,8 @@ def note(command: str, path: Path = TABLE) -> str | None:
         return None
     try:
         took = format_seconds(float(entry["wall_s"]))
-        where = f"{entry['machine']}, {entry['date']}, load {float(entry['load']):.2g}, {entry['caches']} caches"
+        caches = CACHES.get(entry["caches"], f"caches {entry['caches']}")
+        where = f"{entry['machine']}, {entry['date']}, load {float(entry['load']):.2g}, {caches}"
         return f"Run time: `{entry['command']}` took {took} ({where}; benchmarks/commands.py)."
     except (KeyError, TypeError, ValueError):
         return None
