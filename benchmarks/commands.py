@@ -368,14 +368,12 @@ def selection(only: str | None) -> list[Command]:
     names = [n.strip() for n in only.split(",") if n.strip()]
     unknown = [n for n in names if n not in BY_NAME]
     if unknown or not names:
-        raise SystemExit(
-            f"commands.py: error: --only: unknown {', '.join(unknown) or '(none)'}; choose from {', '.join(BY_NAME)}"
-        )
+        raise ValueError(f"--only: unknown {', '.join(unknown) or '(none)'}; choose from {', '.join(BY_NAME)}")
     return [BY_NAME[n] for n in dict.fromkeys(names)]
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Run the benchmark; return the exit code (0, 1 when a command failed, 130 on Ctrl-C)."""
+    """Run the benchmark; return the exit code (0; 1 when a command failed; 2 on bad options; 130 on Ctrl-C)."""
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0] if __doc__ else None)
     ap.add_argument(
         "--only", default=None, help=f"comma-separated, of: {', '.join(BY_NAME)} (default all but tests,docs)"
@@ -389,11 +387,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", type=Path, default=RESULTS, help="the recording (default benchmarks/commands.json)")
     ap.add_argument("--packaged", type=Path, default=PACKAGED, help="the --help table (default src/.../run_times.json)")
     args = ap.parse_args(argv)
-    if not 1 <= args.repeat <= 20:
-        ap.error(f"--repeat must be within 1 … 20 (got {args.repeat})")
-    if not args.timeout > 0:
-        ap.error(f"--timeout must be > 0 (got {args.timeout})")
-    commands = selection(args.only)
+    try:
+        if not 1 <= args.repeat <= 20:
+            raise ValueError(f"--repeat must be within 1 … 20 (got {args.repeat})")
+        if not args.timeout > 0:
+            raise ValueError(f"--timeout must be > 0 (got {args.timeout})")
+        commands = selection(args.only)
+    except ValueError as exc:
+        print(f"commands.py: error: {exc}", file=sys.stderr)  # one line, nothing run or written
+        return 2
     recording = read(args.out)
     warmup = not (args.cold or args.no_warmup)
     runs = len(commands) * (args.repeat + warmup)
