@@ -84,7 +84,7 @@ def test_default_design_is_the_combined_lqr_and_paper_is_one_flag_away(run_cli):
         (["design", "--q", "-1"], "--q"),
         (["design", "--r", "0"], "--r"),
         (["design", "--model", "exact"], "--model"),
-        (["design", "--paper", "--param", "g=0"], "not stabilisable"),
+        (["design", "--paper", "--param", "g=0"], "g must be >= 0.1 m/s²"),
         (["design", "--paper", "--r", "1"], "--paper"),
     ],
 )

@@ -60,7 +60,7 @@ def _broken(tmp_path, change):
         (lambda d: d["params"].update(mass=1.0), r"params: unknown key 'mass'"),
         (lambda d: d.update(colour="red"), r"unknown key 'colour'"),
         (lambda d: d["params"].pop("J2"), r"params: missing key 'J2'"),
-        (lambda d: d["params"].update(m1=-1.0), r"m1 must be > 0"),
+        (lambda d: d["params"].update(m1=-1.0), r"m1 \(leg mass\) must be within"),
         (lambda d: d["params"].update(m1="heavy"), r"params.m1 must be a finite number"),
         (lambda d: d["limits"].update(torque=[1.0]), r"limits.torque must be a list of two numbers"),
         (lambda d: d["limits"].update(torque=[1.0, 0.0]), r"limits.torque must be two numbers > 0"),

@@ -11,6 +11,7 @@ from biped_balance.model.dynamics import mass_matrix
 from biped_balance.model.params import (
     GOLDEN_RATIO,
     PRESETS,
+    RANGES,
     ParameterError,
     TwoLinkParams,
     add_boots,
@@ -41,6 +42,31 @@ def test_nonnegative_fields_are_checked(field):
 def test_non_finite_values_are_rejected(field, value):
     with pytest.raises(ParameterError, match=field):
         dataclasses.replace(NAO, **{field: value})
+
+
+@pytest.mark.parametrize("field", sorted(RANGES))
+@pytest.mark.parametrize("side", ["low", "high"])
+def test_each_field_is_refused_outside_its_physical_range(field, side):
+    low, high, unit, what = RANGES[field]
+    bad = np.nextafter(high, math.inf) if side == "high" else (low / 10 if low > 0 else -1e-300)
+    with pytest.raises(ParameterError) as info:
+        dataclasses.replace(NAO, **{field: bad})
+    message = str(info.value)
+    assert message.startswith(f"{field} ({what}) must be within") and unit in message and f"{high:g}" in message
+
+
+@pytest.mark.parametrize("change", [{"l1": 1e308}, {"m1": 1e300}, {"m1": 1e-300}, {"J2": 1e308}, {"Ja2": 1e308}])
+def test_extreme_values_are_refused_by_name_not_by_overflow(change):
+    (field,) = change
+    with pytest.raises(ParameterError, match=rf"^{field} \("):
+        dataclasses.replace(NAO, **change)
+
+
+def test_the_range_ends_are_allowed():
+    for field, (low, high, _, _) in RANGES.items():
+        assert getattr(dataclasses.replace(NAO, **{field: high}), field) == high
+        if field not in ("l1", "l2", "alpha"):  # a link shorter than its CoM distance; alpha is > 0
+            assert getattr(dataclasses.replace(NAO, **{field: low}), field) == low
 
 
 @pytest.mark.parametrize("lc, length", [("lc1", "l1"), ("lc2", "l2")])
@@ -131,7 +157,7 @@ def test_joint_inertia_constructor_limits():
     assert nudged.J1 == 0.0
     with pytest.raises(ParameterError, match=r"I2 must be >= m2 lc2²"):
         TwoLinkParams.from_joint_inertias(I1=0.1, I2=0.07, **base)
-    with pytest.raises(ParameterError, match="m1 must be > 0"):
+    with pytest.raises(ParameterError, match=r"m1 \(leg mass\) must be within \[0.001, 10000\] kg"):
         TwoLinkParams.from_joint_inertias(I1=0.1, I2=0.1, **{**base, "m1": -1.0})
     with pytest.raises(ParameterError, match="I1 must be a finite"):
         TwoLinkParams.from_joint_inertias(I1=math.nan, I2=0.1, **base)

@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, NoReturn, cast
 
 from biped_balance.control.lqr import PAPER_R_SCALE
-from biped_balance.model.params import PRESETS, TwoLinkParams, preset
+from biped_balance.model.params import PRESETS, ParameterError, TwoLinkParams, preset
 
 if TYPE_CHECKING:
     from biped_balance.control.strategies import StrategySettings
@@ -25,6 +25,9 @@ if TYPE_CHECKING:
     from biped_balance.model.linearize import Actuation
 
 PROG = "biped-balance"
+MIN_GRAVITY = 0.1
+"""Smallest g, m/s², a command takes (Ceres, the smallest body one could stand on, has 0.28): with no
+gravity there is nothing to balance, and the searches' brackets in m sqrt(g h) collapse to zero."""
 
 
 class UsageError(Exception):
@@ -186,7 +189,16 @@ def params(args: argparse.Namespace) -> TwoLinkParams:
             changes[key] = float(value)
         except ValueError:
             raise UsageError(f"--param {key}: {value!r} is not a number") from None
-    return replace(robot, **changes)
+    try:
+        chosen_params = replace(robot, **changes)
+    except ParameterError as exc:
+        raise UsageError(f"--param: {exc}") from None
+    if not chosen_params.g >= MIN_GRAVITY:
+        raise UsageError(
+            f"--param g={chosen_params.g:g}: g must be >= {MIN_GRAVITY:g} m/s² here (balance needs gravity; "
+            "the library's TwoLinkParams takes g = 0 for a free plant)"
+        )
+    return chosen_params
 
 
 def weights(q_text: str, r: float) -> tuple[tuple[float, float, float, float], float]:

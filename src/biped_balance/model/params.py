@@ -26,6 +26,7 @@ from dataclasses import dataclass, fields, replace
 __all__ = [
     "GOLDEN_RATIO",
     "PRESETS",
+    "RANGES",
     "SCALED_FIELDS",
     "ParameterError",
     "TwoLinkParams",
@@ -48,10 +49,41 @@ class ParameterError(ValueError):
 _DEFAULT_COULOMB = 0.05  # N·m, see module docstring
 _DEFAULT_VISCOUS = 0.05  # N·m·s/rad, see module docstring
 
+RANGES: dict[str, tuple[float, float, str, str]] = {
+    "m1": (1e-3, 1e4, "kg", "leg mass"),
+    "m2": (1e-3, 1e4, "kg", "trunk mass"),
+    "l1": (1e-3, 100.0, "m", "leg length"),
+    "l2": (1e-3, 100.0, "m", "trunk length"),
+    "J1": (0.0, 1e7, "kg·m²", "leg inertia about its CoM"),
+    "J2": (0.0, 1e7, "kg·m²", "trunk inertia about its CoM"),
+    "c1": (0.0, 1e6, "N·m", "ankle Coulomb friction"),
+    "c2": (0.0, 1e6, "N·m", "hip Coulomb friction"),
+    "v1": (0.0, 1e6, "N·m·s/rad", "ankle viscous friction"),
+    "v2": (0.0, 1e6, "N·m·s/rad", "hip viscous friction"),
+    "alpha": (0.0, 1e6, "s/rad", "tanh sharpness"),
+    "g": (0.0, 100.0, "m/s²", "gravity"),
+    "Ja1": (0.0, 1e7, "kg·m²", "ankle armature"),
+    "Ja2": (0.0, 1e7, "kg·m²", "hip armature"),
+}
+"""Allowed range (low, high, unit, meaning) of each :class:`TwoLinkParams` field.
+
+Physical, and wide: a gram to ten tonnes per link, a millimetre to 100 m of
+link, up to 1e7 kg·m² of inertia (a ten-tonne 100 m rod has m l²/12 = 8e6),
+gravity from none (a free plant) to 100 m/s² (Jupiter's is 25).  The
+bounds keep every product the model forms (``m l²``, ``det M``) finite in
+floating point, so a value like 1e308 is refused here, named, rather than
+overflowing later.  ``alpha`` must also be > 0; ``lc1`` and ``lc2`` are
+within their links, ``0 <= lc1 <= l1`` and ``0 <= lc2 <= l2``.
+"""
+_POSITIVE = ("alpha",)
+
 
 @dataclass(frozen=True)
 class TwoLinkParams:
     """Physical constants of the two-link inverted pendulum.
+
+    Each field must be finite and within its range of :data:`RANGES`
+    (:class:`ParameterError` names the field, its unit and the range).
 
     Attributes
     ----------
@@ -135,12 +167,11 @@ class TwoLinkParams:
                 raise ParameterError(f"{f.name} must be finite (got {value})")
             # Store plain floats so that hashing, JSON and numba see one type.
             object.__setattr__(self, f.name, float(value))
-        for name in ("m1", "m2", "l1", "l2", "alpha"):
-            if getattr(self, name) <= 0.0:
-                raise ParameterError(f"{name} must be > 0 (got {getattr(self, name)})")
-        for name in ("J1", "J2", "c1", "c2", "v1", "v2", "g", "Ja1", "Ja2"):
-            if getattr(self, name) < 0.0:
-                raise ParameterError(f"{name} must be >= 0 (got {getattr(self, name)})")
+        for name, (low, high, unit, what) in RANGES.items():
+            value = getattr(self, name)
+            if not low <= value <= high or (value == 0.0 and name in _POSITIVE):
+                span = f"({low:g}, {high:g}]" if low == 0.0 and name in _POSITIVE else f"[{low:g}, {high:g}]"
+                raise ParameterError(f"{name} ({what}) must be within {span} {unit} (got {value:g})")
         for lc, length in (("lc1", "l1"), ("lc2", "l2")):
             if not 0.0 <= getattr(self, lc) <= getattr(self, length):
                 raise ParameterError(
