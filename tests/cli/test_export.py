@@ -109,7 +109,7 @@ def test_errors_are_one_line(tmp_path, capsys):
         (["export", "--r", "0"], "--r"),
         (["export", "--kp", "nan"], "--kp"),
         (["export", "--torque-limit", "-3"], "--torque-limit"),
-        (["export", "--param", "m1=-1"], "m1 must be > 0"),
+        (["export", "--param", "m1=-1"], "m1 (leg mass) must be within"),
         (["export", "--preset", "robot"], "unknown preset"),
         (["export", "--strategy", "paper", "--r", "2"], "drop --q/--r"),
         (["export", "--design", str(tmp_path / "missing.json")], "cannot read design file"),

@@ -170,7 +170,7 @@ def test_malformed_files_are_one_clear_error(tmp_path):
         "format": ({**good, "format": "other"}, "not a design file"),
         "version": ({**good, "format_version": 99}, "format_version"),
         "K shape": ({**good, "controller": {**good["controller"], "K": [[1, 2]]}}, r"controller\.K"),
-        "params": ({**good, "params": {**good["params"], "m1": -1.0}}, "m1 must be > 0"),
+        "params": ({**good, "params": {**good["params"], "m1": -1.0}}, "m1 \\(leg mass\\) must be within"),
         "extra param": ({**good, "params": {**good["params"], "zz": 1.0}}, "exactly the fields"),
         "no weights": ({k: v for k, v in good.items() if k != "weights"}, "missing field 'weights'"),
         "strategy": ({**good, "strategy": "walk"}, "strategy must be one of"),
