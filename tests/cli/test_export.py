@@ -101,7 +101,7 @@ def test_errors_are_one_line(tmp_path, capsys):
     (tmp_path / "bad.json").write_text('{"format": "something else"}')
     (tmp_path / "folder").mkdir()
     cases = [
-        (["export", "--period", "-1"], "--period must be a finite number > 0 s or 'none'"),
+        (["export", "--period", "-1"], "--period must be within 0.0001 … 1 s or 'none'"),
         (["export", "--period", "abc"], "--period"),
         (["export", "--format", "toml"], "--format"),
         (["export", "--strategy", "walk"], "--strategy"),

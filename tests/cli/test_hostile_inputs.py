@@ -24,6 +24,26 @@ PARAMS = [
 ]
 """(argv, a piece of the one error line: the field or option, what is allowed, the value)."""
 
+STEPS = [
+    (["strategies", "--dt", "1e-300"], "duration / dt = 4 s / 1e-300 s = 4e+300 RK4 steps per trial; at most 100000"),
+    (["strategies", "--duration", "1e308"], "= inf RK4 steps per trial; at most 100000"),
+    (["basin", "--duration", "1e308"], "= inf RK4 steps per trial"),
+    (["bound", "--horizon", "2000"], "horizon / dt = 2000 s / 0.01 s = 2e+05 holds of 2 substeps; at most 1000 holds"),
+    (["bound", "--dt", "1e-300"], "horizon / dt = 2 s / 1e-300 s"),
+    (["bound", "--horizon", "10", "--substeps", "50"], "10000 RK4 steps (holds x substeps)"),
+    (["simulate", "--duration", "1e308"], "--duration asks for inf samples"),
+    (["simulate", "--dt", "1e-300"], "--duration asks for 3e+300 samples"),
+    (["simulate", "--period", "1e308"], "argument --period: must be within 0.0001 … 1 s (got 1e308)"),
+    (["animate", "--period", "1e-300"], "argument --period: must be within 0.0001 … 1 s (got 1e-300)"),
+    (["tune", "--period", "1e308"], "argument --period: must be within 0.0001 … 1 s"),
+    (["robustness", "--period", "1e308"], "argument --period: must be within 0.0001 … 1 s"),
+    (["validate", "--period", "inf"], "argument --period: must be finite"),
+    (["export", "--period", "1e308", "--out", "-"], "--period must be within 0.0001 … 1 s or 'none' (got '1e308')"),
+    (["export", "--kp", "1e308", "--out", "-"], "kp must be within ±1e+06"),
+    (["export", "--kd=-1e300", "--out", "-"], "kd must be within ±1e+06"),
+]
+"""Durations, steps and periods: the count duration / dt is checked finite and capped before any ``round``."""
+
 
 @pytest.fixture
 def inputs(tmp_path: Path) -> Path:
@@ -54,4 +74,9 @@ def refused(usage_error, inputs: Path, tmp_path: Path, monkeypatch: pytest.Monke
 
 @pytest.mark.parametrize("argv, needle", PARAMS)
 def test_a_parameter_out_of_its_physical_range_is_named(refused, argv, needle):
+    refused(argv, needle)
+
+
+@pytest.mark.parametrize("argv, needle", STEPS)
+def test_a_step_count_is_finite_and_capped(refused, argv, needle):
     refused(argv, needle)

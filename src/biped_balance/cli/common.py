@@ -77,6 +77,18 @@ def float_in(low: float, high: float) -> Callable[[str], float]:
     return parse
 
 
+MIN_PERIOD, MAX_PERIOD = 1e-4, 1.0
+"""Range of a controller period, s: 10 kHz to 1 Hz (NAO's DCM runs at 100 Hz, the H1's at 500 Hz)."""
+
+
+def controller_period(text: str) -> float:
+    """Argparse type: a controller period within :data:`MIN_PERIOD` … :data:`MAX_PERIOD` s."""
+    value = finite(text)
+    if not MIN_PERIOD <= value <= MAX_PERIOD:
+        raise argparse.ArgumentTypeError(f"must be within {MIN_PERIOD:g} … {MAX_PERIOD:g} s (got {text})")
+    return value
+
+
 def size_within(name: str, size: float, cap: float, unit: str) -> None:
     """Refuse a problem ``size`` beyond ``cap`` before anything is allocated."""
     if not size <= cap:

@@ -9,8 +9,11 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, cast
 
 from biped_balance.cli.common import (
+    MAX_PERIOD,
+    MIN_PERIOD,
     UsageError,
     add_source_options,
+    controller_period,
     finite,
     joint_limit,
     params,
@@ -58,9 +61,11 @@ def _period(text: str) -> float | None:
     if text.lower() == "none":
         return None
     try:
-        return positive(text)
+        return controller_period(text)
     except argparse.ArgumentTypeError:
-        raise UsageError(f"--period must be a finite number > 0 s or 'none' (got {text!r})") from None
+        raise UsageError(
+            f"--period must be within {MIN_PERIOD:g} … {MAX_PERIOD:g} s or 'none' (got {text!r})"
+        ) from None
 
 
 def _design(args: argparse.Namespace) -> Any:

@@ -11,6 +11,7 @@ from biped_balance.cli.common import (
     actuator_limits,
     add_support_options,
     chosen_robot,
+    controller_period,
     design_choice,
     failure_criteria,
     finite,
@@ -71,7 +72,7 @@ def run_options() -> Parser:
     )
     parser.add_argument("--dt", type=positive, default=1e-3, help="RK4 step / output interval, s (default 0.001)")
     parser.add_argument("--method", choices=METHODS, default="auto")
-    parser.add_argument("--period", type=positive, default=None, help="controller period (zero-order hold), s")
+    parser.add_argument("--period", type=controller_period, default=None, help="controller period (zero-order hold), s")
     parser.add_argument(
         "--band",
         type=positive,

@@ -7,7 +7,15 @@ import math
 from pathlib import Path
 from typing import Any
 
-from biped_balance.cli.common import Parser, UsageError, floats, positive, require_mujoco, robot_file
+from biped_balance.cli.common import (
+    Parser,
+    UsageError,
+    controller_period,
+    floats,
+    positive,
+    require_mujoco,
+    robot_file,
+)
 
 HELP = "import a URDF/MJCF humanoid as a robot file, or show one"
 
@@ -50,7 +58,9 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     imp.add_argument("--l2", type=positive, default=None, help="hip to the top of the trunk, m (geometry only)")
     imp.add_argument("--torque-limit", default=None, help="lumped ankle,hip N·m (both legs; default: the file's)")
     imp.add_argument("--velocity-limit", default=None, help="ankle,hip rad/s (default: the file's, if any)")
-    imp.add_argument("--period", type=positive, default=0.01, help="joint control (DCM) period, s (default 0.01)")
+    imp.add_argument(
+        "--period", type=controller_period, default=0.01, help="joint control (DCM) period, s (default 0.01)"
+    )
     imp.add_argument("--name", default=None, help="robot name (default: the file's model name)")
     imp.add_argument("--symmetry-tolerance", type=positive, default=1e-3, help="left/right, m and kg (1e-3)")
     imp.add_argument("--out", default=None, help="robot file to write (default: FILE's stem + .toml here)")

@@ -12,9 +12,9 @@ from biped_balance.cli.common import (
     add_quiet,
     add_source_options,
     check_out_dir,
+    controller_period,
     count,
     params,
-    positive,
     require_mujoco,
     seed,
 )
@@ -42,7 +42,9 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         "--engine", choices=ENGINES, default="two-link", help="two-link (default) or MuJoCo (NAO, twin)"
     )
     parser.add_argument("--seed", type=seed, default=0, help="seed of the model draws and the noise (default 0)")
-    parser.add_argument("--period", type=positive, default=None, help="controller period, s (default: every step)")
+    parser.add_argument(
+        "--period", type=controller_period, default=None, help="controller period, s (default: every step)"
+    )
     parser.add_argument("--samples", type=count, default=None, help="model draws / noise realisations per push")
     parser.add_argument("--quick", action="store_true", help="few pushes and levels (a smoke test)")
     parser.add_argument("--out", default="robustness-output", help="output directory")

@@ -12,6 +12,7 @@ from biped_balance.cli.common import (
     UsageError,
     add_quiet,
     check_out_dir,
+    controller_period,
     count,
     executor_options,
     finite,
@@ -40,7 +41,9 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     parser.add_argument("--mass-distribution", action="store_true", help="also search lc1/l1, lc2/l2 and boot mass")
     parser.add_argument("--boot-height", type=positive, default=0.04, help="boot height above the ankle, m")
     parser.add_argument("--max-abscissa", type=finite, default=-0.1, help="spectral abscissa bound, rad/s (-0.1)")
-    parser.add_argument("--period", type=positive, default=None, help="controller period, s (default: every 4 ms step)")
+    parser.add_argument(
+        "--period", type=controller_period, default=None, help="controller period, s (default: every 4 ms step)"
+    )
     parser.add_argument(
         "--model-error", type=finite, default=0.0, help="score each design on robots off by ±this fraction (0)"
     )

@@ -10,6 +10,7 @@ from biped_balance.cli.common import (
     add_quiet,
     add_source_options,
     check_out_dir,
+    controller_period,
     floats,
     integer_in,
     params,
@@ -26,7 +27,10 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     parser: argparse.ArgumentParser = subparsers.add_parser("validate", help=HELP)
     add_source_options(parser)
     parser.add_argument(
-        "--period", type=positive, default=0.01, help="controller (DCM) period, s (default 0.01: V5; 0.012: V6)"
+        "--period",
+        type=controller_period,
+        default=0.01,
+        help="controller (DCM) period, s (default 0.01: V5; 0.012: V6)",
     )
     parser.add_argument("--duration", type=positive, default=3.0, help="s per trial (default 3)")
     parser.add_argument(

@@ -64,6 +64,8 @@ __all__ = [
     "GAIN_STRATEGIES",
     "LQR_ACTUATION",
     "LQR_STRATEGIES",
+    "MAX_PD_GAIN",
+    "MAX_TRIAL_STEPS",
     "POLICY_STRATEGIES",
     "STRATEGIES",
     "Strategy",
@@ -86,6 +88,14 @@ LQR_STRATEGIES: tuple[Strategy, ...] = ("ankle", "ankle-only", "hip", "combined"
 """The strategies designed by LQR from Q and R (all but the plain ankle PD)."""
 LQR_ACTUATION: dict[Strategy, Actuation] = {"ankle-only": "ankle", "hip": "hip", "combined": "both", "lqr+pd": "hip"}
 """The torques each LQR on the two-link model may use (``ankle`` designs on the locked-hip pendulum instead)."""
+
+
+MAX_TRIAL_STEPS = 100_000
+"""Most RK4 steps (duration / dt) of one push trial: 50 times the default 4 s / 2 ms; a push search
+runs dozens of trials per strategy, so its time grows with this."""
+MAX_PD_GAIN = 1e6
+"""Largest ankle PD gain magnitude, N·m/rad (kp) or N·m·s/rad (kd): 5e4 times NAO's default kp; a 1 mrad
+error then asks for 1000 N·m, beyond the torque limit of every robot here."""
 
 
 @dataclass(frozen=True)
@@ -133,6 +143,16 @@ class StrategySettings:
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise ParameterError(f"{name} must be finite and > 0 (got {value})")
+        steps = self.duration / self.dt
+        if not steps <= MAX_TRIAL_STEPS:
+            raise ParameterError(
+                f"duration / dt = {self.duration:g} s / {self.dt:g} s = {steps:.3g} RK4 steps per trial; "
+                f"at most {MAX_TRIAL_STEPS}"
+            )
+        for name in ("kp", "kd"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and abs(value) <= MAX_PD_GAIN):
+                raise ParameterError(f"{name} must be within ±{MAX_PD_GAIN:g} (N·m/rad, N·m·s/rad; got {value:g})")
 
     @property
     def foot(self) -> Foot:

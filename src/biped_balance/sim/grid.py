@@ -8,7 +8,10 @@ import numpy as np
 
 from biped_balance.model.dynamics import FloatArray
 
-__all__ = ["SimulationError", "check_positive", "hold_steps", "time_grid"]
+__all__ = ["MAX_STEPS", "SimulationError", "check_positive", "hold_steps", "step_count", "time_grid"]
+
+MAX_STEPS = 100_000_000
+"""Most steps of one time grid (0.8 GB for the sample times alone; the commands cap far lower)."""
 
 
 class SimulationError(ValueError):
@@ -22,11 +25,27 @@ def check_positive(name: str, value: float) -> float:
     return float(value)
 
 
+def step_count(
+    duration: float, dt: float, *, names: tuple[str, str] = ("duration", "dt"), cap: float = MAX_STEPS
+) -> int:
+    """``round(duration / dt)``, once the quotient is known finite and at most ``cap``.
+
+    A :class:`SimulationError` names both quantities (``names``) otherwise: ``round`` of an
+    infinite quotient (1e308 s, or a step of 1e-300 s) would raise, and a huge one allocate.
+    """
+    duration = check_positive(names[0], duration)
+    dt = check_positive(names[1], dt)
+    n = duration / dt
+    if not n <= cap:  # also inf and nan
+        raise SimulationError(f"{names[0]} / {names[1]} = {duration:g} s / {dt:g} s = {n:.3g} steps; at most {cap:.3g}")
+    return round(n)
+
+
 def time_grid(duration: float, dt: float) -> FloatArray:
     """Sample times ``0, dt, …, duration`` (n + 1,), s; ``duration`` must be a whole multiple of ``dt``."""
     duration = check_positive("duration", duration)
     dt = check_positive("dt", dt)
-    n = round(duration / dt)
+    n = step_count(duration, dt)
     if n < 1 or abs(n * dt - duration) > 1e-9 * duration:
         raise SimulationError(f"duration ({duration} s) must be a whole multiple of dt ({dt} s)")
     return np.arange(n + 1, dtype=np.float64) * dt
@@ -37,7 +56,7 @@ def hold_steps(period: float | None, dt: float) -> int | None:
     if period is None:
         return None
     period = check_positive("period", period)
-    steps = round(period / dt)
+    steps = step_count(period, dt, names=("period", "dt"))
     if steps < 1 or abs(steps * dt - period) > 1e-9 * period:
         raise SimulationError(f"period ({period} s) must be a whole multiple of dt ({dt} s)")
     return steps

@@ -46,6 +46,8 @@ from biped_balance.model.pushes import apply_impulse, generalized_force
 
 __all__ = [
     "CONSTRAINTS",
+    "MAX_HOLDS",
+    "MAX_RK4_STEPS",
     "MODES",
     "OcpSettings",
     "check_mode",
@@ -72,6 +74,13 @@ CONSTRAINTS: tuple[str, ...] = (
     "range-hip-max",
 )
 """Path-constraint families, in the order of :func:`constraint_values` (each >= 0 when met)."""
+
+MAX_HOLDS = 1000
+"""Most torque holds (horizon / dt) of one recovery problem: five times the default 2 s / 0.01 s.
+The NLP and IPOPT's memory grow with them (200 000 holds were measured past 2.4 GB)."""
+MAX_RK4_STEPS = 10_000
+"""Most RK4 steps (holds x substeps) of one recovery problem: 25 times the default 200 x 2 (1000 holds
+of 10 substeps, the 1 ms resolution, fit)."""
 
 
 @dataclass(frozen=True)
@@ -138,7 +147,13 @@ class OcpSettings:
                 raise ParameterError(f"{name} must be two values > 0 (got {pair})")
         if self.criteria.foot is None:
             raise ParameterError("the recovery problem needs a foot in its failure criteria")
-        n = round(self.horizon / self.dt)
+        n = self.horizon / self.dt
+        if not n * max(self.substeps, 1) <= MAX_RK4_STEPS or not n <= MAX_HOLDS:  # also inf, nan
+            raise ParameterError(
+                f"horizon / dt = {self.horizon:g} s / {self.dt:g} s = {n:.3g} holds of {self.substeps} substeps; "
+                f"at most {MAX_HOLDS} holds and {MAX_RK4_STEPS} RK4 steps (holds x substeps)"
+            )
+        n = round(n)
         if n < 2 or abs(n * self.dt - self.horizon) > 1e-9 * self.horizon:
             raise ParameterError(f"horizon ({self.horizon} s) must be a multiple (>= 2) of dt ({self.dt} s)")
         if self.substeps < 1 or self.max_iter < 1:
