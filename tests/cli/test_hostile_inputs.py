@@ -8,9 +8,12 @@ folder that must stay empty.
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 import pytest
+
+from biped_balance.studies.bound_records import shipped_records
 
 PARAMS = [
     (["design", "--param", "l1=1e308"], "l1 (leg length) must be within [0.001, 100] m (got 1e+308)"),
@@ -45,6 +48,27 @@ STEPS = [
 """Durations, steps and periods: the count duration / dt is checked finite and capped before any ``round``."""
 
 
+FILES = [
+    (["strategies", "--bound", "{in}/unitree-h1-bound.json"], "computed for another setup: params.m1 is 11.746 there"),
+    (["strategies", "--bound", "{in}/nao-bound.json", "--param", "m1=1.4"], "params.m1 is 1.3822 there, 1.4 here"),
+    (["strategies", "--bound", "{in}/nao-bound.json", "--mu", "0.5"], "its failure criteria (foot, stance, friction"),
+    (["strategies", "--bound", "{in}/bound-nan.json"], "records[0].impulse must be a finite number >= 0 N·s (got nan)"),
+    (["strategies", "--bound", "{in}/bound-negative.json"], "records[0].impulse must be a finite number >= 0"),
+    (["strategies", "--bound", "{in}/bound-inf.json"], "impulse must be a finite number >= 0 N·s (got inf)"),
+    (["strategies", "--bound", "{in}/bound-text.json"], "impulse must be a finite number >= 0 N·s (got 'big')"),
+    (["strategies", "--bound", "{in}/int-records.json"], "records[0] must be an object (got int)"),
+    (["strategies", "--bound", "{in}/null-records.json"], "records[0] must be an object (got NoneType)"),
+    (["strategies", "--bound", "{in}/deep.json"], "is nested too deeply to be a bound file"),
+    (["strategies", "--bound", "{in}/binary.json"], "is not text (not UTF-8): not a JSON file"),
+    (["strategies", "--bound", "{in}/empty.json"], "is not JSON"),
+    (["export", "--design", "{in}/binary.json", "--out", "-"], "--design: design file"),
+    (["export", "--design", "{in}/deep.json", "--out", "-"], "is nested too deeply to be a design file"),
+    (["export", "--design", "{in}/nao-bound.json", "--out", "-"], "not a design file"),
+    (["robustness", "--design", "{in}/binary.json"], "is not text (not UTF-8)"),
+]
+"""Malformed, binary, deeply nested and other robots' files."""
+
+
 @pytest.fixture
 def inputs(tmp_path: Path) -> Path:
     """A folder of hostile input files: binary, empty, deeply nested, wrong types."""
@@ -55,6 +79,14 @@ def inputs(tmp_path: Path) -> Path:
     (folder / "deep.json").write_text('{"records": ' + "[" * 10_000 + "]" * 10_000 + "}", encoding="utf-8")
     (folder / "int-records.json").write_text(json.dumps({"records": [1, 2]}), encoding="utf-8")
     (folder / "null-records.json").write_text(json.dumps({"records": [None]}), encoding="utf-8")
+    records = shipped_records()
+    for robot in ("nao", "unitree-h1"):
+        (folder / f"{robot}-bound.json").write_text(json.dumps(records[robot]), encoding="utf-8")
+    for name, value in (("nan", math.nan), ("negative", -1.0), ("inf", math.inf), ("text", "big")):
+        bad = json.loads(json.dumps(records["nao"]))
+        for rec in bad["records"]:
+            rec["impulse"] = value
+        (folder / f"bound-{name}.json").write_text(json.dumps(bad), encoding="utf-8")
     return folder
 
 
@@ -79,4 +111,9 @@ def test_a_parameter_out_of_its_physical_range_is_named(refused, argv, needle):
 
 @pytest.mark.parametrize("argv, needle", STEPS)
 def test_a_step_count_is_finite_and_capped(refused, argv, needle):
+    refused(argv, needle)
+
+
+@pytest.mark.parametrize("argv, needle", FILES)
+def test_a_hostile_file_is_named_and_refused(refused, argv, needle):
     refused(argv, needle)

@@ -101,6 +101,33 @@ def test_bound_files_are_read_or_refused_with_the_reason(tmp_path) -> None:
         bound_of([1, 2], 0.3)
 
 
+def test_a_bound_file_is_checked_as_a_shipped_record_is(tmp_path) -> None:
+    from biped_balance.studies.bound_records import load_matching_bound, mismatch
+
+    nao, s = preset("nao"), StrategySettings()
+    own = {"torque_limit": s.torque_limit, "velocity_limit": s.velocity_limit, "criteria": s.criteria}
+    path = tmp_path / "bound.json"
+    path.write_text(json.dumps(RECORDS["nao"]), encoding="utf-8")
+    trunk = nao.l1 + nao.lc2
+    assert load_matching_bound(path, nao, height=trunk, **own) == replace(
+        shipped_bound(nao, height=trunk, **own), source=str(path)
+    )
+    assert mismatch(RECORDS["nao"], nao, **own) is None
+    with pytest.raises(ValueError, match=r"another setup: params\.m2 is 3\.3112 there, 3\.4 here"):
+        load_matching_bound(path, replace(nao, m2=3.4), height=trunk, **own)
+    with pytest.raises(ValueError, match=r"torque_limit is \[6\.046, 6\.046\] there, \[3\.0, 3\.0\] here"):
+        load_matching_bound(path, nao, height=trunk, **(own | {"torque_limit": (3.0, 3.0)}))
+    for bad in (math.nan, -0.5, None, True):
+        broken = json.loads(json.dumps(RECORDS["nao"]))
+        broken["records"][1]["impulse"] = bad
+        path.write_text(json.dumps(broken), encoding="utf-8")
+        with pytest.raises(ValueError, match=r"records\[1\]\.impulse must be a finite number >= 0"):
+            load_matching_bound(path, nao, height=trunk, **own)
+    path.write_text("[" * 10_000 + "]" * 10_000, encoding="utf-8")
+    with pytest.raises(ValueError, match="nested too deeply"):
+        load_matching_bound(path, nao, height=trunk, **own)
+
+
 def test_settings_read_back_from_a_record_are_the_ones_written() -> None:
     from biped_balance.studies.bound import BoundSettings
     from biped_balance.studies.bound_records import settings_dict

@@ -37,9 +37,18 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError(f"--height must be within 0 … l1 + l2 = {robot.l1 + robot.l2:g} m (got {args.height})")
     bound: strategies.Bound | Literal["shipped"] | None = "shipped" if args.bound is None else None
     if args.bound not in (None, "none"):
+        from biped_balance.studies.bound_records import load_matching_bound
+
         try:
-            bound = strategies.load_bound(args.bound, robot.l1 + robot.lc2)
-        except (OSError, ValueError, KeyError, TypeError) as exc:
+            bound = load_matching_bound(
+                args.bound,
+                robot,
+                torque_limit=settings.torque_limit,
+                velocity_limit=settings.velocity_limit,
+                criteria=settings.criteria,
+                height=robot.l1 + robot.lc2,
+            )
+        except ValueError as exc:  # not a bound file, or one of another robot or setup
             raise UsageError(f"--bound: {exc}") from None
     result = strategies.run(
         robot,

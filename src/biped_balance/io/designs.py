@@ -427,12 +427,12 @@ def load_design(path: str | os.PathLike[str]) -> ControllerDesign:
     ExportError
         If the file is unreadable, not a design file or malformed (the field is named).
     """
+    from biped_balance.io.files import read_json
+
     try:
-        doc = json.loads(Path(path).read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise ExportError(f"cannot read design file {str(path)!r}: {exc.strerror or exc}") from None
-    except json.JSONDecodeError as exc:
-        raise ExportError(f"design file {str(path)!r} is not JSON: {exc}") from None
+        doc = read_json(path, "design")
+    except ValueError as exc:
+        raise ExportError(str(exc)) from None
     return design_from_dict(doc)
 
 

@@ -22,7 +22,17 @@ from typing import TYPE_CHECKING, Any
 if TYPE_CHECKING:  # matplotlib is imported by whoever makes the figure, not by every writer
     from matplotlib.figure import Figure
 
-__all__ = ["atomic_write_bytes", "atomic_write_text", "file_mode", "jsonable", "save_figure", "write_csv", "write_json"]
+__all__ = [
+    "MAX_JSON_BYTES",
+    "atomic_write_bytes",
+    "atomic_write_text",
+    "file_mode",
+    "jsonable",
+    "read_json",
+    "save_figure",
+    "write_csv",
+    "write_json",
+]
 
 
 @functools.cache
@@ -98,3 +108,31 @@ def save_figure(fig: Figure, stem: str | os.PathLike[str], *, formats: Sequence[
         fig.savefig(buf, format=fmt, dpi=120)
         out.append(atomic_write_bytes(Path(f"{stem}.{fmt}"), buf.getvalue()))
     return out
+
+
+MAX_JSON_BYTES = 256 * 2**20
+"""Largest JSON input read, bytes (256 MiB: the toolkit's own files are at most a few MB)."""
+
+
+def read_json(path: str | os.PathLike[str], what: str) -> Any:
+    """The parsed JSON of the ``what`` file at ``path``; a :class:`ValueError` of one line if it is not one.
+
+    Refused, each naming the file: unreadable, larger than :data:`MAX_JSON_BYTES`, not UTF-8 (a
+    binary file), not JSON, or nested too deep for the parser (a ``RecursionError`` otherwise).
+    """
+    name = f"{what} file {str(path)!r}"
+    try:
+        size = Path(path).stat().st_size
+        if size > MAX_JSON_BYTES:
+            raise ValueError(f"{name} is {size / 2**20:.0f} MiB; at most {MAX_JSON_BYTES / 2**20:.0f} MiB")
+        text = Path(path).read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ValueError(f"cannot read {name}: {exc.strerror or exc}") from None
+    except UnicodeDecodeError:
+        raise ValueError(f"{name} is not text (not UTF-8): not a JSON file") from None
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{name} is not JSON: {exc}") from None
+    except RecursionError:
+        raise ValueError(f"{name} is nested too deeply to be a {what} file") from None

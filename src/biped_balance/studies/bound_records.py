@@ -20,7 +20,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from biped_balance.io.files import jsonable
+from biped_balance.io.files import jsonable, read_json
 from biped_balance.model.events import FailureCriteria
 from biped_balance.model.params import TwoLinkParams
 from biped_balance.studies.bound import BoundSettings
@@ -30,7 +30,9 @@ __all__ = [
     "Bound",
     "bound_of",
     "load_bound",
+    "load_matching_bound",
     "matches",
+    "mismatch",
     "settings_dict",
     "settings_of",
     "shipped_bound",
@@ -76,14 +78,10 @@ def bound_of(data: Any, height: float, *, mode: str = "ankle+hip", source: str =
     ValueError
         No such record in both directions, or not a bound file.
     """
-    records = data.get("records") if isinstance(data, dict) else None
-    if not isinstance(records, list):
-        raise ValueError(f"{source or 'bound'}: not a bound.json (no 'records' list)")
     found: dict[str, tuple[float, bool]] = {}
-    for rec in records:
-        if rec.get("mode") != mode or abs(float(rec.get("height", math.nan)) - height) > 1e-6:
-            continue
-        found[str(rec.get("direction"))] = (float(rec["impulse"]), bool(rec.get("verified", False)))
+    for rec in _records(data, source or "bound"):
+        if rec.get("mode") == mode and abs(float(rec["height"]) - height) <= 1e-6:
+            found[str(rec.get("direction"))] = (float(rec["impulse"]), rec.get("verified") is True)
     if not {"forward", "backward"} <= set(found):
         raise ValueError(f"{source or 'bound'}: no {mode} bound at height {height:.4f} m in both directions")
     return Bound(
@@ -96,9 +94,59 @@ def bound_of(data: Any, height: float, *, mode: str = "ankle+hip", source: str =
     )
 
 
+def _is_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def _records(data: Any, where: str) -> list[dict[str, Any]]:
+    """The ``records`` of a parsed ``bound.json``, each checked: an object with a finite height and impulse >= 0."""
+    records = data.get("records") if isinstance(data, dict) else None
+    if not isinstance(records, list):
+        raise ValueError(f"{where}: not a bound.json (no 'records' list)")
+    for i, rec in enumerate(records):
+        if not isinstance(rec, dict):
+            raise ValueError(f"{where}: records[{i}] must be an object (got {type(rec).__name__})")
+        for key, unit in (("height", "m"), ("impulse", "N·s")):
+            value = rec.get(key)
+            if not (_is_number(value) and value >= 0):
+                raise ValueError(f"{where}: records[{i}].{key} must be a finite number >= 0 {unit} (got {value!r})")
+    return records
+
+
 def load_bound(path: str | Path, height: float, *, mode: str = "ankle+hip") -> Bound:
-    """The ``mode`` bound at ``height`` (m, to 1e-6 m) from a ``bound.json`` file (see :func:`bound_of`)."""
-    return bound_of(json.loads(Path(path).read_text(encoding="utf-8")), height, mode=mode, source=str(path))
+    """The ``mode`` bound at ``height`` (m, to 1e-6 m) from a ``bound.json`` file (see :func:`bound_of`).
+
+    A file that is not JSON (binary, nested too deep, too large) is a :class:`ValueError` too.
+    """
+    return bound_of(read_json(path, "bound"), height, mode=mode, source=str(path))
+
+
+def load_matching_bound(
+    path: str | Path,
+    params: TwoLinkParams,
+    *,
+    torque_limit: tuple[float, float],
+    velocity_limit: tuple[float, float],
+    criteria: FailureCriteria,
+    height: float,
+    mode: str = "ankle+hip",
+) -> Bound:
+    """:func:`load_bound`, for a file computed for exactly this robot, these limits and criteria.
+
+    The check a shipped record passes (:func:`matches`): a bound of another robot, another
+    torque limit or another foot would be a wrong denominator.
+
+    Raises
+    ------
+    ValueError
+        Not a bound file, or one of another setup (the first difference is named).
+    """
+    data = read_json(path, "bound")
+    _records(data, str(path))  # a bound file at all, every record checked
+    differs = mismatch(data, params, torque_limit=torque_limit, velocity_limit=velocity_limit, criteria=criteria)
+    if differs is not None:
+        raise ValueError(f"{path} was computed for another setup: {differs}")
+    return bound_of(data, height, mode=mode, source=str(path))
 
 
 def settings_dict(settings: BoundSettings) -> dict[str, Any]:
@@ -141,6 +189,35 @@ def _normal(value: Any) -> Any:
     return json.loads(json.dumps(jsonable(value)))
 
 
+def mismatch(
+    data: Any,
+    params: TwoLinkParams,
+    *,
+    torque_limit: tuple[float, float],
+    velocity_limit: tuple[float, float],
+    criteria: FailureCriteria,
+) -> str | None:
+    """The first way a ``bound.json`` differs from this robot, limits and criteria (None: it matches)."""
+    settings = data.get("settings") if isinstance(data, dict) else None
+    ocp = settings.get("ocp") if isinstance(settings, dict) else None
+    if not isinstance(ocp, dict):
+        return "it has no settings.ocp (not a bound.json of biped-balance bound)"
+    assert isinstance(data, dict) and isinstance(settings, dict)
+    theirs = data.get("params")
+    ours = _normal(params.as_dict())
+    if theirs != ours:
+        if not isinstance(theirs, dict):
+            return f"its params are {theirs!r}"
+        key = next(k for k in ours if theirs.get(k) != ours[k]) if set(theirs) <= set(ours) else "params"
+        return f"params.{key} is {theirs.get(key)!r} there, {ours.get(key)!r} here"
+    for name, value in (("torque_limit", torque_limit), ("velocity_limit", velocity_limit)):
+        if ocp.get(name) != _normal(value):
+            return f"{name} is {ocp.get(name)!r} there, {_normal(value)!r} here"
+    if settings.get("criteria") != _normal(criteria.as_dict()):
+        return "its failure criteria (foot, stance, friction, joint ranges) differ from these"
+    return None
+
+
 def matches(
     data: dict[str, Any],
     params: TwoLinkParams,
@@ -150,14 +227,7 @@ def matches(
     criteria: FailureCriteria,
 ) -> bool:
     """Whether a ``bound.json`` was computed for exactly this robot, these limits and these criteria."""
-    settings = data.get("settings", {})
-    ocp = settings.get("ocp", {})
-    return bool(
-        data.get("params") == _normal(params.as_dict())
-        and ocp.get("torque_limit") == _normal(torque_limit)
-        and ocp.get("velocity_limit") == _normal(velocity_limit)
-        and settings.get("criteria") == _normal(criteria.as_dict())
-    )
+    return mismatch(data, params, torque_limit=torque_limit, velocity_limit=velocity_limit, criteria=criteria) is None
 
 
 def shipped_bound(
