@@ -107,7 +107,7 @@ def _records(data: Any, where: str) -> list[dict[str, Any]]:
         if not isinstance(rec, dict):
             raise ValueError(f"{where}: records[{i}] must be an object (got {type(rec).__name__})")
         for key, unit in (("height", "m"), ("impulse", "N·s")):
-            value = rec.get(key)
+            value: Any = rec.get(key)
             if not (_is_number(value) and value >= 0):
                 raise ValueError(f"{where}: records[{i}].{key} must be a finite number >= 0 {unit} (got {value!r})")
     return records
