@@ -59,6 +59,19 @@ def test_options_reach_the_design(tmp_path, capsys):
     assert json.loads(out_file.read_text())["discrete"] is None
 
 
+def test_a_robot_exports_with_its_own_limits(tmp_path, capsys):
+    from biped_balance.robots import robot_preset
+
+    h1 = robot_preset("unitree-h1")
+    for argv, torque in (([], h1.torque_limit), (["--torque-limit", "nao"], StrategySettings().torque_limit)):
+        out_file = tmp_path / "h1.json"
+        code, _, err = _run(capsys, "export", "--robot", "unitree-h1", *argv, "--out", str(out_file))
+        assert code == 0 and err == ""
+        got = load_design(out_file)
+        assert got.params == h1.params and got.controller.torque_limit.tolist() == list(torque)
+        out_file.unlink()
+
+
 def test_paper_strategy_and_yaml_to_stdout(capsys):
     code, out, err = _run(capsys, "export", "--strategy", "paper", "--format", "yaml", "--out", "-")
     assert code == 0 and err == ""

@@ -12,6 +12,7 @@ from biped_balance.cli.common import (
     MAX_PERIOD,
     MIN_PERIOD,
     UsageError,
+    actuator_limits,
     add_source_options,
     controller_period,
     finite,
@@ -45,8 +46,16 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     parser.add_argument("--r", type=positive, default=None, help="R = r I (default 1)")
     parser.add_argument("--kp", type=finite, default=None, help="ankle PD gain, N·m/rad (default 20)")
     parser.add_argument("--kd", type=finite, default=None, help="ankle PD gain, N·m·s/rad (default 2)")
-    parser.add_argument("--torque-limit", default=None, help="'nao' (default), N·m for both joints, or ankle,hip")
-    parser.add_argument("--velocity-limit", default=None, help="'nao' (default), rad/s for both, or ankle,hip")
+    parser.add_argument(
+        "--torque-limit",
+        default=None,
+        help="'nao', N·m for both joints, or ankle,hip (default: --robot's own, else NAO's)",
+    )
+    parser.add_argument(
+        "--velocity-limit",
+        default=None,
+        help="'nao', rad/s for both, or ankle,hip (default: --robot's own, else NAO's)",
+    )
     parser.add_argument("--name", default=None, help="label of the design (default: the strategy)")
     parser.add_argument("--design", default=None, metavar="FILE", help="export this design JSON (e.g. from tune)")
     parser.add_argument(
@@ -88,8 +97,12 @@ def _design(args: argparse.Namespace) -> Any:
     robot = params(args)
     q, r = weights(args.q or "1", 1.0 if args.r is None else args.r)
     nao = StrategySettings()
+    # the default limits are the robot's own (--robot), else NAO's; 'nao' still names NAO's
+    _, own_torque, own_velocity = actuator_limits(args)
     torque = joint_limit(args.torque_limit or "nao", "--torque-limit", nao.torque_limit, "N·m")
     velocity = joint_limit(args.velocity_limit or "nao", "--velocity-limit", nao.velocity_limit, "rad/s")
+    torque = own_torque if args.torque_limit is None else torque
+    velocity = own_velocity if args.velocity_limit is None else velocity
     assert torque is not None and velocity is not None
     settings = replace(
         nao,
