@@ -68,6 +68,20 @@ FILES = [
 ]
 """Malformed, binary, deeply nested and other robots' files."""
 
+LIMITS = [
+    (["strategies", "--max-impulse", "1e308"], "--max-impulse must be <= 15.09 N·s = max(10, 2 m sqrt(g h))"),
+    (["strategies", "--mu", "1e308"], "argument --mu: must be within (0, 10] (got 1e308)"),
+    (["basin", "--mu", "0"], "argument --mu: must be within (0, 10] (got 0)"),
+    (["simulate", "--mu", "nan"], "argument --mu: must be finite (got nan)"),
+    (["bound", "--stance", "step", "--step-length", "1e308"], "argument --step-length: must be within (0, 5] m"),
+    (["stepping", "--step-length", "1e308"], "--step-length must be <= 2 l1 = 0.4058 m, NAO's legs spread flat"),
+    (["stepping", "--step-time", "1e-300"], "--step-time must be within [0.01, 10] s (got 1e-300)"),
+    (["stepping", "--step-time", "1e308"], "--step-time must be within [0.01, 10] s (got 1e+308)"),
+    (["stepping", "--heights", "100000"], "argument --heights: must satisfy 2 <= value < 41 (got 100000)"),
+    (["bound", "--heights", ",".join(["0.1"] * 20_000)], "--heights asks for 2e+04 heights; the cap is 20 heights"),
+]
+"""Physical limits and size caps of the search and grid options."""
+
 
 @pytest.fixture
 def inputs(tmp_path: Path) -> Path:
@@ -116,4 +130,23 @@ def test_a_step_count_is_finite_and_capped(refused, argv, needle):
 
 @pytest.mark.parametrize("argv, needle", FILES)
 def test_a_hostile_file_is_named_and_refused(refused, argv, needle):
+    refused(argv, needle)
+
+
+@pytest.mark.parametrize("argv, needle", LIMITS)
+def test_a_search_limit_or_size_beyond_its_cap_is_refused(refused, argv, needle):
+    refused(argv, needle)
+
+
+VALIDATE = [
+    (["validate", "--impulses", "1e308"], "--impulses must be within ±15.09 N·s = max(10, 2 m sqrt(g h))"),
+    (["validate", "--impulses", "1,2,-40"], "--impulses must be within ±15.09 N·s"),
+    (["validate", "--impulses", ",".join(["0.1"] * 20_000)], "--impulses asks for 2e+04 pushes; the cap is 200"),
+]
+"""validate's push grid (it needs the [mujoco] extra before it reads the grid)."""
+
+
+@pytest.mark.parametrize("argv, needle", VALIDATE)
+def test_a_validation_grid_beyond_its_cap_is_refused(refused, argv, needle):
+    pytest.importorskip("mujoco")
     refused(argv, needle)

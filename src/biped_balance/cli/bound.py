@@ -18,9 +18,13 @@ from biped_balance.cli.common import (
     joint_limit,
     params,
     positive,
+    size_within,
 )
 from biped_balance.model.nao import NAO_TORQUE_LIMIT
 
+MAX_HEIGHTS = 20
+"""Most push heights of one run: each is one search of minutes per mode (the default's one height, three
+modes: about 6 minutes)."""
 HELP = "largest push any torque history recovers (trajectory optimisation, extra [optimal])"
 
 
@@ -64,6 +68,8 @@ def run(args: argparse.Namespace) -> int:
         if m not in MODES:
             raise UsageError(f"--modes: {m!r} is not a mode; choose from {', '.join(MODES)}")
     heights = None if args.heights is None else tuple(floats(args.heights, None, "--heights"))
+    if heights is not None:
+        size_within("--heights", len(heights), MAX_HEIGHTS, "heights")
     top = robot.l1 + robot.l2
     if heights is not None and not all(0 < h <= top for h in heights):
         raise UsageError(f"--heights must be within (0, l1 + l2 = {top:g}] m (got {args.heights!r})")

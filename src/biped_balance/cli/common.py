@@ -16,6 +16,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING, NoReturn, cast
 
 from biped_balance.control.lqr import PAPER_R_SCALE
+from biped_balance.model.contact import MAX_STEP_LENGTH
+from biped_balance.model.events import MAX_FRICTION
 from biped_balance.model.params import PRESETS, ParameterError, TwoLinkParams, preset
 
 if TYPE_CHECKING:
@@ -65,15 +67,18 @@ def finite(text: str) -> float:
     return value
 
 
-def float_in(low: float, high: float) -> Callable[[str], float]:
-    """Argparse type: a finite float with ``low <= value <= high``."""
+def float_in(low: float, high: float, unit: str = "", *, open_low: bool = False) -> Callable[[str], float]:
+    """Argparse type: a finite float with ``low <= value <= high`` (``low < value`` with ``open_low``)."""
+    span = f"({low:g}, {high:g}]" if open_low else f"[{low:g}, {high:g}]"
+    span = f"{span} {unit}" if unit else span
 
     def parse(text: str) -> float:
         value = finite(text)
-        if not low <= value <= high:
-            raise argparse.ArgumentTypeError(f"must be within {low:g} … {high:g} (got {text})")
+        if not (low < value if open_low else low <= value) or not value <= high:
+            raise argparse.ArgumentTypeError(f"must be within {span} (got {text})")
         return value
 
+    parse.__doc__ = f"Argparse type: a finite float within {span}."
     return parse
 
 
@@ -302,8 +307,18 @@ def add_source_options(parser: argparse.ArgumentParser, *, default: str | None =
 def add_support_options(parser: argparse.ArgumentParser) -> None:
     """--stance, --step-length, --mu (see :func:`failure_criteria`)."""
     parser.add_argument("--stance", choices=("single", "double", "step"), default="double")
-    parser.add_argument("--step-length", type=positive, default=0.05, help="front foot ahead (stance step), m")
-    parser.add_argument("--mu", type=positive, default=0.7, help="sole-ground friction coefficient (default 0.7)")
+    parser.add_argument(
+        "--step-length",
+        type=float_in(0.0, MAX_STEP_LENGTH, "m", open_low=True),
+        default=0.05,
+        help="front foot ahead (stance step), m",
+    )
+    parser.add_argument(
+        "--mu",
+        type=float_in(0.0, MAX_FRICTION, open_low=True),
+        default=0.7,
+        help=f"sole-ground friction coefficient (default 0.7, at most {MAX_FRICTION:g})",
+    )
 
 
 def add_quiet(parser: argparse.ArgumentParser) -> None:

@@ -5,7 +5,10 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from biped_balance.cli.common import add_quiet, check_out_dir, positive
+from biped_balance.cli.common import add_quiet, check_out_dir, integer_in, positive
+
+MAX_HEIGHTS = 40
+"""Most push heights of the map: each is one push search per strategy (6 by default, about 30 s)."""
 
 HELP = "how far stepping extends recovery: N-step capture limits, strategy-selection map, MuJoCo one-step check"
 
@@ -27,7 +30,12 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         default=NAO_STEPS.step_time,
         help=f"push to touchdown, s (default {NAO_STEPS.step_time:g}: a NAO walk engine's step)",
     )
-    parser.add_argument("--heights", type=int, default=6, help="push heights of the map (default 6, at least 2)")
+    parser.add_argument(
+        "--heights",
+        type=integer_in(2, MAX_HEIGHTS + 1),
+        default=6,
+        help=f"push heights of the map (default 6, 2 … {MAX_HEIGHTS})",
+    )
     parser.add_argument(
         "--ankle-hip",
         default="combined,mpc",
@@ -47,15 +55,21 @@ def run(args: argparse.Namespace) -> int:
     from biped_balance.control.strategies import STRATEGIES
     from biped_balance.model.params import PRESETS
     from biped_balance.reports import stepping
-    from biped_balance.studies.stepping.capturability import NAO_STEPS
+    from biped_balance.studies.stepping.capturability import NAO_STEPS, STEP_TIME_RANGE
 
     check_out_dir(args.out)
     ankle_hip = tuple(n.strip() for n in args.ankle_hip.split(","))
     for n in ankle_hip:
         if n not in STRATEGIES:
             raise UsageError(f"--ankle-hip: {n!r} is not a strategy; choose from {', '.join(STRATEGIES)}")
-    if args.heights < 2:
-        raise UsageError(f"--heights must be >= 2 (got {args.heights})")
+    nao = PRESETS["nao"]
+    if args.step_length > 2 * nao.l1:  # the stance and swing legs both flat on the ground
+        raise UsageError(
+            f"--step-length must be <= 2 l1 = {2 * nao.l1:g} m, NAO's legs spread flat (got {args.step_length:g})"
+        )
+    low, high = STEP_TIME_RANGE
+    if not low <= args.step_time <= high:
+        raise UsageError(f"--step-time must be within [{low:g}, {high:g}] s (got {args.step_time:g})")
     steps = NAO_STEPS
     if (args.step_length, args.step_time) != (steps.step_length, steps.step_time):
         steps = replace(
@@ -67,7 +81,7 @@ def run(args: argparse.Namespace) -> int:
             f"{args.step_time:g} s); stance ankle 3.023 N·m (NAO V5 URDF effort limit)",
         )
     result = stepping.run(
-        PRESETS["nao"],
+        nao,
         steps=steps,
         heights=args.heights,
         ankle_hip=ankle_hip,

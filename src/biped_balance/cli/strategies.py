@@ -29,12 +29,19 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 def run(args: argparse.Namespace) -> int:
     """Run ``biped-balance strategies`` with the parsed ``args``; return the exit code."""
     from biped_balance.reports import strategies
+    from biped_balance.studies.bound import search_upper
 
     robot = params(args)
     settings = trial_settings(args)
     check_out_dir(args.out)
     if args.height is not None and not 0 <= args.height <= robot.l1 + robot.l2:
         raise UsageError(f"--height must be within 0 … l1 + l2 = {robot.l1 + robot.l2:g} m (got {args.height})")
+    upper = search_upper(robot)
+    if args.max_impulse > upper:
+        raise UsageError(
+            f"--max-impulse must be <= {upper:.4g} N·s = max(10, 2 m sqrt(g h)), the bound's own search limit: "
+            f"no torque history recovers more (got {args.max_impulse:g})"
+        )
     bound: strategies.Bound | Literal["shipped"] | None = "shipped" if args.bound is None else None
     if args.bound not in (None, "none"):
         from biped_balance.studies.bound_records import load_matching_bound

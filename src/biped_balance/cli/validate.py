@@ -17,8 +17,11 @@ from biped_balance.cli.common import (
     positive,
     require_mujoco,
     robot_file,
+    size_within,
 )
 
+MAX_IMPULSES = 200
+"""Most pushes of the grid: each is one trial per engine and controller (the default grid has 25)."""
 HELP = "two-link predictions against the MuJoCo twin and NAO (extra [mujoco])"
 
 
@@ -88,6 +91,7 @@ def _robot_check(args: argparse.Namespace) -> int:
 def run(args: argparse.Namespace) -> int:
     """Run ``biped-balance validate`` with the parsed ``args``; return the exit code."""
     from biped_balance.reports import validate
+    from biped_balance.studies.bound import search_upper
 
     require_mujoco()
     if args.robot is not None:
@@ -97,6 +101,13 @@ def run(args: argparse.Namespace) -> int:
     if abs(round(args.period / 1e-3) * 1e-3 - args.period) > 1e-12:
         raise UsageError(f"--period must be a whole number of milliseconds (got {args.period})")
     impulses = validate.IMPULSES if args.impulses is None else tuple(floats(args.impulses, None, "--impulses"))
+    size_within("--impulses", len(impulses), MAX_IMPULSES, "pushes")
+    upper = search_upper(robot)
+    if not all(abs(j) <= upper for j in impulses):
+        raise UsageError(
+            f"--impulses must be within ±{upper:.4g} N·s = max(10, 2 m sqrt(g h)), the bound's own search limit "
+            f"(got {args.impulses!r})"
+        )
     result = validate.run(
         robot,
         period=args.period,

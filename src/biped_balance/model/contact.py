@@ -28,7 +28,6 @@ to the feet.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -42,6 +41,7 @@ from biped_balance.model.params import ParameterError, TwoLinkParams
 from biped_balance.model.pushes import generalized_force, push_point
 
 __all__ = [
+    "MAX_STEP_LENGTH",
     "STANCES",
     "BalanceQuantities",
     "Stance",
@@ -58,6 +58,10 @@ __all__ = [
 
 
 STANCES: tuple[str, ...] = ("single", "double", "step")
+
+
+MAX_STEP_LENGTH = 5.0
+"""Longest front-foot step of a stance, m: the H1, the tallest robot here, cannot put its feet 2 m apart."""
 
 
 @dataclass(frozen=True)
@@ -79,8 +83,8 @@ class Stance:
     def __post_init__(self) -> None:
         if self.kind not in STANCES:
             raise ParameterError(f"stance must be one of {', '.join(STANCES)} (got {self.kind!r})")
-        if not (math.isfinite(self.step_length) and self.step_length >= 0):
-            raise ParameterError(f"step_length must be finite and >= 0 m (got {self.step_length})")
+        if not 0 <= self.step_length <= MAX_STEP_LENGTH:  # also nan
+            raise ParameterError(f"step_length must be within [0, {MAX_STEP_LENGTH:g}] m (got {self.step_length:g})")
         if self.kind != "step" and self.step_length != 0:
             raise ParameterError("step_length applies to the 'step' stance only")
 

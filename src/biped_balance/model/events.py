@@ -57,6 +57,7 @@ from biped_balance.model.params import ParameterError, TwoLinkParams
 
 __all__ = [
     "KERNEL_OUTCOMES",
+    "MAX_FRICTION",
     "OUTCOME_LABELS",
     "Event",
     "FailureCriteria",
@@ -150,6 +151,11 @@ def outcome_codes(event: ArrayLike, settled: ArrayLike) -> NDArray[np.int64]:
     return np.where(event > 0, event, np.where(back, int(Outcome.RECOVERED), int(Outcome.NOT_SETTLED)))
 
 
+MAX_FRICTION = 10.0
+"""Largest sole-ground friction coefficient: rubber on dry concrete is about 1, and 10 is beyond any sole
+(a larger one only hides a wrong input)."""
+
+
 @dataclass(frozen=True)
 class FailureCriteria:
     """What ends a balance trial of the two-link model (see the module docstring).
@@ -174,8 +180,10 @@ class FailureCriteria:
     divergence_limit: float = math.pi / 2
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.friction_coefficient) and self.friction_coefficient > 0):
-            raise ParameterError(f"friction_coefficient must be finite and > 0 (got {self.friction_coefficient})")
+        if not 0 < self.friction_coefficient <= MAX_FRICTION:  # also nan
+            raise ParameterError(
+                f"friction_coefficient must be within (0, {MAX_FRICTION:g}] (got {self.friction_coefficient:g})"
+            )
         if not self.divergence_limit > 0:
             raise ParameterError(f"divergence_limit must be > 0 rad (got {self.divergence_limit})")
         if self.joint_range is not None:

@@ -11,7 +11,13 @@ from dataclasses import dataclass
 
 from biped_balance.model.params import ParameterError
 
-__all__ = ["Foot"]
+__all__ = ["MAX_FOOT_MASS", "MAX_FOOT_SIZE", "Foot"]
+
+MAX_FOOT_SIZE = 2.0
+"""Largest foot dimension (toe, heel, sole height, width) and CoM offset, m: the robots here have soles of
+10 to 30 cm; 2 m is a foot as long as the tallest robot, and a larger value is a wrong input."""
+MAX_FOOT_MASS = 1e4
+"""Largest mass of the feet, kg: that of a link (:data:`biped_balance.model.params.RANGES`)."""
 
 
 @dataclass(frozen=True)
@@ -50,5 +56,10 @@ class Foot:
         for name in ("toe", "heel", "sole_height", "width"):
             if getattr(self, name) <= 0:
                 raise ParameterError(f"foot {name} must be > 0 m (got {getattr(self, name)})")
-        if self.mass < 0:
-            raise ParameterError(f"foot mass must be >= 0 kg (got {self.mass})")
+            if getattr(self, name) > MAX_FOOT_SIZE:
+                raise ParameterError(f"foot {name} must be <= {MAX_FOOT_SIZE:g} m (got {getattr(self, name):g})")
+        for name in ("com_x", "com_z"):
+            if abs(getattr(self, name)) > MAX_FOOT_SIZE:
+                raise ParameterError(f"foot {name} must be within ±{MAX_FOOT_SIZE:g} m (got {getattr(self, name):g})")
+        if not 0 <= self.mass <= MAX_FOOT_MASS:
+            raise ParameterError(f"foot mass must be within [0, {MAX_FOOT_MASS:g}] kg (got {self.mass:g})")

@@ -53,7 +53,7 @@ from typing import Literal, get_args
 import numpy as np
 from numpy.typing import ArrayLike
 
-from biped_balance.model.contact import com_state
+from biped_balance.model.contact import MAX_STEP_LENGTH, com_state
 from biped_balance.model.dynamics import FloatArray
 from biped_balance.model.foot import Foot
 from biped_balance.model.nao import JOINT_TORQUE, NAO_FOOT
@@ -63,6 +63,7 @@ from biped_balance.model.pushes import apply_impulse
 __all__ = [
     "NAO_STEPS",
     "STEP_COUNTS",
+    "STEP_TIME_RANGE",
     "SUPPORTS",
     "CaptureRegion",
     "PredictedStep",
@@ -84,6 +85,11 @@ Support = Literal["point", "foot", "foot+torque"]
 """The stance foot's CoP reach: a point foot; the sole; the sole and the ankle torque limit."""
 SUPPORTS: tuple[Support, ...] = get_args(Support)
 """The support models, in the order of :data:`Support`."""
+
+
+STEP_TIME_RANGE = (0.01, 10.0)
+"""Range of a step's push-to-touchdown time, s: no swing foot lands within 10 ms of the push (NAO's walk
+engine takes 0.25 s), and a step after 10 s is no reaction to a push (the robot has fallen or recovered)."""
 
 
 @dataclass(frozen=True)
@@ -116,6 +122,14 @@ class StepLimits:
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise ParameterError(f"{name} must be finite and > 0 (got {value})")
+        for name in ("step_length", "step_length_back"):
+            if getattr(self, name) > MAX_STEP_LENGTH:
+                raise ParameterError(f"{name} must be <= {MAX_STEP_LENGTH:g} m (got {getattr(self, name):g})")
+        low, high = STEP_TIME_RANGE
+        if not low <= self.step_time <= high:
+            raise ParameterError(f"step_time must be within [{low:g}, {high:g}] s (got {self.step_time:g})")
+        if self.ankle_torque > 1e4:
+            raise ParameterError(f"ankle_torque must be <= 10000 N·m (got {self.ankle_torque:g})")
 
 
 NAO_STEPS = StepLimits(
