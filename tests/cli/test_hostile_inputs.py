@@ -82,6 +82,16 @@ LIMITS = [
 ]
 """Physical limits and size caps of the search and grid options."""
 
+_IMPORT = ["robot", "import", "{in}/robot.xml", "--ankle-joints", "la,ra", "--hip-joints", "lh,rh"]
+IMPORT = [
+    ([*_IMPORT, "--toe", "1e308", "--heel", "0.05", "--sole", "0.04"], "argument --toe: must be within (0, 2] m"),
+    ([*_IMPORT, "--toe", "0.1", "--heel", "inf", "--sole", "0.04"], "argument --heel: must be finite (got inf)"),
+    ([*_IMPORT, "--toe", "0.1", "--heel", "0.05", "--sole", "-0"], "argument --sole: must be within (0, 2] m"),
+    ([*_IMPORT, "--l2", "1e308"], "argument --l2: must be within [0.001, 100] m (got 1e308)"),
+    ([*_IMPORT, "--period", "1e-300"], "argument --period: must be within 0.0001 … 1 s"),
+]
+"""robot import: the sole and trunk sizes it would write into the robot file."""
+
 
 @pytest.fixture
 def inputs(tmp_path: Path) -> Path:
@@ -149,4 +159,9 @@ VALIDATE = [
 @pytest.mark.parametrize("argv, needle", VALIDATE)
 def test_a_validation_grid_beyond_its_cap_is_refused(refused, argv, needle):
     pytest.importorskip("mujoco")
+    refused(argv, needle)
+
+
+@pytest.mark.parametrize("argv, needle", IMPORT)
+def test_an_imported_size_beyond_its_physical_range_is_refused(refused, argv, needle):
     refused(argv, needle)

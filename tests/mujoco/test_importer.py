@@ -282,6 +282,12 @@ def test_robot_file_round_trip_keeps_every_number(tmp_path):
         ({"hip_joints": ("l_roll", "r_roll")}, r"'l_roll' is not a pitch joint"),
         ({"hip_joints": ("l_hip", "l_hip")}, r"not 'l_hip' twice"),
         ({"ankle_joints": ("l_hip", "r_hip"), "hip_joints": ("l_ankle", "r_ankle")}, r"is not below"),
+        # a knee given as the ankle: the real ankle pitch joint is below it
+        (
+            {"ankle_joints": ("l_knee", "r_knee")},
+            r"'l_knee' is not the last pitch joint above the left sole: the "
+            r"pitch joint 'l_ankle' is below it",
+        ),
         ({"pose": "crouch"}, r"no keyframes"),
     ],
 )

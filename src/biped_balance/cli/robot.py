@@ -11,11 +11,14 @@ from biped_balance.cli.common import (
     Parser,
     UsageError,
     controller_period,
+    float_in,
     floats,
     positive,
     require_mujoco,
     robot_file,
 )
+from biped_balance.model.foot import MAX_FOOT_SIZE
+from biped_balance.model.params import RANGES
 
 HELP = "import a URDF/MJCF humanoid as a robot file, or show one"
 
@@ -52,10 +55,14 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     )
     imp.add_argument("--pose", default="keyframe", help="keyframe (the first; zero without one), zero, or a key name")
     imp.add_argument("--foot-body", default=None, metavar="L,R", help="bodies whose collision geoms are the soles")
-    imp.add_argument("--toe", type=positive, default=None, help="sole ahead of the ankle, m (with --heel, --sole)")
-    imp.add_argument("--heel", type=positive, default=None, help="sole behind the ankle, m")
-    imp.add_argument("--sole", type=positive, default=None, help="ankle axis above the sole, m")
-    imp.add_argument("--l2", type=positive, default=None, help="hip to the top of the trunk, m (geometry only)")
+    foot_size = float_in(0.0, MAX_FOOT_SIZE, "m", open_low=True)
+    imp.add_argument("--toe", type=foot_size, default=None, help="sole ahead of the ankle, m (with --heel, --sole)")
+    imp.add_argument("--heel", type=foot_size, default=None, help="sole behind the ankle, m")
+    imp.add_argument("--sole", type=foot_size, default=None, help="ankle axis above the sole, m")
+    low, high, unit, _ = RANGES["l2"]
+    imp.add_argument(
+        "--l2", type=float_in(low, high, unit), default=None, help="hip to the top of the trunk, m (geometry only)"
+    )
     imp.add_argument("--torque-limit", default=None, help="lumped ankle,hip N·m (both legs; default: the file's)")
     imp.add_argument("--velocity-limit", default=None, help="ankle,hip rad/s (default: the file's, if any)")
     imp.add_argument(

@@ -76,6 +76,20 @@ class BodyGroups:
     feet: LumpedGroup
 
 
+def _pitch_joints_below(sm: StandingModel, ankle: int, foot: set[int]) -> list[str]:
+    """Names of the hinge joints about the lateral axis in the ``foot`` bodies, other than ``ankle``."""
+    model, data = sm.model, sm.data
+    hinge = 3  # mjtJoint.mjJNT_HINGE
+    return [
+        model.joint(j).name or f"joint {j}"
+        for j in range(model.njnt)
+        if j != ankle
+        and int(model.jnt_bodyid[j]) in foot
+        and int(model.jnt_type[j]) == hinge
+        and abs(float(data.xaxis[j][1])) > 1.0 - 1e-6  # along ±y: a pitch joint
+    ]
+
+
 def body_groups(sm: StandingModel, tol: float) -> BodyGroups:
     """Feet (below each ankle), legs (below each hip, less the feet) and trunk (the rest), left/right checked."""
     model, data = sm.model, sm.data
@@ -86,6 +100,13 @@ def body_groups(sm: StandingModel, tol: float) -> BodyGroups:
             raise RobotImportError(
                 f"the {side} ankle joint {model.joint(sm.joints['ankle'][i]).name!r} is not below the {side} hip "
                 f"joint {model.joint(sm.joints['hip'][i]).name!r} in the body tree"
+            )
+    for i, side in enumerate(("left", "right")):
+        below = _pitch_joints_below(sm, sm.joints["ankle"][i], feet_sets[i])
+        if below:
+            raise RobotImportError(
+                f"--ankle-joints: {model.joint(sm.joints['ankle'][i]).name!r} is not the last pitch joint above the "
+                f"{side} sole: the pitch joint {below[0]!r} is below it (a knee given as the ankle?); name that one"
             )
     if leg_sets[0] & leg_sets[1]:
         raise RobotImportError("--hip-joints: the left and right hip joints share bodies (same leg?)")
