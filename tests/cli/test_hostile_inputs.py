@@ -165,3 +165,31 @@ def test_a_validation_grid_beyond_its_cap_is_refused(refused, argv, needle):
 @pytest.mark.parametrize("argv, needle", IMPORT)
 def test_an_imported_size_beyond_its_physical_range_is_refused(refused, argv, needle):
     refused(argv, needle)
+
+
+def test_a_model_file_other_than_the_robot_files_source_is_refused(refused, inputs):
+    pytest.importorskip("mujoco")
+    from importlib import resources
+
+    robot = inputs / "nao.toml"  # a robot file by path records the hash of the file it was imported from
+    robot.write_text(resources.files("biped_balance.robots").joinpath("nao-v5.toml").read_text(), encoding="utf-8")
+    (inputs / "other.xml").write_text("<mujoco/>", encoding="utf-8")
+    needle = f"has sha256 99b1fb09f39f8f96…, but {inputs}/nao.toml records 4e973fc1bd0083fc… for 'nao_mjcf'"
+    refused(["validate", "--robot", "{in}/nao.toml", "--model", "{in}/other.xml"], needle)
+
+
+def test_a_library_robot_whose_hash_is_of_its_processed_file_only_warns(tmp_path, capsys):
+    # The H1's recorded sha256 is of the Menagerie file with its visual geoms removed: the upstream
+    # file never matches it, so a refusal would make `validate --robot unitree-h1 --model h1.xml`
+    # impossible; a mismatch is one loud line on stderr instead.
+    import argparse
+
+    from biped_balance.cli.validate import _check_model_hash
+    from biped_balance.robots import robot_preset
+
+    upstream = tmp_path / "h1.xml"
+    upstream.write_text("<mujoco/>", encoding="utf-8")
+    _check_model_hash(argparse.Namespace(robot="unitree-h1"), robot_preset("unitree-h1"), upstream)
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("biped-balance: warning: --model")
+    assert "has sha256 99b1fb09f39f8f96…, but unitree-h1 records 5c4e47ef73aef2aa…" in err

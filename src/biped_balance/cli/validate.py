@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 import argparse
+import sys
+from pathlib import Path
 from typing import Any
 
 from biped_balance.cli.common import (
+    PROG,
     UsageError,
     add_quiet,
     add_source_options,
@@ -52,10 +55,39 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     return parser
 
 
+def _check_model_hash(args: argparse.Namespace, robot: Any, model: Path) -> None:
+    """Refuse a model file whose sha256 is not the one the robot file records (a warning, see below).
+
+    A robot file of ``biped-balance robot import`` records the hash of the very file it was
+    imported from, so another file is another robot: refused, naming both hashes.  A library
+    robot whose file is not shipped records the hash of the file *as processed* (visual geoms
+    and meshes removed, its ``source.notes`` say so), which the upstream file never matches:
+    there a mismatch is a warning on stderr, and the check goes on.
+    """
+    import hashlib
+
+    from biped_balance.robots import ROBOT_NAMES, robot_source
+
+    recorded = robot.source.sha256
+    if not recorded:
+        return
+    actual = hashlib.sha256(model.read_bytes()).hexdigest()
+    if actual == recorded:
+        return
+    processed = args.robot in ROBOT_NAMES and robot_source(args.robot) is None and "sha256 is of" in robot.source.notes
+    what = (
+        f"--model {str(model)!r} has sha256 {actual[:16]}…, but {args.robot} records {recorded[:16]}… "
+        f"for {robot.source.file!r}"
+    )
+    if not processed:
+        raise UsageError(f"{what}: another file is another robot; give the file it was imported from")
+    # one line, loud: the numbers are compared with a file they may not come from
+    print(f"{PROG}: warning: {what}; a library robot records the hash of its processed file", file=sys.stderr)
+
+
 def _robot_check(args: argparse.Namespace) -> int:
     """``validate --robot X``: the push grid and confusion table on the robot's own multi-body model."""
     import tempfile
-    from pathlib import Path
 
     from biped_balance.reports import robot_check
     from biped_balance.robots import ROBOT_NAMES, robot_source
@@ -81,6 +113,7 @@ def _robot_check(args: argparse.Namespace) -> int:
                 f"--robot {args.robot}: its model file is not at hand (numbers only); give --model FILE "
                 f"({robot.source.repository} {robot.source.file} @ {robot.source.commit or 'any'})"
             )
+        _check_model_hash(args, robot, Path(model))
         check = robot_check.run(robot, model, duration=args.duration, progress=not args.quiet)
     robot_check.write(check, args.out)
     print(robot_check.render(check), end="")
