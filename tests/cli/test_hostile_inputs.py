@@ -42,8 +42,9 @@ STEPS = [
     (["robustness", "--period", "1e308"], "argument --period: must be within 0.0001 … 1 s"),
     (["validate", "--period", "inf"], "argument --period: must be finite"),
     (["export", "--period", "1e308", "--out", "-"], "--period must be within 0.0001 … 1 s or 'none' (got '1e308')"),
-    (["export", "--kp", "1e308", "--out", "-"], "kp must be within ±1e+06"),
-    (["export", "--kd=-1e300", "--out", "-"], "kd must be within ±1e+06"),
+    (["export", "--kp", "1e308", "--out", "-"], "argument --kp: must be within [-1e+06, 1e+06] (got 1e308)"),
+    (["export", "--kd=-1e300", "--out", "-"], "argument --kd: must be within [-1e+06, 1e+06]"),
+    (["simulate", "--controller", "pd", "--kp", "1e308"], "argument --kp: must be within [-1e+06, 1e+06]"),
 ]
 """Durations, steps and periods: the count duration / dt is checked finite and capped before any ``round``."""
 
@@ -81,6 +82,41 @@ LIMITS = [
     (["bound", "--heights", ",".join(["0.1"] * 20_000)], "--heights asks for 2e+04 heights; the cap is 20 heights"),
 ]
 """Physical limits and size caps of the search and grid options."""
+
+CONTROL = [
+    (
+        ["simulate", "--torque-limit", "1e308"],
+        "--torque-limit must be 'nao', or one or two numbers within [0.001, 100000] N·m",
+    ),
+    (
+        ["export", "--velocity-limit", "1e-300", "--out", "-"],
+        "--velocity-limit must be 'nao', or one or two numbers within [0.01, 1000] rad/s",
+    ),
+    (["bound", "--torque-limit", "1e308"], "--torque-limit must be 'nao', or one or two numbers within"),
+    (["design", "--q", "1e308"], "--q entries must be within [0, 1e+10] (got '1e308')"),
+    (["strategies", "--r", "1e308"], "--r must be within [1e-14, 1e+10] (got 1e+308)"),
+    (["export", "--r", "1e-300", "--out", "-"], "--r must be within [1e-14, 1e+10] (got 1e-300)"),
+    (["strategies", "--band", "1e308"], "argument --band: must be within [1e-06, 0.5] rad (got 1e308)"),
+    (["simulate", "--band", "1e-300"], "argument --band: must be within [1e-06, 0.5] rad (got 1e-300)"),
+    (["simulate", "--x0", "1e308,0,0,0"], "--x0 must be angles within ±pi rad and rates within ±100 rad/s"),
+    (["simulate", "--push-impulse", "1e308"], "--push-impulse must be within ±15.09 N·s = max(10, 2 m sqrt(g h))"),
+    (["simulate", "--push-force", "1e308", "--push-duration", "0.01"], "--push-force x --push-duration must be within"),
+    (["simulate", "--push-force", "1", "--push-duration", "1e308"], "--push-force x --push-duration must be within"),
+    (["simulate", "--push-force", "1", "--push-duration", "5"], "--push-duration must be <= --duration = 3 s (got 5)"),
+    (["simulate", "--push-start", "1e308"], "--push-start must be within [0, --duration = 3) s (got 1e+308)"),
+    (["animate", "--fps", "1e-300"], "argument --fps: must be within [1, 120] frames/s (got 1e-300)"),
+    (["basin", "--range", "0:1e308,0:1"], "range of q1 must lie within ±3.142 rad (got 0:1e+308)"),
+    (["basin", "--axes", "impulse,height", "--range=-1e308:1,0:0.3"], "range of impulse must lie within ±15.09 N·s"),
+    (["tune", "--boot-height", "1e308"], "argument --boot-height: must be within [0, 1] m"),
+    (["tune", "--boot-height", "0.5"], "--boot-height must be <= l1 = 0.2029 m, on the leg (got 0.5)"),
+    (["tune", "--max-abscissa", "1e308"], "argument --max-abscissa: must be within [-1000, 0] rad/s"),
+    (["tune", "--generations", "100000000"], "argument --generations: must satisfy 1 <= value < 1001"),
+    (["tune", "--popsize", "100000000"], "argument --popsize: must satisfy 1 <= value < 101"),
+    (["tune", "--model-draws", "100000000"], "argument --model-draws: must satisfy 1 <= value < 1001"),
+    (["tune", "--max-peak-torque", "1e-300"], "argument --max-peak-torque: must be within [0.001, 100000] N·m"),
+    (["robustness", "--samples", "100000000"], "argument --samples: must satisfy 1 <= value < 1001"),
+]
+"""Controller, push and search options: gains, weights, limits and pushes within physical ranges."""
 
 _IMPORT = ["robot", "import", "{in}/robot.xml", "--ankle-joints", "la,ra", "--hip-joints", "lh,rh"]
 IMPORT = [
@@ -193,3 +229,8 @@ def test_a_library_robot_whose_hash_is_of_its_processed_file_only_warns(tmp_path
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and err.startswith("biped-balance: warning: --model")
     assert "has sha256 99b1fb09f39f8f96…, but unitree-h1 records 5c4e47ef73aef2aa…" in err
+
+
+@pytest.mark.parametrize("argv, needle", CONTROL)
+def test_a_control_or_push_option_beyond_its_physical_range_is_refused(refused, argv, needle):
+    refused(argv, needle)

@@ -63,7 +63,10 @@ def _broken(tmp_path, change):
         (lambda d: d["params"].update(m1=-1.0), r"m1 \(leg mass\) must be within"),
         (lambda d: d["params"].update(m1="heavy"), r"params.m1 must be a finite number"),
         (lambda d: d["limits"].update(torque=[1.0]), r"limits.torque must be a list of two numbers"),
-        (lambda d: d["limits"].update(torque=[1.0, 0.0]), r"limits.torque must be two numbers > 0"),
+        (
+            lambda d: d["limits"].update(torque=[1.0, 0.0]),
+            r"limits.torque must be two numbers within \[0.001, 100000\] N·m",
+        ),
         (lambda d: d["limits"].pop("q2_range"), r"both q1_range and q2_range"),
         (lambda d: d["limits"].update(q1_range=[0.1, 0.5]), r"q1_range must satisfy lo < 0 < hi"),
         (lambda d: d["foot"].update(toe=0.0), r"foot toe must be > 0"),

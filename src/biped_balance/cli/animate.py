@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from biped_balance.cli.common import UsageError, check_out_dir, design_options, positive, size_within
+from biped_balance.cli.common import UsageError, check_out_dir, design_options, float_in, size_within
 from biped_balance.cli.loop import run_options, run_simulation
 
 HELP = "stick-figure GIF/MP4 and key-frame strip"
@@ -25,7 +25,10 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     )
     parser.add_argument("--out", default="animate-output", help="output directory (default ./animate-output)")
     parser.add_argument(
-        "--fps", type=positive, default=30.0, help=f"frames per second (default 30; at most {MAX_FRAMES} frames)"
+        "--fps",
+        type=float_in(1.0, 120.0, "frames/s"),
+        default=30.0,
+        help=f"frames per second (default 30; at most {MAX_FRAMES} frames)",
     )
     parser.add_argument("--formats", default="gif,mp4", help="comma-separated: gif, mp4 (default both)")
     parser.add_argument(

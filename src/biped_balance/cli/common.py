@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING, NoReturn, cast
 from biped_balance.control.lqr import PAPER_R_SCALE
 from biped_balance.model.contact import MAX_STEP_LENGTH
 from biped_balance.model.events import MAX_FRICTION
-from biped_balance.model.params import PRESETS, ParameterError, TwoLinkParams, preset
+from biped_balance.model.params import ACTUATOR_RANGES, PRESETS, ParameterError, TwoLinkParams, preset
 
 if TYPE_CHECKING:
     from biped_balance.control.strategies import StrategySettings
@@ -82,6 +82,13 @@ def float_in(low: float, high: float, unit: str = "", *, open_low: bool = False)
     return parse
 
 
+MAX_Q = 1e10
+"""Largest state weight (--q): with R >= :data:`MIN_R` the Riccati solution stays finite."""
+MIN_R, MAX_R = 1e-14, 1e10
+"""Range of the torque weight R (--r): the paper's is 1e-11; beyond 1e10 the gain is zero to round-off."""
+BAND_RANGE = (1e-6, 0.5)
+"""Range of a recovery band, rad: a micro-radian to 0.5 rad (29°; past it "recovered" means little)."""
+
 MIN_PERIOD, MAX_PERIOD = 1e-4, 1.0
 """Range of a controller period, s: 10 kHz to 1 Hz (NAO's DCM runs at 100 Hz, the H1's at 500 Hz)."""
 
@@ -92,6 +99,11 @@ def controller_period(text: str) -> float:
     if not MIN_PERIOD <= value <= MAX_PERIOD:
         raise argparse.ArgumentTypeError(f"must be within {MIN_PERIOD:g} … {MAX_PERIOD:g} s (got {text})")
     return value
+
+
+band = float_in(*BAND_RANGE, "rad")
+pd_gain = float_in(-1e6, 1e6)
+"""Argparse type: an ankle PD gain within ±1e6 (:data:`biped_balance.control.strategies.MAX_PD_GAIN`)."""
 
 
 def size_within(name: str, size: float, cap: float, unit: str) -> None:
@@ -225,10 +237,10 @@ def weights(q_text: str, r: float) -> tuple[tuple[float, float, float, float], f
         raise UsageError(f"--q must be one number or 4 comma-separated numbers (got {q_text!r})")
     if len(q) == 1:
         q = q * 4
-    if any(v < 0 for v in q):
-        raise UsageError(f"--q entries must be >= 0 (got {q_text!r})")
-    if not (math.isfinite(r) and r > 0):
-        raise UsageError(f"--r must be finite and > 0 (got {r})")
+    if not all(0 <= v <= MAX_Q for v in q):
+        raise UsageError(f"--q entries must be within [0, {MAX_Q:g}] (got {q_text!r})")
+    if not (MIN_R <= r <= MAX_R):  # also nan
+        raise UsageError(f"--r must be within [{MIN_R:g}, {MAX_R:g}] (got {r:g})")
     return (q[0], q[1], q[2], q[3]), r
 
 
@@ -239,8 +251,11 @@ def joint_limit(text: str | None, name: str, nao: tuple[float, float], unit: str
     if text == "nao":
         return nao
     values = floats(text, None, name)
-    if len(values) not in (1, 2) or any(v <= 0 for v in values):
-        raise UsageError(f"{name} must be 'nao', one or two numbers > 0 {unit} (got {text!r})")
+    low, high, _ = ACTUATOR_RANGES["torque" if name.startswith("--torque") else "velocity"]
+    if len(values) not in (1, 2) or not all(low <= v <= high for v in values):
+        raise UsageError(
+            f"{name} must be 'nao', or one or two numbers within [{low:g}, {high:g}] {unit} (got {text!r})"
+        )
     return (values[0], values[-1])
 
 
@@ -372,7 +387,7 @@ def trial_options() -> Parser:
     parser.add_argument("--r", type=positive, default=1.0, help="R = r I (default 1)")
     parser.add_argument("--duration", type=positive, default=4.0, help="trial horizon, s (default 4)")
     parser.add_argument("--dt", type=positive, default=2e-3, help="RK4 step, s (default 0.002)")
-    parser.add_argument("--band", type=positive, default=0.01, help="recovery band, rad (default 0.01)")
+    parser.add_argument("--band", type=band, default=0.01, help="recovery band, rad (default 0.01)")
     add_support_options(parser)
     add_quiet(parser)
     return parser

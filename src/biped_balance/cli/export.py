@@ -15,9 +15,9 @@ from biped_balance.cli.common import (
     actuator_limits,
     add_source_options,
     controller_period,
-    finite,
     joint_limit,
     params,
+    pd_gain,
     positive,
     weights,
 )
@@ -44,8 +44,8 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     )
     parser.add_argument("--q", default=None, help="Q: one scalar or 4 diagonal entries (default 1 = I)")
     parser.add_argument("--r", type=positive, default=None, help="R = r I (default 1)")
-    parser.add_argument("--kp", type=finite, default=None, help="ankle PD gain, N·m/rad (default 20)")
-    parser.add_argument("--kd", type=finite, default=None, help="ankle PD gain, N·m·s/rad (default 2)")
+    parser.add_argument("--kp", type=pd_gain, default=None, help="ankle PD gain, N·m/rad (default 20)")
+    parser.add_argument("--kd", type=pd_gain, default=None, help="ankle PD gain, N·m·s/rad (default 2)")
     parser.add_argument(
         "--torque-limit",
         default=None,

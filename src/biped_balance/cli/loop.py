@@ -10,6 +10,7 @@ from biped_balance.cli.common import (
     UsageError,
     actuator_limits,
     add_support_options,
+    band,
     chosen_robot,
     controller_period,
     design_choice,
@@ -18,6 +19,7 @@ from biped_balance.cli.common import (
     floats,
     joint_limit,
     params,
+    pd_gain,
     positive,
     size_within,
 )
@@ -37,6 +39,8 @@ Limit = tuple[float, float] | None
 
 MAX_SAMPLES = 5_000_000
 """Largest number of time samples (duration / dt) of one run (about 0.3 GB of states and torques)."""
+MAX_RATE = 100.0
+"""Largest initial joint rate of --x0, rad/s: beyond the velocity limit of every robot here (NAO's 6.4)."""
 DEFAULT_PUSH = 1.0
 """Impulse of the default push, N·s, at the trunk's CoM."""
 CONTROLLERS = ("lqr", "lqr+pd", "pd", "none", *POLICY_STRATEGIES)
@@ -59,8 +63,8 @@ def run_options() -> Parser:
         help="lqr (default; --actuation, --q, --r), lqr+pd, pd, none, or the policies mpc (constrained MPC) and "
         "capture-point (capture point + hip flywheel) at the 10 ms DCM period (or --period) with their own weights",
     )
-    parser.add_argument("--kp", type=finite, default=20.0, help="ankle PD gain, N·m/rad (default 20)")
-    parser.add_argument("--kd", type=finite, default=2.0, help="ankle PD gain, N·m·s/rad (default 2)")
+    parser.add_argument("--kp", type=pd_gain, default=20.0, help="ankle PD gain, N·m/rad (default 20)")
+    parser.add_argument("--kd", type=pd_gain, default=2.0, help="ankle PD gain, N·m·s/rad (default 2)")
     parser.add_argument(
         "--pd-setpoint",
         type=finite,
@@ -75,7 +79,7 @@ def run_options() -> Parser:
     parser.add_argument("--period", type=controller_period, default=None, help="controller period (zero-order hold), s")
     parser.add_argument(
         "--band",
-        type=positive,
+        type=band,
         default=None,
         help="absolute return band, rad (default 2%% of the initial angles; after a push from upright, of the largest)",
     )
@@ -152,6 +156,17 @@ def push(args: argparse.Namespace, robot: TwoLinkParams) -> Push | None:
     impulse = DEFAULT_PUSH if args.push_impulse is None and args.push_force is None else args.push_impulse
     if impulse == 0.0:
         return None
+    if not 0.0 <= args.push_start < args.duration:
+        raise UsageError(f"--push-start must be within [0, --duration = {args.duration:g}) s (got {args.push_start:g})")
+    from biped_balance.studies.bound import search_upper
+
+    upper = search_upper(robot)  # the bound's own search limit: no torque history recovers more
+    given = impulse if impulse is not None else args.push_force * (args.push_duration or 0.0)
+    if not abs(given) <= upper:
+        what = "--push-impulse" if impulse is not None else "--push-force x --push-duration"
+        raise UsageError(f"{what} must be within ±{upper:.4g} N·s = max(10, 2 m sqrt(g h)) (got {given:g} N·s)")
+    if args.push_duration is not None and not args.push_duration <= args.duration:
+        raise UsageError(f"--push-duration must be <= --duration = {args.duration:g} s (got {args.push_duration:g})")
     if impulse is not None:
         return Push("impulse", impulse, height, start=args.push_start)
     if args.push_force is not None:
@@ -166,6 +181,8 @@ def run_simulation(args: argparse.Namespace) -> SimulationReport:
     size_within("--duration", args.duration / args.dt, MAX_SAMPLES, "samples (duration / dt)")
     robot = params(args)
     x0 = floats(args.x0, 4, "--x0")
+    if not (all(abs(q) <= math.pi for q in x0[:2]) and all(abs(dq) <= MAX_RATE for dq in x0[2:])):
+        raise UsageError(f"--x0 must be angles within ±pi rad and rates within ±{MAX_RATE:g} rad/s (got {args.x0!r})")
     law = controller(args, robot)
     criteria = None if args.no_events or args.dynamics == "linear" else failure_criteria(args)
     owner, limit, _ = actuator_limits(args)

@@ -13,12 +13,14 @@ from biped_balance.cli.common import (
     add_source_options,
     check_out_dir,
     controller_period,
-    count,
+    integer_in,
     params,
     require_mujoco,
     seed,
 )
 
+MAX_SAMPLES = 1000
+"""Most model draws or noise realisations per push: each is one trial per design, level and push."""
 HELP = "push recovery under model error, noise, lag, delay, period, limits"
 
 
@@ -45,7 +47,12 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     parser.add_argument(
         "--period", type=controller_period, default=None, help="controller period, s (default: every step)"
     )
-    parser.add_argument("--samples", type=count, default=None, help="model draws / noise realisations per push")
+    parser.add_argument(
+        "--samples",
+        type=integer_in(1, MAX_SAMPLES + 1),
+        default=None,
+        help=f"model draws / noise realisations per push (at most {MAX_SAMPLES})",
+    )
     parser.add_argument("--quick", action="store_true", help="few pushes and levels (a smoke test)")
     parser.add_argument("--out", default="robustness-output", help="output directory")
     add_quiet(parser)

@@ -13,10 +13,10 @@ from biped_balance.cli.common import (
     add_quiet,
     check_out_dir,
     controller_period,
-    count,
     executor_options,
     finite,
-    positive,
+    float_in,
+    integer_in,
     seed,
 )
 
@@ -39,18 +39,29 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     )
     parser.add_argument("--objective", choices=tuple(OBJECTIVES), default="push", help="default: min recoverable push")
     parser.add_argument("--mass-distribution", action="store_true", help="also search lc1/l1, lc2/l2 and boot mass")
-    parser.add_argument("--boot-height", type=positive, default=0.04, help="boot height above the ankle, m")
-    parser.add_argument("--max-abscissa", type=finite, default=-0.1, help="spectral abscissa bound, rad/s (-0.1)")
+    parser.add_argument(
+        "--boot-height", type=float_in(0.0, 1.0, "m"), default=0.04, help="boot height above the ankle, m (<= l1)"
+    )
+    parser.add_argument(
+        "--max-abscissa",
+        type=float_in(-1000.0, 0.0, "rad/s"),
+        default=-0.1,
+        help="spectral abscissa bound, rad/s (-0.1; <= 0: a stable loop)",
+    )
     parser.add_argument(
         "--period", type=controller_period, default=None, help="controller period, s (default: every 4 ms step)"
     )
     parser.add_argument(
         "--model-error", type=finite, default=0.0, help="score each design on robots off by ±this fraction (0)"
     )
-    parser.add_argument("--model-draws", type=count, default=8, help="perturbed robots per design (8)")
-    parser.add_argument("--max-peak-torque", type=positive, default=None, help="peak torque bound, N·m (none)")
-    parser.add_argument("--generations", type=count, default=20, help="differential-evolution iterations (20)")
-    parser.add_argument("--popsize", type=count, default=8, help="population per variable (8)")
+    parser.add_argument("--model-draws", type=integer_in(1, 1001), default=8, help="perturbed robots per design (8)")
+    parser.add_argument(
+        "--max-peak-torque", type=float_in(1e-3, 1e5, "N·m"), default=None, help="peak torque bound, N·m (none)"
+    )
+    parser.add_argument(
+        "--generations", type=integer_in(1, 1001), default=20, help="differential-evolution iterations (20; <= 1000)"
+    )
+    parser.add_argument("--popsize", type=integer_in(1, 101), default=8, help="population per variable (8; <= 100)")
     parser.add_argument("--seed", type=seed, default=0, help="random seed, 0 … 2**32-1 (0)")
     parser.add_argument("--out", default="tune-output", help="output directory (default ./tune-output)")
     add_quiet(parser)
@@ -76,6 +87,11 @@ def run(args: argparse.Namespace) -> int:
     from biped_balance.studies.tune import TuneSettings, default_variables
 
     check_out_dir(args.out)
+    from biped_balance.model.params import PRESETS
+
+    if args.boot_height > PRESETS[args.preset].l1:
+        l1 = PRESETS[args.preset].l1
+        raise UsageError(f"--boot-height must be <= l1 = {l1:g} m, on the leg (got {args.boot_height:g})")
     base: dict[str, float] = {"boot_height": args.boot_height} if args.mass_distribution else {}
     if not 0.0 <= args.model_error < 1.0:
         raise UsageError(f"--model-error must satisfy 0 <= fraction < 1 (got {args.model_error})")

@@ -34,7 +34,7 @@ from pathlib import Path
 from typing import Any
 
 from biped_balance.model.foot import Foot
-from biped_balance.model.params import ParameterError, TwoLinkParams
+from biped_balance.model.params import ACTUATOR_RANGES, ParameterError, TwoLinkParams
 
 __all__ = [
     "FORMAT",
@@ -164,8 +164,12 @@ class RobotFile:
             ("limits.torque", self.torque_limit, False),
             ("limits.velocity", self.velocity_limit, True),
         ):
-            if len(pair) != 2 or not all(v > 0 and (allow_inf or math.isfinite(v)) for v in pair):
-                raise RobotFileError(f"{label} must be two numbers > 0 (got {list(pair)})")
+            low, high, unit = ACTUATOR_RANGES[label.removeprefix("limits.")]
+            if len(pair) != 2 or not all(low <= v <= high or (allow_inf and v == math.inf) for v in pair):
+                none = " (or inf: none)" if allow_inf else ""
+                raise RobotFileError(
+                    f"{label} must be two numbers within [{low:g}, {high:g}] {unit}{none} (got {list(pair)})"
+                )
         if self.joint_range is not None:
             for i, (lo, hi) in enumerate(self.joint_range):
                 if not lo < 0 < hi:

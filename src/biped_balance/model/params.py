@@ -24,6 +24,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, fields, replace
 
 __all__ = [
+    "ACTUATOR_RANGES",
     "GOLDEN_RATIO",
     "PRESETS",
     "RANGES",
@@ -76,6 +77,14 @@ overflowing later.  ``alpha`` must also be > 0; ``lc1`` and ``lc2`` are
 within their links, ``0 <= lc1 <= l1`` and ``0 <= lc2 <= l2``.
 """
 _POSITIVE = ("alpha",)
+
+ACTUATOR_RANGES: dict[str, tuple[float, float, str]] = {
+    "torque": (1e-3, 1e5, "N·m"),
+    "velocity": (1e-2, 1e3, "rad/s"),
+}
+"""Allowed (low, high, unit) of a joint's torque and velocity limit: from a micro-servo's milli-newton-metre
+to 1e5 N·m (the H1's hips sum to 400), and from 0.01 rad/s to 1000 rad/s (10 000 rpm at the joint).
+Outside them a limit is a wrong input (1e308, 1e-300), not a robot."""
 
 
 @dataclass(frozen=True)

@@ -129,6 +129,16 @@ def _check(
     for name, (lo, hi) in zip(axes, ranges, strict=True):
         if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
             raise ParameterError(f"range of {name} must be finite with min < max (got {lo}:{hi})")
+    from biped_balance.studies.bound import search_upper
+
+    # physical spans: angles past ±pi wrap, rates past 100 rad/s exceed every robot's velocity limit,
+    # and no torque history recovers a push beyond the bound's search limit
+    limit = {"q1": np.pi, "q2": np.pi, "dq1": 100.0, "dq2": 100.0, "impulse": search_upper(params)}
+    for name, (lo, hi) in zip(axes, ranges, strict=True):
+        if name in limit and not (-limit[name] <= lo and hi <= limit[name]):
+            raise ParameterError(
+                f"range of {name} must lie within ±{limit[name]:.4g} {UNITS[name]} (got {lo:g}:{hi:g})"
+            )
     if axes == ("impulse", "height"):
         top = params.l1 + params.l2
         if ranges[1][0] < 0 or ranges[1][1] > top:
