@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import json
 import math
+import re
+from importlib import resources
 from pathlib import Path
 
 import pytest
@@ -66,6 +68,11 @@ FILES = [
     (["export", "--design", "{in}/deep.json", "--out", "-"], "is nested too deeply to be a design file"),
     (["export", "--design", "{in}/nao-bound.json", "--out", "-"], "not a design file"),
     (["robustness", "--design", "{in}/binary.json"], "is not text (not UTF-8)"),
+    (["design", "--robot", "{in}/heavy.toml"], "m1 (leg mass) must be within [0.001, 10000] kg (got 1e+300)"),
+    (["design", "--robot", "{in}/light.toml"], "m1 (leg mass) must be within [0.001, 10000] kg (got 1e-300)"),
+    (["design", "--robot", "{in}/deep.toml"], "is nested too deeply to be a robot file"),
+    (["sweep", "{in}/deep.toml"], "nested too deeply to be a spec"),
+    (["sweep", "{in}/heavy-spec.toml"], "model.m1 must be within [0.001, 10000] kg (got 1e+308)"),
 ]
 """Malformed, binary, deeply nested and other robots' files."""
 
@@ -139,6 +146,11 @@ def inputs(tmp_path: Path) -> Path:
     (folder / "deep.json").write_text('{"records": ' + "[" * 10_000 + "]" * 10_000 + "}", encoding="utf-8")
     (folder / "int-records.json").write_text(json.dumps({"records": [1, 2]}), encoding="utf-8")
     (folder / "null-records.json").write_text(json.dumps({"records": [None]}), encoding="utf-8")
+    nao = (resources.files("biped_balance.robots") / "nao-v5.toml").read_text(encoding="utf-8")
+    for name, mass in (("heavy", "1e300"), ("light", "1e-300")):
+        (folder / f"{name}.toml").write_text(re.sub(r"(?m)^m1 = .*$", f"m1 = {mass}", nao, count=1), encoding="utf-8")
+    (folder / "deep.toml").write_text("a = " + "[" * 10_000 + "]" * 10_000 + "\n", encoding="utf-8")
+    (folder / "heavy-spec.toml").write_text("[model]\nm1 = 1e308\n", encoding="utf-8")
     records = shipped_records()
     for robot in ("nao", "unitree-h1"):
         (folder / f"{robot}-bound.json").write_text(json.dumps(records[robot]), encoding="utf-8")
@@ -185,6 +197,8 @@ def test_a_search_limit_or_size_beyond_its_cap_is_refused(refused, argv, needle)
 
 
 VALIDATE = [
+    (["validate", "--duration", "1e308"], "argument --duration: must be within (0, 60] s (got 1e308)"),
+    (["validate", "--robot", "nao-v5", "--duration", "1e308"], "argument --duration: must be within (0, 60] s"),
     (["validate", "--impulses", "1e308"], "--impulses must be within ±15.09 N·s = max(10, 2 m sqrt(g h))"),
     (["validate", "--impulses", "1,2,-40"], "--impulses must be within ±15.09 N·s"),
     (["validate", "--impulses", ",".join(["0.1"] * 20_000)], "--impulses asks for 2e+04 pushes; the cap is 200"),

@@ -14,15 +14,17 @@ from biped_balance.cli.common import (
     add_source_options,
     check_out_dir,
     controller_period,
+    float_in,
     floats,
     integer_in,
     params,
-    positive,
     require_mujoco,
     robot_file,
     size_within,
 )
 
+MAX_DURATION = 60.0
+"""Longest trial, s: a push is recovered or has felled the robot within seconds (the default is 3)."""
 MAX_IMPULSES = 200
 """Most pushes of the grid: each is one trial per engine and controller (the default grid has 25)."""
 HELP = "two-link predictions against the MuJoCo twin and NAO (extra [mujoco])"
@@ -38,7 +40,12 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         default=0.01,
         help="controller (DCM) period, s (default 0.01: V5; 0.012: V6)",
     )
-    parser.add_argument("--duration", type=positive, default=3.0, help="s per trial (default 3)")
+    parser.add_argument(
+        "--duration",
+        type=float_in(0.0, MAX_DURATION, "s", open_low=True),
+        default=3.0,
+        help=f"s per trial (default 3, at most {MAX_DURATION:g})",
+    )
     parser.add_argument(
         "--delay", type=integer_in(0), default=0, help="measurement delay, controller periods (default 0)"
     )

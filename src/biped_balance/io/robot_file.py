@@ -328,6 +328,8 @@ def read_robot(path: str | os.PathLike[str]) -> RobotFile:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise RobotFileError(f"robot file {str(path)!r} is not valid TOML: {exc}") from None
+    except RecursionError:
+        raise RobotFileError(f"robot file {str(path)!r} is nested too deeply to be a robot file") from None
     try:
         return robot_from_dict(doc)
     except RobotFileError as exc:

@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 
 from biped_balance.control.strategies import LQR_STRATEGIES, POLICY_STRATEGIES, StrategySettings
-from biped_balance.model.params import PRESETS, TwoLinkParams, preset
+from biped_balance.model.params import PRESETS, RANGES, TwoLinkParams, preset
 from biped_balance.studies.sweep.spec import (
     BASIN_AXES,
     KNOBS,
@@ -97,6 +97,11 @@ def _knob_value(name: str, value: Any, where: str) -> Any:
         if value not in SWEPT_STRATEGIES:
             raise SpecError(f"{where} must be one of {', '.join(SWEPT_STRATEGIES)} (got {value!r})")
         return value
+    if name in RANGES:  # a model field: its physical range (a sign error keeps its own message below)
+        low, high, unit, _ = RANGES[name]
+        v = _number(where, value)
+        if v > high or 0 < v < low:
+            raise SpecError(f"{where} must be within [{low:g}, {high:g}] {unit} (got {value!r})")
     if name in ("lc1_ratio", "lc2_ratio", "lc_ratio"):
         v = _number(where, value)
         if not 0.0 < v < 1.0:
@@ -330,4 +335,6 @@ def load_spec(path: str | Path) -> SweepSpec:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise SpecError(f"{p}: not valid TOML: {exc}") from None
+    except RecursionError:
+        raise SpecError(f"{p}: nested too deeply to be a spec") from None
     return parse_spec(data)
