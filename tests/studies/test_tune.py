@@ -121,7 +121,7 @@ def test_tune_command_writes_designs_that_load(tmp_path, capsys):
 
 def test_tune_usage_errors(tmp_path, capsys):
     assert main(["tune", "--generations", "0", "--out", str(tmp_path / "x")]) == 2
-    assert "must be >= 1" in capsys.readouterr().err
+    assert "must satisfy 1 <= value < 1001" in capsys.readouterr().err
     assert main(["tune", "--scheduler", "tcp://h:1", "--out", str(tmp_path / "x")]) == 2
     assert "needs --executor dask" in capsys.readouterr().err
 
