@@ -122,6 +122,7 @@ CONTROL = [
     (["tune", "--model-draws", "100000000"], "argument --model-draws: must satisfy 1 <= value < 1001"),
     (["tune", "--max-peak-torque", "1e-300"], "argument --max-peak-torque: must be within [0.001, 100000] N·m"),
     (["robustness", "--samples", "100000000"], "argument --samples: must satisfy 1 <= value < 1001"),
+    (["robots", "--max-push", "1e308"], "argument --max-push: must be within (0, 2] m sqrt(g h) (got 1e308)"),
 ]
 """Controller, push and search options: gains, weights, limits and pushes within physical ranges."""
 

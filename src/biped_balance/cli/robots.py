@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from biped_balance.cli.common import add_quiet, check_out_dir, positive, robot_file
+from biped_balance.cli.common import add_quiet, check_out_dir, float_in, robot_file
 
 HELP = "largest recoverable push per strategy across the robot library, normalised by m sqrt(g h)"
 
@@ -20,7 +20,12 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         metavar="NAME|FILE",
         help="robots to compare, repeatable (default: one library robot per body plan)",
     )
-    parser.add_argument("--max-push", type=positive, default=1.5, help="search limit, units of m sqrt(g h) (1.5)")
+    parser.add_argument(
+        "--max-push",
+        type=float_in(0.0, 2.0, "m sqrt(g h)", open_low=True),
+        default=1.5,
+        help="search limit, units of m sqrt(g h) (1.5; at most 2, the bound's own search limit)",
+    )
     parser.add_argument("--out", default="robots-output", help="output directory")
     add_quiet(parser)
     return parser
