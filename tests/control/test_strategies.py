@@ -74,3 +74,15 @@ def test_policy_strategies_are_laws_at_the_dcm_period(dt):
         assert abs(steps - round(steps)) < 1e-9 and abs(law.period - 0.01) <= dt / 2  # 10 ms in whole steps
         with pytest.raises(ParameterError, match="not a fixed-gain"):
             strategy_controller(name, NAO)
+
+
+def test_a_trial_and_the_pd_gains_are_capped_before_anything_runs():
+    from biped_balance.control.strategies import MAX_PD_GAIN, MAX_TRIAL_STEPS
+
+    StrategySettings(duration=MAX_TRIAL_STEPS * 1e-3, dt=1e-3, kp=MAX_PD_GAIN, kd=-MAX_PD_GAIN)  # the ends
+    with pytest.raises(ParameterError, match=r"duration / dt = 4 s / 1e-300 s = 4e\+300 RK4 steps per trial"):
+        StrategySettings(dt=1e-300)
+    with pytest.raises(ParameterError, match=r"= inf RK4 steps per trial; at most 100000"):
+        StrategySettings(duration=1e308)
+    with pytest.raises(ParameterError, match=r"kp must be within ±1e\+06"):
+        StrategySettings(kp=1e308)

@@ -128,3 +128,13 @@ def test_ground_reaction_is_newtons_law():
     expected = NAO.m1 * acc[:, 0] + NAO.m2 * acc[:, 1]
     expected[:, 1] += (NAO.total_mass + NAO_FOOT.mass) * NAO.g
     assert_allclose(ground_reaction(x, ddq, NAO), expected, rtol=1e-14)
+
+
+@pytest.mark.parametrize("length", [5.01, 1e308, -1e-300, math.nan])
+def test_a_step_beyond_its_physical_range_is_refused(length):
+    from biped_balance.model.contact import MAX_STEP_LENGTH, Stance
+    from biped_balance.model.params import ParameterError
+
+    assert Stance("step", MAX_STEP_LENGTH).step_length == MAX_STEP_LENGTH
+    with pytest.raises(ParameterError, match=r"step_length must be within \[0, 5\] m"):
+        Stance("step", length)

@@ -107,3 +107,12 @@ def test_failure_criteria_round_trip_through_json() -> None:
     ):
         back = FailureCriteria.from_dict(json.loads(json.dumps(jsonable(crit.as_dict()))))
         assert back == crit
+
+
+@pytest.mark.parametrize("mu", [0.0, -0.1, 10.5, 1e308, float("nan")])
+def test_a_friction_coefficient_outside_its_physical_range_is_refused(mu):
+    from biped_balance.model.events import MAX_FRICTION, FailureCriteria
+
+    FailureCriteria(friction_coefficient=MAX_FRICTION)  # the end is allowed
+    with pytest.raises(ParameterError, match=r"friction_coefficient must be within \(0, 10\]"):
+        FailureCriteria(friction_coefficient=mu)

@@ -180,3 +180,19 @@ def test_settings_record_the_run():
     s = traj.settings
     assert s["params"]["c1"] == 0.01 and s["controller"]["name"] == "lqr+pd"
     assert s["method"] == "solve_ivp" and s["dt"] == 1e-3 and s["duration"] == 1.0
+
+
+@pytest.mark.parametrize(
+    "duration, dt, message",
+    [(1e308, 1e-3, r"= inf steps; at most 1e\+08"), (3.0, 1e-300, r"= 3e\+300 steps"), (1e9, 1.0, r"1e\+09 steps")],
+)
+def test_a_step_count_is_checked_finite_and_capped_before_round(duration, dt, message):
+    from biped_balance.sim.grid import SimulationError, hold_steps, step_count, time_grid
+
+    assert step_count(3.0, 1e-3) == 3000
+    with pytest.raises(SimulationError, match=message):
+        step_count(duration, dt)
+    with pytest.raises(SimulationError, match=message):
+        time_grid(duration, dt)
+    with pytest.raises(SimulationError, match=r"period / dt = 1e\+308 s"):
+        hold_steps(1e308, 1e-3)

@@ -73,3 +73,19 @@ def test_settings_refuse_bad_values(kwargs: dict, field: str) -> None:
 
 def test_modes() -> None:
     assert MODES == ("ankle", "hip", "ankle+hip")
+
+
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        ({"horizon": 2000.0}, r"= 2e\+05 holds of 2 substeps; at most 1000 holds"),
+        ({"dt": 1e-300}, r"horizon / dt = 2 s / 1e-300 s"),
+        ({"horizon": 10.0, "substeps": 50}, r"10000 RK4 steps \(holds x substeps\)"),
+    ],
+)
+def test_the_problem_size_is_capped_before_it_is_built(change, message):
+    from biped_balance.studies.recovery_model import OcpSettings
+
+    OcpSettings(horizon=10.0, substeps=10)  # 1000 holds at 1 ms: the largest allowed
+    with pytest.raises(ParameterError, match=message):
+        OcpSettings(**change)
