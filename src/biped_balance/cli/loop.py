@@ -115,7 +115,10 @@ def _policy(args: argparse.Namespace, robot: TwoLinkParams, torque: Limit, veloc
     if torque is None or velocity is None:
         raise UsageError(f"--controller {args.controller} needs finite --torque-limit and --velocity-limit")
     criteria = failure_criteria(args)
-    settings = StrategySettings(torque_limit=torque, velocity_limit=velocity, dt=args.dt, criteria=criteria)
+    # the law uses the step dt, not a trial horizon: one step keeps StrategySettings' trial cap out of the way
+    settings = StrategySettings(
+        torque_limit=torque, velocity_limit=velocity, duration=args.dt, dt=args.dt, criteria=criteria
+    )
     law = strategy_law(args.controller, robot, settings, period=args.period)
     assert not isinstance(law, Controller)
     return law
