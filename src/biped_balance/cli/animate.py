@@ -5,7 +5,15 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from biped_balance.cli.common import UsageError, add_force, design_options, output_dir, positive, size_within, writing
+from biped_balance.cli.common import (
+    UsageError,
+    add_force,
+    design_options,
+    float_in,
+    output_dir,
+    size_within,
+    writing,
+)
 from biped_balance.cli.loop import run_options, run_simulation
 
 HELP = "stick-figure GIF/MP4 and key-frame strip"
@@ -25,7 +33,10 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     parser.add_argument("--out", default="animate-output", help="output directory (default ./animate-output)")
     add_force(parser)
     parser.add_argument(
-        "--fps", type=positive, default=30.0, help=f"frames per second (default 30; at most {MAX_FRAMES} frames)"
+        "--fps",
+        type=float_in(1.0, 120.0, "frames/s"),
+        default=30.0,
+        help=f"frames per second (default 30; at most {MAX_FRAMES} frames)",
     )
     parser.add_argument("--formats", default="gif,mp4", help="comma-separated: gif, mp4 (default both)")
     parser.add_argument(

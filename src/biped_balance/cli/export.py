@@ -8,12 +8,16 @@ from dataclasses import replace
 from typing import TYPE_CHECKING, Any, cast
 
 from biped_balance.cli.common import (
+    MAX_PERIOD,
+    MIN_PERIOD,
     UsageError,
+    actuator_limits,
     add_force,
     add_source_options,
-    finite,
+    controller_period,
     joint_limit,
     params,
+    pd_gain,
     positive,
     robot_inputs,
     weights,
@@ -41,10 +45,18 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     )
     parser.add_argument("--q", default=None, help="Q: one scalar or 4 diagonal entries (default 1 = I)")
     parser.add_argument("--r", type=positive, default=None, help="R = r I (default 1)")
-    parser.add_argument("--kp", type=finite, default=None, help="ankle PD gain, N·m/rad (default 20)")
-    parser.add_argument("--kd", type=finite, default=None, help="ankle PD gain, N·m·s/rad (default 2)")
-    parser.add_argument("--torque-limit", default=None, help="'nao' (default), N·m for both joints, or ankle,hip")
-    parser.add_argument("--velocity-limit", default=None, help="'nao' (default), rad/s for both, or ankle,hip")
+    parser.add_argument("--kp", type=pd_gain, default=None, help="ankle PD gain, N·m/rad (default 20)")
+    parser.add_argument("--kd", type=pd_gain, default=None, help="ankle PD gain, N·m·s/rad (default 2)")
+    parser.add_argument(
+        "--torque-limit",
+        default=None,
+        help="'nao', N·m for both joints, or ankle,hip (default: --robot's own, else NAO's)",
+    )
+    parser.add_argument(
+        "--velocity-limit",
+        default=None,
+        help="'nao', rad/s for both, or ankle,hip (default: --robot's own, else NAO's)",
+    )
     parser.add_argument("--name", default=None, help="label of the design (default: the strategy)")
     parser.add_argument("--design", default=None, metavar="FILE", help="export this design JSON (e.g. from tune)")
     parser.add_argument(
@@ -60,9 +72,11 @@ def _period(text: str) -> float | None:
     if text.lower() == "none":
         return None
     try:
-        return positive(text)
+        return controller_period(text)
     except argparse.ArgumentTypeError:
-        raise UsageError(f"--period must be a finite number > 0 s or 'none' (got {text!r})") from None
+        raise UsageError(
+            f"--period must be within {MIN_PERIOD:g} … {MAX_PERIOD:g} s or 'none' (got {text!r})"
+        ) from None
 
 
 def _design(args: argparse.Namespace) -> Any:
@@ -85,8 +99,12 @@ def _design(args: argparse.Namespace) -> Any:
     robot = params(args)
     q, r = weights(args.q or "1", 1.0 if args.r is None else args.r)
     nao = StrategySettings()
+    # the default limits are the robot's own (--robot), else NAO's; 'nao' still names NAO's
+    _, own_torque, own_velocity = actuator_limits(args)
     torque = joint_limit(args.torque_limit or "nao", "--torque-limit", nao.torque_limit, "N·m")
     velocity = joint_limit(args.velocity_limit or "nao", "--velocity-limit", nao.velocity_limit, "rad/s")
+    torque = own_torque if args.torque_limit is None else torque
+    velocity = own_velocity if args.velocity_limit is None else velocity
     assert torque is not None and velocity is not None
     settings = replace(
         nao,

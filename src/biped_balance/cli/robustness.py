@@ -12,15 +12,17 @@ from biped_balance.cli.common import (
     add_force,
     add_quiet,
     add_source_options,
-    count,
+    controller_period,
+    integer_in,
     output_dir,
     params,
-    positive,
     require_mujoco,
     seed,
     writing,
 )
 
+MAX_SAMPLES = 1000
+"""Most model draws or noise realisations per push: each is one trial per design, level and push."""
 HELP = "push recovery under model error, noise, lag, delay, period, limits"
 
 
@@ -44,8 +46,15 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         "--engine", choices=ENGINES, default="two-link", help="two-link (default) or MuJoCo (NAO, twin)"
     )
     parser.add_argument("--seed", type=seed, default=0, help="seed of the model draws and the noise (default 0)")
-    parser.add_argument("--period", type=positive, default=None, help="controller period, s (default: every step)")
-    parser.add_argument("--samples", type=count, default=None, help="model draws / noise realisations per push")
+    parser.add_argument(
+        "--period", type=controller_period, default=None, help="controller period, s (default: every step)"
+    )
+    parser.add_argument(
+        "--samples",
+        type=integer_in(1, MAX_SAMPLES + 1),
+        default=None,
+        help=f"model draws / noise realisations per push (at most {MAX_SAMPLES})",
+    )
     parser.add_argument("--quick", action="store_true", help="few pushes and levels (a smoke test)")
     parser.add_argument("--out", default="robustness-output", help="output directory")
     add_force(parser)

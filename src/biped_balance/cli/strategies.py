@@ -46,17 +46,33 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 def run(args: argparse.Namespace) -> int:
     """Run ``biped-balance strategies`` with the parsed ``args``; return the exit code."""
     from biped_balance.reports import strategies
+    from biped_balance.studies.bound import search_upper
 
     robot = params(args)
     settings = trial_settings(args)
     output_dir(args, None if args.bound in (None, "none") else args.bound)
     if args.height is not None and not 0 <= args.height <= robot.l1 + robot.l2:
         raise UsageError(f"--height must be within 0 … l1 + l2 = {robot.l1 + robot.l2:g} m (got {args.height})")
+    upper = search_upper(robot)
+    if args.max_impulse is not None and args.max_impulse > upper:
+        raise UsageError(
+            f"--max-impulse must be <= {upper:.4g} N·s = max(10, 2 m sqrt(g h)), the bound's own search limit: "
+            f"no torque history recovers more (got {args.max_impulse:g})"
+        )
     bound: strategies.Bound | Literal["shipped"] | None = "shipped" if args.bound is None else None
     if args.bound not in (None, "none"):
+        from biped_balance.studies.bound_records import load_matching_bound
+
         try:
-            bound = strategies.load_bound(args.bound, robot.l1 + robot.lc2)
-        except (OSError, ValueError, KeyError, TypeError) as exc:
+            bound = load_matching_bound(
+                args.bound,
+                robot,
+                torque_limit=settings.torque_limit,
+                velocity_limit=settings.velocity_limit,
+                criteria=settings.criteria,
+                height=robot.l1 + robot.lc2,
+            )
+        except ValueError as exc:  # not a bound file, or one of another robot or setup
             raise UsageError(f"--bound: {exc}") from None
     # --robot gets NAO's design scaled to its weight moment m g h, as `biped-balance robots` does;
     # NAO itself (the nao preset, the NAO V5 files: within 0.1 %) keeps it as given.

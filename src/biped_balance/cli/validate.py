@@ -3,23 +3,32 @@
 from __future__ import annotations
 
 import argparse
+import sys
+from pathlib import Path
 from typing import Any
 
 from biped_balance.cli.common import (
+    PROG,
     UsageError,
     add_force,
     add_quiet,
     add_source_options,
+    controller_period,
+    float_in,
     floats,
     integer_in,
     output_dir,
     params,
-    positive,
     require_mujoco,
     robot_file,
+    size_within,
     writing,
 )
 
+MAX_DURATION = 60.0
+"""Longest trial, s: a push is recovered or has felled the robot within seconds (the default is 3)."""
+MAX_IMPULSES = 200
+"""Most pushes of the grid: each is one trial per engine and controller (the default grid has 25)."""
 HELP = "two-link predictions against the MuJoCo twin and NAO (extra [mujoco])"
 
 
@@ -28,9 +37,17 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     parser: argparse.ArgumentParser = subparsers.add_parser("validate", help=HELP)
     add_source_options(parser)
     parser.add_argument(
-        "--period", type=positive, default=0.01, help="controller (DCM) period, s (default 0.01: V5; 0.012: V6)"
+        "--period",
+        type=controller_period,
+        default=0.01,
+        help="controller (DCM) period, s (default 0.01: V5; 0.012: V6)",
     )
-    parser.add_argument("--duration", type=positive, default=3.0, help="s per trial (default 3)")
+    parser.add_argument(
+        "--duration",
+        type=float_in(0.0, MAX_DURATION, "s", open_low=True),
+        default=3.0,
+        help=f"s per trial (default 3, at most {MAX_DURATION:g})",
+    )
     parser.add_argument(
         "--delay", type=integer_in(0), default=0, help="measurement delay, controller periods (default 0)"
     )
@@ -48,10 +65,39 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     return parser
 
 
+def _check_model_hash(args: argparse.Namespace, robot: Any, model: Path) -> None:
+    """Refuse a model file whose sha256 is not the one the robot file records (a warning, see below).
+
+    A robot file of ``biped-balance robot import`` records the hash of the very file it was
+    imported from, so another file is another robot: refused, naming both hashes.  A library
+    robot whose file is not shipped records the hash of the file *as processed* (visual geoms
+    and meshes removed, its ``source.notes`` say so), which the upstream file never matches:
+    there a mismatch is a warning on stderr, and the check goes on.
+    """
+    import hashlib
+
+    from biped_balance.robots import ROBOT_NAMES, robot_source
+
+    recorded = robot.source.sha256
+    if not recorded:
+        return
+    actual = hashlib.sha256(model.read_bytes()).hexdigest()
+    if actual == recorded:
+        return
+    processed = args.robot in ROBOT_NAMES and robot_source(args.robot) is None and "sha256 is of" in robot.source.notes
+    what = (
+        f"--model {str(model)!r} has sha256 {actual[:16]}…, but {args.robot} records {recorded[:16]}… "
+        f"for {robot.source.file!r}"
+    )
+    if not processed:
+        raise UsageError(f"{what}: another file is another robot; give the file it was imported from")
+    # one line, loud: the numbers are compared with a file they may not come from
+    print(f"{PROG}: warning: {what}; a library robot records the hash of its processed file", file=sys.stderr)
+
+
 def _robot_check(args: argparse.Namespace) -> int:
     """``validate --robot X``: the push grid and confusion table on the robot's own multi-body model."""
     import tempfile
-    from pathlib import Path
 
     from biped_balance.reports import robot_check
     from biped_balance.robots import ROBOT_NAMES, robot_source, shipped_source
@@ -78,6 +124,7 @@ def _robot_check(args: argparse.Namespace) -> int:
                 f"--robot {args.robot}: its model file is not at hand (numbers only); give --model FILE "
                 f"({robot.source.repository} {robot.source.file} @ {robot.source.commit or 'any'})"
             )
+        _check_model_hash(args, robot, Path(model))
         check = robot_check.run(robot, model, duration=args.duration, progress=not args.quiet)
     with writing(args) as tmp:
         robot_check.write(check, tmp)
@@ -89,6 +136,7 @@ def _robot_check(args: argparse.Namespace) -> int:
 def run(args: argparse.Namespace) -> int:
     """Run ``biped-balance validate`` with the parsed ``args``; return the exit code."""
     from biped_balance.reports import validate
+    from biped_balance.studies.bound import search_upper
 
     require_mujoco()
     if args.robot is not None:
@@ -98,6 +146,13 @@ def run(args: argparse.Namespace) -> int:
     if abs(round(args.period / 1e-3) * 1e-3 - args.period) > 1e-12:
         raise UsageError(f"--period must be a whole number of milliseconds (got {args.period})")
     impulses = validate.IMPULSES if args.impulses is None else tuple(floats(args.impulses, None, "--impulses"))
+    size_within("--impulses", len(impulses), MAX_IMPULSES, "pushes")
+    upper = search_upper(robot)
+    if not all(abs(j) <= upper for j in impulses):
+        raise UsageError(
+            f"--impulses must be within ±{upper:.4g} N·s = max(10, 2 m sqrt(g h)), the bound's own search limit "
+            f"(got {args.impulses!r})"
+        )
     result = validate.run(
         robot,
         period=args.period,
