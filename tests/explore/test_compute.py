@@ -10,7 +10,7 @@ from biped_balance.explore.config import ExplorerConfig
 from biped_balance.model.contact import balance_quantities
 from biped_balance.model.pushes import Push
 from biped_balance.sim.simulate import simulate
-from biped_balance.studies.push import push_limits
+from biped_balance.studies.search.push import push_limits
 
 
 @pytest.fixture(scope="module")

@@ -11,8 +11,8 @@ pytest.importorskip("casadi")
 
 from biped_balance.model.params import ParameterError, preset
 from biped_balance.reports import bound
-from biped_balance.studies.bound import BoundSettings, rigid_body_capture_limit
-from biped_balance.studies.recovery_model import OcpSettings
+from biped_balance.studies.bound.recovery_model import OcpSettings
+from biped_balance.studies.bound.study import BoundSettings, rigid_body_capture_limit
 
 NAO = preset("nao")
 

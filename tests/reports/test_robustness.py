@@ -19,9 +19,9 @@ from biped_balance.model.params import ParameterError, preset
 from biped_balance.model.pushes import Push
 from biped_balance.reports import robustness as report
 from biped_balance.sim.kernel import run_batch
-from biped_balance.studies import robustness as rb
-from biped_balance.studies import robustness_spec as rs
-from biped_balance.studies import robustness_trials as rt
+from biped_balance.studies.robustness import spec as rs
+from biped_balance.studies.robustness import study as rb
+from biped_balance.studies.robustness import trials as rt
 
 NAO = preset("nao")
 FAST = StrategySettings(duration=2.0, dt=4e-3)
@@ -321,7 +321,7 @@ def test_a_policy_design_reference_level_is_its_nominal_run_and_other_levels_dif
     # The capture-point policy: the families that apply to a policy reproduce its nominal run at their reference
     # level, bit for bit, and change it at the other; the others are not applicable (None), never silently nominal.
     pytest.importorskip("daqp")
-    from biped_balance.studies.robustness_policies import POLICY_FAMILIES, policy_design
+    from biped_balance.studies.robustness.policies import POLICY_FAMILIES, policy_design
 
     design = policy_design("capture-point", NAO, FAST)
     spec = _spec()

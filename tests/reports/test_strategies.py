@@ -104,7 +104,7 @@ def test_a_recovery_at_the_search_end_is_shown_as_a_lower_bound():
 
 
 def test_the_shipped_bound_is_used_on_defaults_and_only_for_its_limits():
-    from biped_balance.studies.bound_records import shipped_records
+    from biped_balance.studies.bound.records import shipped_records
 
     nao = preset("nao")
     quick = {"strategies": ("ankle",), "max_impulse": 0.5, "progress": False}

@@ -9,8 +9,8 @@ from matplotlib.figure import Figure
 from numpy.testing import assert_allclose
 
 from biped_balance.reports import sweep as report
-from biped_balance.studies.runner import SweepRun
 from biped_balance.studies.sweep.parse import parse_spec
+from biped_balance.studies.sweep.runner import SweepRun
 from biped_balance.studies.sweep.sampling import points
 
 AXES = {

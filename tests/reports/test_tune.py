@@ -4,7 +4,7 @@ import json
 
 from biped_balance.io.designs import load_design
 from biped_balance.reports import tune as report
-from biped_balance.studies.tune import Candidate, Generation, TuneResult, TuneSettings, design_of, paper_knobs
+from biped_balance.studies.sweep.tune import Candidate, Generation, TuneResult, TuneSettings, design_of, paper_knobs
 
 
 def synthetic() -> report.TuneReport:

@@ -11,7 +11,7 @@ pytest.importorskip("mujoco")
 from biped_balance.cli import main
 from biped_balance.model.params import preset
 from biped_balance.reports import validate
-from biped_balance.studies.validation_quick import quick_summary
+from biped_balance.studies.validation.quick import quick_summary
 
 
 def test_validate_command(tmp_path, capsys, monkeypatch):

@@ -12,7 +12,7 @@ import matplotlib.pyplot as plt
 
 import biped_balance as bb
 from biped_balance.reports.basin import plot_basin
-from biped_balance.studies.basin import compute
+from biped_balance.studies.search.basin import compute
 
 basin = compute(bb.preset("nao"), "combined", axes=("q1", "q2"), grid=(31, 31))
 fig, ax = plt.subplots(figsize=(6, 5))

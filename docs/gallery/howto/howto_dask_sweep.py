@@ -18,8 +18,8 @@ NAO, on a one-worker LocalCluster.
 import tempfile
 import tomllib
 
-from biped_balance.studies.runner import run_sweep
 from biped_balance.studies.sweep import parse_spec
+from biped_balance.studies.sweep.runner import run_sweep
 
 spec = parse_spec(
     tomllib.loads(

@@ -15,7 +15,7 @@ error, noise and delay.
 
 import matplotlib.pyplot as plt
 
-from biped_balance.studies.tune import TuneSettings, default_variables, design_of, tune
+from biped_balance.studies.sweep.tune import TuneSettings, default_variables, design_of, tune
 
 settings = TuneSettings(strategy="combined", variables=default_variables("combined"), generations=3, popsize=3, seed=0)
 result = tune(settings, start={"q1": 1.0, "q2": 1.0, "q3": 1.0, "q4": 1.0, "r": 1.0}, progress=False)

@@ -21,7 +21,7 @@ HELP = "recoverable region over a 2-D grid"
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     """Add the ``basin`` subcommand and its options to ``subparsers``."""
     from biped_balance.control.strategies import STRATEGIES
-    from biped_balance.studies.basin import MAX_GRID_POINTS
+    from biped_balance.studies.search.basin import MAX_GRID_POINTS
 
     parser: argparse.ArgumentParser = subparsers.add_parser("basin", parents=[trial_options()], help=HELP)
     parser.add_argument("--strategy", choices=STRATEGIES, default="combined")
@@ -50,7 +50,7 @@ def _grid(text: str) -> tuple[int, int]:
         nx, ny = int(nx_text), int(ny_text)
     except ValueError:
         raise UsageError(f"--grid must look like NxM with integers (got {text!r})") from None
-    from biped_balance.studies.basin import MAX_GRID_POINTS
+    from biped_balance.studies.search.basin import MAX_GRID_POINTS
 
     size_within("--grid", nx * ny, MAX_GRID_POINTS, "grid points")
     return nx, ny

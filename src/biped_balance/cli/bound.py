@@ -54,8 +54,8 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 def run(args: argparse.Namespace) -> int:
     """Run ``biped-balance bound`` with the parsed ``args``; return the exit code."""
     from biped_balance.reports import bound
-    from biped_balance.studies.bound import BoundSettings, search_upper
-    from biped_balance.studies.recovery_model import MODES, OcpSettings
+    from biped_balance.studies.bound.recovery_model import MODES, OcpSettings
+    from biped_balance.studies.bound.study import BoundSettings, search_upper
 
     robot = params(args)
     check_out_dir(args.out)
@@ -78,7 +78,7 @@ def run(args: argparse.Namespace) -> int:
         substeps=args.substeps,
         jit=not args.no_jit,
     )
-    # The re-simulation integrates with the optimiser's own step (see studies/bound.py).
+    # The re-simulation integrates with the optimiser's own step (see studies/bound/study.py).
     settings = BoundSettings(ocp=ocp, resim_dt=args.dt / args.substeps, upper=search_upper(robot))
     result = bound.run(robot, modes=modes, heights=heights, settings=settings, owner=owner, progress=not args.quiet)
     bound.write(result, args.out, animation=not args.no_animation)

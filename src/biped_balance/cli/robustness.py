@@ -25,7 +25,7 @@ HELP = "push recovery under model error, noise, lag, delay, period, limits"
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     """Add the ``robustness`` subcommand and its options to ``subparsers``."""
     from biped_balance.control.strategies import STRATEGIES
-    from biped_balance.studies.robustness_spec import ENGINES
+    from biped_balance.studies.robustness.spec import ENGINES
 
     parser: argparse.ArgumentParser = subparsers.add_parser("robustness", help=HELP)
     add_source_options(parser)
@@ -55,9 +55,9 @@ def run(args: argparse.Namespace) -> int:
     from biped_balance.control.strategies import POLICY_STRATEGIES
     from biped_balance.io.designs import design_for, load_design
     from biped_balance.reports import robustness
-    from biped_balance.studies.robustness import default_designs
-    from biped_balance.studies.robustness_policies import policy_design
-    from biped_balance.studies.robustness_spec import default_spec
+    from biped_balance.studies.robustness.policies import policy_design
+    from biped_balance.studies.robustness.spec import default_spec
+    from biped_balance.studies.robustness.study import default_designs
 
     if args.engine != "two-link":
         require_mujoco()

@@ -31,7 +31,7 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 def run(args: argparse.Namespace) -> int:
     """Run ``biped-balance sweep`` with the parsed ``args``; return the exit code."""
     from biped_balance.reports import sweep as sweeps
-    from biped_balance.studies.executor import ExecutorError, ExtraMissing
+    from biped_balance.studies.sweep.executor import ExecutorError, ExtraMissing
     from biped_balance.studies.sweep.parse import load_spec
     from biped_balance.studies.sweep.spec import SpecError
 

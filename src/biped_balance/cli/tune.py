@@ -26,7 +26,7 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     """Add the ``tune`` subcommand and its options to ``subparsers``."""
     from biped_balance.control.strategies import LQR_STRATEGIES, POLICY_STRATEGIES
     from biped_balance.model.params import PRESETS
-    from biped_balance.studies.tune import OBJECTIVES
+    from biped_balance.studies.sweep.tune import OBJECTIVES
 
     parser: argparse.ArgumentParser = subparsers.add_parser("tune", parents=[executor_options()], help=HELP)
     parser.add_argument("--preset", choices=sorted(PRESETS), default="nao", help="robot (default nao)")
@@ -56,7 +56,7 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 
 def tune_trial(period: float | None) -> Any:
     """The default tune trial, at ``period`` (s) when given."""
-    from biped_balance.studies.tune import TuneSettings
+    from biped_balance.studies.sweep.tune import TuneSettings
 
     trial = TuneSettings().trial
     if period is None:
@@ -68,9 +68,9 @@ def tune_trial(period: float | None) -> Any:
 def run(args: argparse.Namespace) -> int:
     """Run ``biped-balance tune`` with the parsed ``args``; return the exit code."""
     from biped_balance.reports import tune as tuning
-    from biped_balance.studies.executor import Executor, ExecutorError, ExtraMissing
+    from biped_balance.studies.sweep.executor import Executor, ExecutorError, ExtraMissing
     from biped_balance.studies.sweep.spec import SpecError
-    from biped_balance.studies.tune import TuneSettings, default_variables
+    from biped_balance.studies.sweep.tune import TuneSettings, default_variables
 
     check_out_dir(args.out)
     base: dict[str, float] = {"boot_height": args.boot_height} if args.mass_distribution else {}

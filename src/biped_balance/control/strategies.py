@@ -35,7 +35,7 @@ the others (:data:`GAIN_STRATEGIES`) are fixed gains (:func:`strategy_controller
 run by the compiled kernel.
 
 :class:`StrategySettings` also carries the trial settings of the push studies
-(:mod:`biped_balance.studies.push`).
+(:mod:`biped_balance.studies.search.push`).
 """
 
 from __future__ import annotations

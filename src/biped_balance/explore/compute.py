@@ -3,8 +3,8 @@
 Every quantity comes from the library: the closed loop from the compiled
 batch kernel (:func:`biped_balance.sim.kernel.run_batch`), the CoM / ZMP /
 capture point from :func:`biped_balance.model.contact.balance_quantities`,
-the basin from :func:`biped_balance.studies.basin.compute`, the push limits
-from :func:`biped_balance.studies.push.push_limits` and the design files
+the basin from :func:`biped_balance.studies.search.basin.compute`, the push limits
+from :func:`biped_balance.studies.search.push.push_limits` and the design files
 from :mod:`biped_balance.io.designs`.  The basin and the push limits depend
 on the design only (not on the push or the lean), so :class:`Explorer`
 caches them: moving the push slider recomputes only the 4 s run.
@@ -29,8 +29,8 @@ from biped_balance.model.events import OUTCOME_LABELS, outcome_codes
 from biped_balance.model.nao import NAO_FOOT
 from biped_balance.model.pushes import push_point
 from biped_balance.sim.policy_loop import run_closed_loop
-from biped_balance.studies import basin
-from biped_balance.studies.push import push_limits
+from biped_balance.studies.search import basin
+from biped_balance.studies.search.push import push_limits
 
 __all__ = ["BASIN_GRID", "POLICY_BASIN_GRID", "Explorer", "ExplorerResult", "PushBars", "Run"]
 
@@ -140,7 +140,7 @@ class ExplorerResult:
     ----------
     config : ExplorerConfig
     run : Run
-    basin : biped_balance.studies.basin.BasinMap
+    basin : biped_balance.studies.search.basin.BasinMap
         Outcomes over (impulse, height) from upright for the page's design.
     bars : PushBars
     support : (float, float)

@@ -1,6 +1,6 @@
 """``biped-balance basin``: the recoverable region of a strategy over a 2-D grid, as files and a figure.
 
-The map is computed by :func:`biped_balance.studies.basin.compute`; this module
+The map is computed by :func:`biped_balance.studies.search.basin.compute`; this module
 times it (:func:`run`), summarises it (:func:`render`), draws it
 (:func:`plot_basin`) and writes ``basin.npz``, ``basin.csv``, ``basin.json``
 and the figure (:func:`write`).
@@ -21,7 +21,7 @@ from biped_balance.control.strategies import Strategy, StrategySettings
 from biped_balance.io.files import atomic_write_bytes, save_figure, write_csv, write_json
 from biped_balance.model.events import OUTCOME_LABELS
 from biped_balance.model.params import TwoLinkParams
-from biped_balance.studies.basin import UNITS, BasinMap, compute
+from biped_balance.studies.search.basin import UNITS, BasinMap, compute
 
 __all__ = ["BasinReport", "plot_basin", "render", "run", "write"]
 
@@ -52,7 +52,7 @@ def run(
     grid: tuple[int, int] = (41, 41),
     settings: StrategySettings | None = None,
 ) -> BasinReport:
-    """Compute the map (:func:`biped_balance.studies.basin.compute`, same arguments) and time it."""
+    """Compute the map (:func:`biped_balance.studies.search.basin.compute`, same arguments) and time it."""
     start = time.perf_counter()
     basin = compute(params, strategy, axes=axes, ranges=ranges, grid=grid, settings=settings)
     return BasinReport(basin, time.perf_counter() - start)

@@ -1,7 +1,7 @@
 """``biped-balance bound``: the largest push any torque history recovers, by trajectory optimisation.
 
 For each mode (``ankle``, ``hip``, ``ankle+hip``), direction and push height,
-:func:`biped_balance.studies.bound.bound_search` finds the bound on the full
+:func:`biped_balance.studies.bound.study.bound_search` finds the bound on the full
 nonlinear model under NAO's limits, with the constraints that hold it and the
 open-loop re-simulation of the optimal motion.  The ankle bound is set beside
 the capture-point estimates and the difference decomposed step by step.
@@ -28,17 +28,17 @@ from biped_balance.io.files import atomic_write_text, save_figure, write_json
 from biped_balance.model.contact import balance_quantities
 from biped_balance.model.params import ParameterError, TwoLinkParams
 from biped_balance.model.pushes import Push
-from biped_balance.studies.bound import (
+from biped_balance.studies.bound.ocp import RecoveryProblem
+from biped_balance.studies.bound.records import settings_dict
+from biped_balance.studies.bound.recovery_model import MODES
+from biped_balance.studies.bound.study import (
     DIRECTIONS,
     BoundRecord,
     BoundSettings,
     bound_search,
     rigid_body_capture_limit,
 )
-from biped_balance.studies.bound_records import settings_dict
-from biped_balance.studies.ocp import RecoveryProblem
-from biped_balance.studies.push import lip_push_limit
-from biped_balance.studies.recovery_model import MODES
+from biped_balance.studies.search.push import lip_push_limit
 
 __all__ = ["BoundResult", "Decomposition", "plot_motion", "render", "run", "write"]
 
@@ -52,14 +52,14 @@ class Decomposition:
     direction : str
     point_mass : float
         Linear inverted pendulum, a point mass at the CoM height pushed at it
-        (:func:`~biped_balance.studies.push.lip_push_limit`).
+        (:func:`~biped_balance.studies.search.push.lip_push_limit`).
     pushed_at_height : float
         The same pendulum frequency, but the impulse on the rigid body (hip
         locked) at the push height: its CoM velocity is ``P h c / I``.
     rigid_body : float
         Linear rigid body about the ankle: its own frequency ``sqrt(M g c / I)``
         and the static CoP bound with the feet's weight
-        (:func:`~biped_balance.studies.bound.rigid_body_capture_limit`).
+        (:func:`~biped_balance.studies.bound.study.rigid_body_capture_limit`).
     nonlinear : float or None
         The optimised ankle bound (full nonlinear dynamics, dynamic CoP, every
         limit); None without an ``ankle`` record.

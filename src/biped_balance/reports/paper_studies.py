@@ -21,8 +21,8 @@ from biped_balance.model.params import add_boots, preset
 from biped_balance.reports.paper import FIGURES
 from biped_balance.sim.result import Trajectory
 from biped_balance.sim.simulate import simulate
-from biped_balance.studies import basin
-from biped_balance.studies.push import recoverable_push
+from biped_balance.studies.search import basin
+from biped_balance.studies.search.push import recoverable_push
 
 __all__ = [
     "DISTURBANCES",

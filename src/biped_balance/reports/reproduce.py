@@ -157,7 +157,7 @@ class ReproduceResult:
     errata, ablation : dict
         Per preset (``"paper-mid"``, ``"paper-golden"``).
     validation : mapping or None
-        :func:`biped_balance.studies.validation_quick.quick_summary` (None without the [mujoco] extra).
+        :func:`biped_balance.studies.validation.quick.quick_summary` (None without the [mujoco] extra).
     elapsed_s : float
         Run time, s.
     trajectories : dict
@@ -328,7 +328,7 @@ def _validation_summary() -> dict[str, Any] | None:
         load_mujoco()
     except ImportError:
         return None
-    from biped_balance.studies.validation_quick import quick_summary
+    from biped_balance.studies.validation.quick import quick_summary
 
     return quick_summary(preset("nao")).as_dict()
 

@@ -8,7 +8,7 @@ size compare through the dimensionless push ``p = J / (m sqrt(g h))`` with
 velocity the push gives, in units of the pendulum's natural speed.  The
 capture-point bound of a point mass is ``p = toe / h`` forward.  Where the
 toolkit ships a bound record for the robot (``biped-balance bound --robot NAME``,
-:mod:`biped_balance.studies.bound_records`), the ``ankle+hip`` bound, the largest
+:mod:`biped_balance.studies.bound.records`), the ``ankle+hip`` bound, the largest
 push any torque history recovers under the robot's limits, is given beside them.
 
 Designs are made dimensionless the same way: NAO's settings (Q = I, R = 1,
@@ -35,8 +35,8 @@ from biped_balance.control.strategies import LQR_STRATEGIES, Strategy, StrategyS
 from biped_balance.io.files import atomic_write_text, save_figure, write_csv, write_json
 from biped_balance.io.robot_file import RobotFile
 from biped_balance.model.events import FailureCriteria
-from biped_balance.studies.bound_records import shipped_bound
-from biped_balance.studies.push import lip_push_limit, push_limits
+from biped_balance.studies.bound.records import shipped_bound
+from biped_balance.studies.search.push import lip_push_limit, push_limits
 
 __all__ = ["RobotRow", "RobotsResult", "body_plan", "plot", "render", "run", "study_settings", "write"]
 

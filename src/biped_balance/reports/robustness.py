@@ -1,4 +1,4 @@
-"""``biped-balance robustness``: the report of :func:`biped_balance.studies.robustness.run_robustness`.
+"""``biped-balance robustness``: the report of :func:`biped_balance.studies.robustness.study.run_robustness`.
 
 ``run(designs, spec) -> RobustnessResult``, ``render(result) -> str`` (markdown),
 ``write(result, out)`` (``robustness.{json,csv,md,png,svg}``).
@@ -16,8 +16,8 @@ from matplotlib.figure import Figure
 
 from biped_balance.io.files import atomic_write_text, save_figure, write_csv, write_json
 from biped_balance.model.params import ParameterError
-from biped_balance.studies.robustness import RobustnessResult, run_robustness
-from biped_balance.studies.robustness_spec import FAMILIES, MUJOCO_FAMILIES, RobustnessSpec
+from biped_balance.studies.robustness.spec import FAMILIES, MUJOCO_FAMILIES, RobustnessSpec
+from biped_balance.studies.robustness.study import RobustnessResult, run_robustness
 
 if TYPE_CHECKING:
     from biped_balance.io.designs import ControllerDesign
@@ -30,7 +30,7 @@ CSV_COLUMNS = ("design", "strategy", "family", "level", "unit", "score", "recove
 def run(
     designs: Sequence[ControllerDesign], spec: RobustnessSpec | None = None, *, progress: bool = False
 ) -> RobustnessResult:
-    """Score the designs (:func:`biped_balance.studies.robustness.run_robustness`)."""
+    """Score the designs (:func:`biped_balance.studies.robustness.study.run_robustness`)."""
     return run_robustness(designs, spec, progress=progress)
 
 

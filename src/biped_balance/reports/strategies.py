@@ -7,7 +7,7 @@ recover from it and the event that ends the failures just above it, beside the
 linear-inverted-pendulum / capture-point estimate and each trunk-CoM row as a
 percentage of the ``ankle+hip`` bound (the largest push any torque history
 recovers): from a ``bound.json`` of ``biped-balance bound``, or the record
-shipped for the robot (:mod:`biped_balance.studies.bound_records`) when its
+shipped for the robot (:mod:`biped_balance.studies.bound.records`) when its
 parameters, limits and failure criteria are exactly the ones of the run.
 """
 
@@ -33,8 +33,8 @@ from biped_balance.control.strategies import (
 from biped_balance.io.files import atomic_write_text, save_figure, write_csv, write_json
 from biped_balance.io.tables import cell
 from biped_balance.model.params import TwoLinkParams
-from biped_balance.studies.bound_records import Bound, load_bound, shipped_bound
-from biped_balance.studies.push import lip_push_limit, recoverable_push
+from biped_balance.studies.bound.records import Bound, load_bound, shipped_bound
+from biped_balance.studies.search.push import lip_push_limit, recoverable_push
 
 __all__ = [
     "COLUMNS",
@@ -173,7 +173,7 @@ def run(
     ``bound``: the ``ankle+hip`` bound at the trunk's CoM height (:func:`load_bound`); each row at its
     height is then also given as a percentage of it.  ``"shipped"`` (the default) takes the record
     shipped for exactly this robot, limits and criteria if there is one
-    (:func:`~biped_balance.studies.bound_records.shipped_bound`); None: no bound.
+    (:func:`~biped_balance.studies.bound.records.shipped_bound`); None: no bound.
     """
     s = settings or StrategySettings()
     start = time.perf_counter()

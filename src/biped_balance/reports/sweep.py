@@ -1,6 +1,6 @@
 """``biped-balance sweep``: run a spec, then summarise and plot the table it fills.
 
-:func:`run` fills the sweep folder (:func:`biped_balance.studies.runner.run_sweep`)
+:func:`run` fills the sweep folder (:func:`biped_balance.studies.sweep.runner.run_sweep`)
 and finds the best point per metric; :func:`render` is the Markdown summary;
 :func:`write` adds ``results.csv``, ``summary.md`` and the figures to the folder.
 
@@ -25,9 +25,9 @@ from matplotlib.figure import Figure
 
 from biped_balance.io.files import atomic_write_text, save_figure
 from biped_balance.io.tables import MISSING, cell
-from biped_balance.studies.executor import ExecutorKind
-from biped_balance.studies.runner import SweepRun, run_sweep
 from biped_balance.studies.sweep.evaluate import metric_columns
+from biped_balance.studies.sweep.executor import ExecutorKind
+from biped_balance.studies.sweep.runner import SweepRun, run_sweep
 from biped_balance.studies.sweep.spec import METRICS, Axis, SweepSpec, axis_marks
 
 if TYPE_CHECKING:
@@ -86,7 +86,7 @@ def run(
     resume: bool = False,
     progress: bool = True,
 ) -> SweepReport:
-    """Run the sweep into the folder ``out`` (see :func:`biped_balance.studies.runner.run_sweep`)."""
+    """Run the sweep into the folder ``out`` (see :func:`biped_balance.studies.sweep.runner.run_sweep`)."""
     result = run_sweep(
         spec, out, executor=executor, scheduler=scheduler, workers=workers, resume=resume, progress=progress
     )

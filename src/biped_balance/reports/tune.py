@@ -1,6 +1,6 @@
 """``biped-balance tune``: the best design found, against the paper's, on the same objective.
 
-:func:`run` tunes (:func:`biped_balance.studies.tune.tune`) and scores the
+:func:`run` tunes (:func:`biped_balance.studies.sweep.tune.tune`) and scores the
 paper's design with the same evaluator; :func:`render` is the Markdown
 comparison; :func:`write` writes ``tune.json`` (settings, best, paper, history),
 ``tune.md``, ``best-design.json`` and ``paper-design.json`` (the format of
@@ -19,8 +19,8 @@ from matplotlib.ticker import MaxNLocator
 
 from biped_balance.io.files import atomic_write_text, save_figure, write_json
 from biped_balance.io.tables import cell
-from biped_balance.studies.executor import Executor
-from biped_balance.studies.tune import (
+from biped_balance.studies.sweep.executor import Executor
+from biped_balance.studies.sweep.tune import (
     Candidate,
     TuneResult,
     TuneSettings,

@@ -1,6 +1,6 @@
 """``biped-balance validate``: the toolkit's two-link predictions against two MuJoCo models, as a report.
 
-The protocol and its numbers are :mod:`biped_balance.studies.validation`; the
+The protocol and its numbers are :mod:`biped_balance.studies.validation.study`; the
 figures :mod:`biped_balance.reports.validation_figures`.  This module is the
 report: ``run(params, ...) -> Validation``, ``render(result) -> str`` (the
 markdown, with the findings: where and why the two-link model fails to
@@ -19,8 +19,8 @@ from biped_balance.io.files import atomic_write_text, save_figure, write_json
 from biped_balance.io.tables import cell
 from biped_balance.model.params import TwoLinkParams
 from biped_balance.reports.validation_figures import plot_outcomes, plot_overlay, plot_paper_cases
-from biped_balance.studies.validation import Validation, run_validation
-from biped_balance.studies.validation_parts import COULOMB_MODES, DT, IMPULSES
+from biped_balance.studies.validation.parts import COULOMB_MODES, DT, IMPULSES
+from biped_balance.studies.validation.study import Validation, run_validation
 
 __all__ = ["IMPULSES", "PAPER_DURATION", "document", "render", "render_summary", "run", "write"]
 
@@ -39,10 +39,10 @@ def run(
     policies: bool = True,
     progress: bool = True,
 ) -> Validation:
-    """Run the comparison (:func:`biped_balance.studies.validation.run_validation`).
+    """Run the comparison (:func:`biped_balance.studies.validation.study.run_validation`).
 
     ``paper_duration`` None: :data:`PAPER_DURATION`.  The other options are
-    :func:`~biped_balance.studies.validation.run_validation`'s.
+    :func:`~biped_balance.studies.validation.study.run_validation`'s.
     """
     return run_validation(
         params,

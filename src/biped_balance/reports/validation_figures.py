@@ -6,8 +6,8 @@ from typing import Any
 
 from matplotlib.figure import Figure
 
-from biped_balance.studies.validation_grid import GridRow
-from biped_balance.studies.validation_parts import (
+from biped_balance.studies.validation.grid import GridRow
+from biped_balance.studies.validation.parts import (
     DT,
     MODELS,
     OVERLAY_PUSH,

@@ -11,8 +11,8 @@ from biped_balance.control.strategies import StrategySettings, strategy_controll
 from biped_balance.model.linearize import linearize
 from biped_balance.model.params import preset
 from biped_balance.sim.kernel import run_batch
-from biped_balance.studies import basin
-from biped_balance.studies.push import push_limits, recoverable_push
+from biped_balance.studies.search import basin
+from biped_balance.studies.search.push import push_limits, recoverable_push
 from biped_balance.studies.sweep.evaluate import evaluate_points
 from biped_balance.studies.sweep.sampling import points
 from biped_balance.studies.sweep.spec import SpecError

@@ -25,7 +25,7 @@ from biped_balance.model.dynamics import FloatArray
 from biped_balance.model.foot import Foot
 from biped_balance.model.nao import NAO_FOOT
 from biped_balance.model.params import ParameterError, TwoLinkParams
-from biped_balance.studies.push import PushLimit, recoverable_push
+from biped_balance.studies.search.push import PushLimit, recoverable_push
 from biped_balance.studies.stepping.capturability import NAO_STEPS, StepLimits, Support, stepping_limits
 
 __all__ = [
@@ -45,7 +45,7 @@ STRATEGY_CLASSES: tuple[str, ...] = ("ankle", "ankle+hip", "one step", "two step
 
 @dataclass(frozen=True)
 class InPlaceLimits:
-    """Largest pushes recovered without a step, per height (e.g. from :func:`biped_balance.studies.push.push_limits`).
+    """Largest pushes recovered without a step, per height (from :func:`biped_balance.studies.search.push.push_limits`).
 
     Attributes
     ----------
@@ -154,7 +154,7 @@ def in_place_limits(
     Ankle: the LQR ``ankle`` strategy (hip locked); ankle+hip: per height the
     best of the strategies ``ankle_hip`` (:func:`~biped_balance.control.strategies.strategy_law`;
     ``mpc`` and ``capture-point`` need the ``mpc`` extra, and are left out,
-    said in the source, without it).  Each by :func:`biped_balance.studies.push.recoverable_push`.
+    said in the source, without it).  Each by :func:`biped_balance.studies.search.push.recoverable_push`.
     """
     s = settings or StrategySettings()
     hs = np.asarray(heights, dtype=np.float64)
@@ -168,7 +168,7 @@ def in_place_limits(
         found[name] = recoverable_push(params, law, hs, settings=s, max_impulse=max_impulse)
     skipped = [n for n in ankle_hip if n not in used]
     source = (
-        "largest impulse recovered on the nonlinear two-link model with NAO's limits (studies.push, simulated): "
+        "largest impulse recovered on the nonlinear two-link model with NAO's limits (studies.search.push, simulated): "
         f"ankle by the LQR 'ankle' strategy, ankle+hip by the best of {', '.join(repr(n) for n in used)}"
         + (f" ({', '.join(skipped)} not run: the mpc extra is not installed)" if skipped else "")
         + f"; search up to {max_impulse:g} N·s"

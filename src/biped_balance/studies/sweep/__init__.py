@@ -39,15 +39,18 @@ kept, as :func:`biped_balance.model.params.golden_section` does), then the boots
 
 Every point is evaluated on the compiled batch kernel; a whole chunk of
 points runs in a handful of batches (one nominal trial per point, the
-recoverable-push search of :func:`biped_balance.studies.push.push_limits`, a
+recoverable-push search of :func:`biped_balance.studies.search.push.push_limits`, a
 coarse basin map).  A point whose design fails (not stabilisable, a parameter
 out of range) records the error in its ``error`` column and the chunk carries
-on.  Execution, storage and resume are in :mod:`biped_balance.studies.runner`.
+on.  Execution, storage and resume are in :mod:`biped_balance.studies.sweep.runner`.
 
 Modules: :mod:`.spec` (the spec's types, knobs, metrics, :class:`SpecError`),
 :mod:`.parse` (reading and validating the TOML), :mod:`.sampling` (grid axes
 and Sobol/random draws: the points of a chunk), :mod:`.points` (a point's robot
-and controller), :mod:`.evaluate` (the metrics of many points on the kernel).
+and controller), :mod:`.evaluate` (the metrics of many points on the kernel),
+:mod:`.executor` (where tasks run: this process or Dask), :mod:`.runner`
+(chunks as tasks, Parquet storage, resume), :mod:`.tune` (automatic tuning:
+differential evolution over sweep points).
 The names below are the public API; code inside the package imports them from
 their modules.
 """

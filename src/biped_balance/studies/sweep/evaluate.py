@@ -21,8 +21,8 @@ from biped_balance.model.events import OUTCOME_LABELS, outcome_codes
 from biped_balance.model.linearize import linearize
 from biped_balance.model.params import ParameterError, model_error_draws, perturbed_params
 from biped_balance.sim.policy_loop import Policy, run_closed_loop
-from biped_balance.studies.basin import state_grid
-from biped_balance.studies.push import push_limits
+from biped_balance.studies.search.basin import state_grid
+from biped_balance.studies.search.push import push_limits
 from biped_balance.studies.sweep.points import PointDesign, point_design
 from biped_balance.studies.sweep.spec import SpecError, SweepSpec, TrialSpec
 

@@ -1,4 +1,4 @@
-"""A cheap subset of the validation (:mod:`biped_balance.studies.validation`) for the reproduction report.
+"""A cheap subset of the validation (:mod:`biped_balance.studies.validation.study`) for the reproduction report.
 
 The combined LQR under three pushes on the nonlinear two-link model, the
 MuJoCo twin and NAO, and the sampled spectral radius of the paper's hip
@@ -18,7 +18,7 @@ from biped_balance.model.pushes import Push
 from biped_balance.mujoco.cache import ModelCache
 from biped_balance.mujoco.nao import run_nao
 from biped_balance.mujoco.twin import run_twin
-from biped_balance.studies.validation_parts import DT, kernel_run, paper_r_radius
+from biped_balance.studies.validation.parts import DT, kernel_run, paper_r_radius
 
 __all__ = ["QuickRow", "QuickSummary", "quick_summary"]
 

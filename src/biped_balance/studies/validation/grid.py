@@ -1,4 +1,4 @@
-"""The validation's push grid (:mod:`biped_balance.studies.validation`): every strategy under every impulse.
+"""The validation's push grid (:mod:`biped_balance.studies.validation.study`): every strategy under every impulse.
 
 Each validated strategy under each impulse at the trunk's CoM on the
 linear and nonlinear predictions (the compiled kernel, with the measurement
@@ -28,7 +28,7 @@ from biped_balance.sim.kernel import BatchMetrics, Imperfections, run_batch
 from biped_balance.sim.policy_loop import Policy
 from biped_balance.sim.result import Trajectory
 from biped_balance.sim.simulate import simulate_batch
-from biped_balance.studies.validation_parts import (
+from biped_balance.studies.validation.parts import (
     DT,
     MODELS,
     PREDICTIONS,

@@ -1,11 +1,11 @@
-"""The trials of the robustness study (:mod:`biped_balance.studies.robustness`): what each family changes.
+"""The trials of the robustness study (:mod:`biped_balance.studies.robustness.study`): what each family changes.
 
 For one design, family and level, :func:`trial_batch` gives the robots,
 controller, pushes, period and imperfections of the trials
 (:class:`TrialBatch`); :func:`nominal_batch` the unperturbed ones and
 :func:`is_nominal` whether a level reproduces them; :func:`run_trials` runs a
 batch on the two-link kernel (a policy's on the policy loop,
-:mod:`biped_balance.studies.robustness_policies`).
+:mod:`biped_balance.studies.robustness.policies`).
 
 Families (level and unit):
 
@@ -63,11 +63,11 @@ from biped_balance.model.params import TwoLinkParams, model_error_draws, perturb
 from biped_balance.model.pushes import Push
 from biped_balance.sim.kernel import BatchMetrics, Imperfections, run_batch
 from biped_balance.sim.policy_loop import Policy
-from biped_balance.studies.robustness_spec import FAMILIES, MUJOCO_FAMILIES, RobustnessSpec
+from biped_balance.studies.robustness.spec import FAMILIES, MUJOCO_FAMILIES, RobustnessSpec
 
 if TYPE_CHECKING:
     from biped_balance.io.designs import ControllerDesign
-    from biped_balance.studies.robustness_policies import PolicyDesign
+    from biped_balance.studies.robustness.policies import PolicyDesign
 
     Design: TypeAlias = ControllerDesign | PolicyDesign
 
@@ -127,7 +127,7 @@ def _imperfections(family: str, level: float, seed: int) -> Imperfections:
 
 def trial_batch(design: Design, spec: RobustnessSpec, family: str, level: float) -> TrialBatch | None:
     """The trials of ``family`` at ``level`` (None: not applicable to this design or engine)."""
-    from biped_balance.studies.robustness_policies import PolicyDesign, policy_trial_batch
+    from biped_balance.studies.robustness.policies import PolicyDesign, policy_trial_batch
 
     if isinstance(design, PolicyDesign):
         return policy_trial_batch(design, spec, family, level)
@@ -170,7 +170,7 @@ def trial_batch(design: Design, spec: RobustnessSpec, family: str, level: float)
 
 def nominal_batch(design: Design, spec: RobustnessSpec) -> TrialBatch:
     """The unperturbed trials: the design's own controller on the robot at the spec's period."""
-    from biped_balance.studies.robustness_policies import PolicyDesign, policy_nominal_batch
+    from biped_balance.studies.robustness.policies import PolicyDesign, policy_nominal_batch
 
     if isinstance(design, PolicyDesign):
         return policy_nominal_batch(design, spec)
@@ -179,7 +179,7 @@ def nominal_batch(design: Design, spec: RobustnessSpec) -> TrialBatch:
 
 def is_nominal(design: Design, spec: RobustnessSpec, family: str, level: float) -> bool:
     """Whether ``level`` of ``family`` reproduces the unperturbed run of ``design``."""
-    from biped_balance.studies.robustness_policies import PolicyDesign
+    from biped_balance.studies.robustness.policies import PolicyDesign
 
     if isinstance(design, PolicyDesign):  # level 0 of period-dlqr keeps the policy's own period
         lim = design.settings.torque_limit
@@ -196,7 +196,7 @@ def is_nominal(design: Design, spec: RobustnessSpec, family: str, level: float) 
 def run_trials(batch: TrialBatch, spec: RobustnessSpec) -> BatchMetrics:
     """The trials of ``batch`` on the compiled kernel, one member each (a policy's on the policy loop)."""
     if not isinstance(batch.controller, Controller):
-        from biped_balance.studies.robustness_policies import run_policy_trials
+        from biped_balance.studies.robustness.policies import run_policy_trials
 
         return run_policy_trials(batch, spec)
     s = spec.settings

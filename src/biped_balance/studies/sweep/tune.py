@@ -43,8 +43,8 @@ import numpy as np
 from biped_balance.control.lqr import PAPER_R_SCALE
 from biped_balance.control.strategies import POLICY_STRATEGIES
 from biped_balance.model.params import GOLDEN_RATIO, PRESETS, preset
-from biped_balance.studies.executor import Executor
 from biped_balance.studies.sweep.evaluate import evaluate_points
+from biped_balance.studies.sweep.executor import Executor
 from biped_balance.studies.sweep.parse import parse_spec
 from biped_balance.studies.sweep.points import point_design
 from biped_balance.studies.sweep.spec import KNOBS, SpecError, SweepSpec, TrialSpec

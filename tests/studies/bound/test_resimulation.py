@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from biped_balance.model.params import preset
-from biped_balance.studies.recovery_model import OcpSettings, unit_push_velocity
-from biped_balance.studies.resimulation import open_loop_torque, replay
+from biped_balance.studies.bound.recovery_model import OcpSettings, unit_push_velocity
+from biped_balance.studies.bound.resimulation import open_loop_torque, replay
 
 NAO = preset("nao")
 OCP = OcpSettings(horizon=1.0)

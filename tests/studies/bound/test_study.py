@@ -12,15 +12,15 @@ pytest.importorskip("casadi")
 from biped_balance.model.events import Event, FailureCriteria
 from biped_balance.model.nao import NAO_FOOT
 from biped_balance.model.params import ParameterError, preset
-from biped_balance.studies.bound import (
+from biped_balance.studies.bound.ocp import RecoveryProblem
+from biped_balance.studies.bound.recovery_model import CONSTRAINTS, OcpSettings, unit_push_velocity
+from biped_balance.studies.bound.resimulation import resimulate
+from biped_balance.studies.bound.study import (
     BoundSettings,
     bound_search,
     rigid_body_capture_limit,
     rigid_body_cop_limit,
 )
-from biped_balance.studies.ocp import RecoveryProblem
-from biped_balance.studies.recovery_model import CONSTRAINTS, OcpSettings, unit_push_velocity
-from biped_balance.studies.resimulation import resimulate
 
 NAO = preset("nao")
 TRUNK = NAO.l1 + NAO.lc2
@@ -28,7 +28,7 @@ COARSE = {"horizon": 1.0, "dt": 0.02, "substeps": 2, "jit": False}
 
 
 def _maximized(params, mode: str, direction: float, **ocp) -> tuple[float, tuple[str, ...]]:
-    from biped_balance.studies.bound import active_constraints
+    from biped_balance.studies.bound.study import active_constraints
 
     problem = RecoveryProblem(params, mode, OcpSettings(**(COARSE | ocp)))
     sol = problem.maximize(direction * unit_push_velocity(params, mode, TRUNK), upper=10.0)
@@ -113,7 +113,7 @@ def test_bound_search_refuses_bad_input() -> None:
 def test_open_loop_resimulation_reproduces_the_hip_modes(mode: str) -> None:
     # The NLP's dynamics are the simulator's RK4 at dt / substeps: its optimal motion, re-simulated open
     # loop at that step, is the same motion (the passive ankle makes the plant open-loop unstable, so a
-    # different integrator would drift; see studies/bound.py).
+    # different integrator would drift; see studies/bound/study.py).
     settings = BoundSettings(ocp=OcpSettings(**(COARSE | {"substeps": 4})), resim_dt=5e-3)
     problem = RecoveryProblem(NAO, mode, settings.ocp)
     sol = problem.solve(0.15, -unit_push_velocity(NAO, mode, TRUNK))

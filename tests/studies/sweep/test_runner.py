@@ -13,9 +13,8 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from biped_balance.studies import runner
-from biped_balance.studies.executor import Executor
-from biped_balance.studies.sweep import evaluate
+from biped_balance.studies.sweep import evaluate, runner
+from biped_balance.studies.sweep.executor import Executor
 from biped_balance.studies.sweep.parse import load_spec
 from biped_balance.studies.sweep.sampling import points
 from biped_balance.studies.sweep.spec import SpecError

@@ -7,7 +7,7 @@ from numpy.testing import assert_allclose
 from biped_balance.control.strategies import StrategySettings, strategy_controller
 from biped_balance.model.events import Outcome, outcome_codes
 from biped_balance.model.params import ParameterError, preset
-from biped_balance.studies import basin
+from biped_balance.studies.search import basin
 
 NAO = preset("nao")
 FAST = StrategySettings(duration=2.0, dt=4e-3)

@@ -8,9 +8,9 @@ recovered (no failure event, both angles back within the band at the end of
 the horizon).  Every design meets the same absolute pushes on the same robot.
 
 The families and how each perturbs the trials are in
-:mod:`biped_balance.studies.robustness_trials`; the spec (families, levels, pushes) in
-:mod:`biped_balance.studies.robustness_spec`; the policy strategies in
-:mod:`biped_balance.studies.robustness_policies`.
+:mod:`biped_balance.studies.robustness.trials`; the spec (families, levels, pushes) in
+:mod:`biped_balance.studies.robustness.spec`; the policy strategies in
+:mod:`biped_balance.studies.robustness.policies`.
 
 Engines: the compiled two-link kernel (``two-link``, default); the NAO V5
 multi-body MuJoCo model (``mujoco``: :func:`biped_balance.mujoco.nao.run_nao`,
@@ -44,12 +44,12 @@ from biped_balance.model.events import Outcome, outcome_codes
 from biped_balance.model.nao import JOINT_STALL_TORQUE, JOINT_TORQUE, NAO_TORQUE_LIMIT
 from biped_balance.model.params import ParameterError, TwoLinkParams
 from biped_balance.sim.result import Trajectory
-from biped_balance.studies.robustness_spec import FAMILIES, MUJOCO_FAMILIES, RobustnessSpec
-from biped_balance.studies.robustness_trials import TrialBatch, is_nominal, nominal_batch, run_trials, trial_batch
+from biped_balance.studies.robustness.spec import FAMILIES, MUJOCO_FAMILIES, RobustnessSpec
+from biped_balance.studies.robustness.trials import TrialBatch, is_nominal, nominal_batch, run_trials, trial_batch
 
 if TYPE_CHECKING:
     from biped_balance.io.designs import ControllerDesign
-    from biped_balance.studies.robustness_policies import PolicyDesign
+    from biped_balance.studies.robustness.policies import PolicyDesign
 
     Design: TypeAlias = ControllerDesign | PolicyDesign
 
@@ -229,7 +229,7 @@ def run_robustness(
     Parameters
     ----------
     designs : sequence of ControllerDesign or PolicyDesign
-        Compared side by side (a policy: :mod:`biped_balance.studies.robustness_policies`); each runs on
+        Compared side by side (a policy: :mod:`biped_balance.studies.robustness.policies`); each runs on
         ``spec.robot``.  Designs that share a name are labelled apart
         (:func:`unique_labels`).
     spec : RobustnessSpec, optional

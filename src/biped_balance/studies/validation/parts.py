@@ -1,5 +1,5 @@
-"""Parts of the validation protocol (:mod:`biped_balance.studies.validation`): the overlay push, the paper's cases,
-the Coulomb study and NAO's instant response; with the protocol's constants and helpers.
+"""Parts of the validation protocol (:mod:`biped_balance.studies.validation.study`): the overlay push, the paper's
+cases, the Coulomb study and NAO's instant response; with the protocol's constants and helpers.
 """
 
 from __future__ import annotations

@@ -24,8 +24,8 @@ from biped_balance.model.params import TwoLinkParams
 from biped_balance.model.pushes import Push
 from biped_balance.sim.kernel import Imperfections
 from biped_balance.sim.policy_loop import run_closed_loop
-from biped_balance.studies.validation_grid import TrialResult, model_runs
-from biped_balance.studies.validation_parts import DT
+from biped_balance.studies.validation.grid import TrialResult, model_runs
+from biped_balance.studies.validation.parts import DT
 
 if TYPE_CHECKING:
     from biped_balance.mujoco.cache import ModelCache

@@ -6,7 +6,7 @@ from numpy.testing import assert_allclose
 from biped_balance.control.strategies import StrategySettings, strategy_controller
 from biped_balance.model.nao import NAO_FOOT
 from biped_balance.model.params import preset
-from biped_balance.studies.push import lip_push_limit, push_limits, push_trials, recoverable_push
+from biped_balance.studies.search.push import lip_push_limit, push_limits, push_trials, recoverable_push
 
 NAO = preset("nao")
 FAST = StrategySettings(duration=2.0, dt=4e-3)

@@ -17,7 +17,7 @@ criteria), both with the same period.  Four parts (:func:`run_validation`):
 
 1. a push grid (strategies x impulses at the trunk's CoM): fall / no fall on
    every model and prediction (confusion tables), return times, peak torques
-   (:mod:`biped_balance.studies.validation_grid`);
+   (:mod:`biped_balance.studies.validation.grid`);
 2. one recovering push overlaid on all of them, plus NAO with the knees
    welded to isolate the knee (:func:`overlay`);
 3. the paper's four cases on the pinned twin at the DCM period; the paper's
@@ -30,11 +30,11 @@ criteria), both with the same period.  Four parts (:func:`run_validation`):
 and, with the ``mpc`` extra (DAQP), the policy strategies (MPC, capture point)
 under the same push grid on the nonlinear prediction, the twin and NAO, the
 MuJoCo loops calling the same policy every period
-(:func:`biped_balance.studies.validation_policies.policy_grid`).
+(:func:`biped_balance.studies.validation.policies.policy_grid`).
 
 Each MuJoCo model variant is compiled once per validation (:class:`~biped_balance.mujoco.cache.ModelCache`).
 The figures and the prose are in :mod:`biped_balance.reports.validate`; a cheap
-subset for the reproduction report is :mod:`biped_balance.studies.validation_quick`.
+subset for the reproduction report is :mod:`biped_balance.studies.validation.quick`.
 """
 
 from __future__ import annotations
@@ -51,9 +51,9 @@ from biped_balance.model.params import TwoLinkParams
 from biped_balance.mujoco.cache import ModelCache
 from biped_balance.mujoco.multibody import NaoRun
 from biped_balance.mujoco.nao import run_nao
-from biped_balance.studies.validation_coulomb import CoulombStudy, coulomb_study
-from biped_balance.studies.validation_grid import Confusion, GridRow, confusion, push_grid
-from biped_balance.studies.validation_parts import (
+from biped_balance.studies.validation.coulomb import CoulombStudy, coulomb_study
+from biped_balance.studies.validation.grid import Confusion, GridRow, confusion, push_grid
+from biped_balance.studies.validation.parts import (
     DT,
     IMPULSES,
     MODELS,
@@ -65,7 +65,7 @@ from biped_balance.studies.validation_parts import (
     overlay,
     paper_cases,
 )
-from biped_balance.studies.validation_policies import PolicyGrid, policy_grid
+from biped_balance.studies.validation.policies import PolicyGrid, policy_grid
 
 __all__ = ["PAPER_DURATION", "Validation", "run_validation"]
 

@@ -14,7 +14,7 @@ a fixed set of point indices and is written by this process alone, once, so
 no point can appear twice.  A folder holding a different spec, or written by
 another toolkit version, is refused either way.
 
-Executors (:mod:`biped_balance.studies.executor`): ``local`` evaluates the
+Executors (:mod:`biped_balance.studies.sweep.executor`): ``local`` evaluates the
 chunks one after another in this process; ``dask`` sends one task per chunk
 to a Dask cluster, a bounded number at a time, the spec scattered once; the
 results come back to this process, which alone writes the files, so workers
@@ -33,8 +33,8 @@ from typing import TYPE_CHECKING, Any
 
 from biped_balance import __version__
 from biped_balance.io.files import atomic_write_bytes, write_json
-from biped_balance.studies.executor import Executor, ExecutorKind, ExtraMissing
 from biped_balance.studies.sweep.evaluate import evaluate_points
+from biped_balance.studies.sweep.executor import Executor, ExecutorKind, ExtraMissing
 from biped_balance.studies.sweep.sampling import chunk_points
 from biped_balance.studies.sweep.spec import SpecError, SweepSpec
 

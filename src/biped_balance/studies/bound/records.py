@@ -7,7 +7,7 @@ robot on its defaults (the command, the toolkit's version and the date are in
 the file's ``provenance``).  A shipped record is used only for exactly the
 robot, limits and failure criteria it was computed for (:func:`shipped_bound`);
 anything else gets no bound rather than a wrong one.  The tests replay every
-shipped torque history on the simulator (:func:`biped_balance.studies.resimulation.replay`),
+shipped torque history on the simulator (:func:`biped_balance.studies.bound.resimulation.replay`),
 so a shipped number that the current model no longer reproduces fails CI.
 """
 
@@ -23,8 +23,8 @@ from typing import Any
 from biped_balance.io.files import jsonable
 from biped_balance.model.events import FailureCriteria
 from biped_balance.model.params import TwoLinkParams
-from biped_balance.studies.bound import BoundSettings
-from biped_balance.studies.recovery_model import OcpSettings
+from biped_balance.studies.bound.recovery_model import OcpSettings
+from biped_balance.studies.bound.study import BoundSettings
 
 __all__ = [
     "Bound",
@@ -109,7 +109,7 @@ def settings_dict(settings: BoundSettings) -> dict[str, Any]:
 
 
 def settings_of(data: dict[str, Any]) -> BoundSettings:
-    """The :class:`~biped_balance.studies.bound.BoundSettings` a ``bound.json`` was computed with.
+    """The :class:`~biped_balance.studies.bound.study.BoundSettings` a ``bound.json`` was computed with.
 
     JSON has no infinity: a limit written as null (none in the robot's file) reads back as ``inf``.
     """

@@ -12,8 +12,7 @@ import pytest
 from biped_balance.control.strategies import StrategySettings
 from biped_balance.model.params import TwoLinkParams, preset
 from biped_balance.robots import ROBOT_NAMES, robot_preset
-from biped_balance.studies.bound import search_upper
-from biped_balance.studies.bound_records import (
+from biped_balance.studies.bound.records import (
     bound_of,
     load_bound,
     matches,
@@ -21,8 +20,9 @@ from biped_balance.studies.bound_records import (
     shipped_bound,
     shipped_records,
 )
-from biped_balance.studies.recovery_model import OcpSettings, unit_push_velocity
-from biped_balance.studies.resimulation import replay
+from biped_balance.studies.bound.recovery_model import OcpSettings, unit_push_velocity
+from biped_balance.studies.bound.resimulation import replay
+from biped_balance.studies.bound.study import search_upper
 
 RECORDS = shipped_records()
 
@@ -102,8 +102,8 @@ def test_bound_files_are_read_or_refused_with_the_reason(tmp_path) -> None:
 
 
 def test_settings_read_back_from_a_record_are_the_ones_written() -> None:
-    from biped_balance.studies.bound import BoundSettings
-    from biped_balance.studies.bound_records import settings_dict
+    from biped_balance.studies.bound.records import settings_dict
+    from biped_balance.studies.bound.study import BoundSettings
 
     for settings in (BoundSettings(), BoundSettings(ocp=OcpSettings(velocity_limit=(math.inf, math.inf), substeps=4))):
         data = json.loads(json.dumps({"settings": settings_dict(settings)}))

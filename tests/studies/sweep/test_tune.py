@@ -11,9 +11,9 @@ import pytest
 from numpy.testing import assert_allclose
 
 from biped_balance.cli import main
-from biped_balance.studies.executor import Executor
+from biped_balance.studies.sweep.executor import Executor
 from biped_balance.studies.sweep.spec import SpecError, TrialSpec
-from biped_balance.studies.tune import TuneSettings, Variable, evaluate_designs, paper_knobs, score, tune
+from biped_balance.studies.sweep.tune import TuneSettings, Variable, evaluate_designs, paper_knobs, score, tune
 
 SMALL = TrialSpec(duration=1.5, dt=5e-3, push_grid=6, push_refine=4)
 

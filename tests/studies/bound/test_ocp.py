@@ -10,8 +10,8 @@ pytest.importorskip("casadi")
 from biped_balance.model.contact import foot_wrench_terms
 from biped_balance.model.dynamics import forward_dynamics, param_vector
 from biped_balance.model.params import preset
-from biped_balance.studies.ocp import RecoveryProblem, casadi
-from biped_balance.studies.recovery_model import (
+from biped_balance.studies.bound.ocp import RecoveryProblem, casadi
+from biped_balance.studies.bound.recovery_model import (
     CONSTRAINTS,
     OcpSettings,
     constraint_values,

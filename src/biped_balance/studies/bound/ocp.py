@@ -16,7 +16,7 @@ torque limits, joint velocity limits, joint ranges.  These are the failure
 events of :class:`biped_balance.model.events.Event` (tip-toe, tip-heel, slip,
 lift-off, joint-range) made constraints.
 
-The modes, the limits and the constraint functions are in :mod:`biped_balance.studies.recovery_model`.
+The modes, the limits and the constraint functions are in :mod:`biped_balance.studies.bound.recovery_model`.
 
 Needs the ``optimal`` extra (``pip install biped-balance[optimal]``).
 """
@@ -35,7 +35,7 @@ import numpy as np
 
 from biped_balance.model.dynamics import FloatArray, param_vector
 from biped_balance.model.params import ParameterError, TwoLinkParams
-from biped_balance.studies.recovery_model import (
+from biped_balance.studies.bound.recovery_model import (
     CONSTRAINTS,
     OcpSettings,
     check_mode,

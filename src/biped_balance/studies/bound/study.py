@@ -1,4 +1,6 @@
-"""The largest recoverable push under a robot's limits, by trajectory optimisation (:mod:`biped_balance.studies.ocp`).
+"""The largest recoverable push under a robot's limits, by trajectory optimisation.
+
+The optimisation is :mod:`biped_balance.studies.bound.ocp`.
 
 For one mode, direction and height the search is:
 
@@ -12,7 +14,7 @@ For one mode, direction and height the search is:
    re-simulated open loop on the toolkit's own simulator
    (:func:`biped_balance.sim.simulate.simulate_torque`, RK4 at ``resim_dt``,
    the toolkit's failure events), survives and follows it
-   (:attr:`~biped_balance.studies.resimulation.Margins.tracks`).  ``P*`` is the lower end if its
+   (:attr:`~biped_balance.studies.bound.resimulation.Margins.tracks`).  ``P*`` is the lower end if its
    own trajectory survives (else the search steps down from it);
    ``P* (1 + bracket)`` must then fail (else the search steps up, the step
    doubling, and bisects the bracket it finds to ``tol``).  Each solve is
@@ -47,9 +49,9 @@ from biped_balance.model.foot import Foot
 from biped_balance.model.linearize import linearize
 from biped_balance.model.params import ParameterError, TwoLinkParams
 from biped_balance.sim.result import Trajectory
-from biped_balance.studies.ocp import OcpSolution, RecoveryProblem
-from biped_balance.studies.recovery_model import CONSTRAINTS, OcpSettings, unit_push_velocity
-from biped_balance.studies.resimulation import Margins, half_step_deviation, resimulate
+from biped_balance.studies.bound.ocp import OcpSolution, RecoveryProblem
+from biped_balance.studies.bound.recovery_model import CONSTRAINTS, OcpSettings, unit_push_velocity
+from biped_balance.studies.bound.resimulation import Margins, half_step_deviation, resimulate
 
 __all__ = [
     "DIRECTIONS",
@@ -118,7 +120,7 @@ class ActiveConstraint:
     Attributes
     ----------
     name : str
-        A :data:`~biped_balance.studies.recovery_model.CONSTRAINTS` family, or a bound
+        A :data:`~biped_balance.studies.bound.recovery_model.CONSTRAINTS` family, or a bound
         (``torque-ankle``, ``velocity-hip``, ``range-ankle``, ...).
     start, end : float
         First and last time it is active, s.
@@ -147,7 +149,7 @@ class BoundRecord:
         The maximised impulse ``P*``, N·s.
     active : tuple of ActiveConstraint
         What holds the bound, at ``P*``.
-    margins : biped_balance.studies.resimulation.Margins
+    margins : biped_balance.studies.bound.resimulation.Margins
         Re-simulation of the trajectory at ``impulse``.
     half_step : float
         Largest |x| difference (rad, rad/s) between the optimum and its open-loop
@@ -180,7 +182,7 @@ class BoundRecord:
     def verified(self) -> bool:
         """The open-loop re-simulation survives and follows the optimiser.
 
-        See :class:`~biped_balance.studies.resimulation.Margins`.
+        See :class:`~biped_balance.studies.bound.resimulation.Margins`.
         """
         return self.margins.survived and self.margins.tracks
 

@@ -1,7 +1,7 @@
 """What a robustness run simulates: the perturbation families, their levels, and the spec.
 
 The families and what their levels mean are described in
-:mod:`biped_balance.studies.robustness`, which runs a spec.
+:mod:`biped_balance.studies.robustness.study`, which runs a spec.
 """
 
 from __future__ import annotations

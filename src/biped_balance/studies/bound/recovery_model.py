@@ -1,8 +1,8 @@
 """The recovery problem's model: its modes, the dynamics of each, its limits and constraints.
 
 Plain arithmetic on numbers or CasADi symbols (no CasADi needed to import it):
-:mod:`biped_balance.studies.ocp` builds the NLP from these functions, and
-:mod:`biped_balance.studies.resimulation` replays its solutions on the toolkit's simulator.
+:mod:`biped_balance.studies.bound.ocp` builds the NLP from these functions, and
+:mod:`biped_balance.studies.bound.resimulation` replays its solutions on the toolkit's simulator.
 
 Modes (:data:`MODES`):
 

@@ -33,8 +33,8 @@ from biped_balance.control.strategies import POLICY_STRATEGIES, Strategy, Strate
 from biped_balance.model.params import ParameterError, TwoLinkParams, perturbed_params
 from biped_balance.sim.kernel import BatchMetrics, Imperfections
 from biped_balance.sim.policy_loop import Policy, run_closed_loop
-from biped_balance.studies.robustness_spec import MUJOCO_FAMILIES, RobustnessSpec
-from biped_balance.studies.robustness_trials import TrialBatch, model_draws
+from biped_balance.studies.robustness.spec import MUJOCO_FAMILIES, RobustnessSpec
+from biped_balance.studies.robustness.trials import TrialBatch, model_draws
 
 __all__ = [
     "POLICY_FAMILIES",

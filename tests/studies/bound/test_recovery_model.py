@@ -8,7 +8,7 @@ import pytest
 from biped_balance.model.dynamics import forward_dynamics, param_vector
 from biped_balance.model.params import ParameterError, preset
 from biped_balance.model.pushes import apply_impulse
-from biped_balance.studies.recovery_model import (
+from biped_balance.studies.bound.recovery_model import (
     CONSTRAINTS,
     MODES,
     OcpSettings,

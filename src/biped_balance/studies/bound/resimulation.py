@@ -1,6 +1,6 @@
 """Open-loop re-simulation of an optimal torque history on the toolkit's own simulator.
 
-What certifies a bound (:mod:`biped_balance.studies.bound`): the optimiser's torque history, held
+What certifies a bound (:mod:`biped_balance.studies.bound.study`): the optimiser's torque history, held
 over each interval, drives :func:`biped_balance.sim.simulate.simulate_torque`
 (RK4, the toolkit's failure events) from the pushed state; the motion must be
 event-free with every margin >= 0 (:attr:`Margins.survived`) and follow the
@@ -21,8 +21,8 @@ from biped_balance.model.dynamics import FloatArray, param_vector
 from biped_balance.model.params import TwoLinkParams
 from biped_balance.sim.result import Trajectory
 from biped_balance.sim.simulate import simulate_torque
-from biped_balance.studies.ocp import OcpSolution
-from biped_balance.studies.recovery_model import OcpSettings, locked_hip_terms
+from biped_balance.studies.bound.ocp import OcpSolution
+from biped_balance.studies.bound.recovery_model import OcpSettings, locked_hip_terms
 
 __all__ = ["Margins", "half_step_deviation", "open_loop_torque", "replay", "resimulate"]
 
@@ -91,7 +91,7 @@ def open_loop_torque(
     The form :func:`simulate_torque` takes (open loop).  In ``hip`` mode the
     ankle torque is 0; in ``ankle`` mode the hip torque is the lock's
     constraint torque at the current state
-    (:func:`~biped_balance.studies.recovery_model.locked_hip_terms`), so that the hip
+    (:func:`~biped_balance.studies.bound.recovery_model.locked_hip_terms`), so that the hip
     stays locked in the two-link simulator.
     """
     control, p = np.asarray(control, dtype=np.float64), param_vector(params)

@@ -1,4 +1,4 @@
-"""The validation's Coulomb study (:mod:`biped_balance.studies.validation`): joint Coulomb friction as MuJoCo's
+"""The validation's Coulomb study (:mod:`biped_balance.studies.validation.study`): joint Coulomb friction as MuJoCo's
 ``frictionloss`` against none on the twin and NAO over the push grid, the toolkit's tanh law against none, and the
 twin against the kernel for each Coulomb representation (frictionloss, tanh, none), pinned and on the floor.
 """
@@ -18,7 +18,7 @@ from biped_balance.mujoco.cache import ModelCache
 from biped_balance.mujoco.nao import run_nao
 from biped_balance.mujoco.twin import run_twin
 from biped_balance.sim.kernel import run_batch
-from biped_balance.studies.validation_parts import COULOMB_MODES, DT, OVERLAY_PUSH, PULSE
+from biped_balance.studies.validation.parts import COULOMB_MODES, DT, OVERLAY_PUSH, PULSE
 
 __all__ = ["CoulombRepresentation", "CoulombRow", "CoulombStudy", "coulomb_study"]
 
