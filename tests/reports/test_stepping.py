@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
+from biped_balance.model.lip import stepping_limits
 from biped_balance.model.params import PRESETS
 from biped_balance.reports import stepping
-from biped_balance.studies.stepping.capturability import stepping_limits
 from biped_balance.studies.stepping.selection import STRATEGY_CLASSES
 
 NAO = PRESETS["nao"]

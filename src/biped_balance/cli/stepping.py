@@ -12,7 +12,7 @@ HELP = "how far stepping extends recovery: N-step capture limits, strategy-selec
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     """Add the ``stepping`` subcommand and its options to ``subparsers``."""
-    from biped_balance.studies.stepping.capturability import NAO_STEPS
+    from biped_balance.model.lip import NAO_STEPS
 
     parser: argparse.ArgumentParser = subparsers.add_parser("stepping", help=HELP)
     parser.add_argument(
@@ -45,9 +45,9 @@ def run(args: argparse.Namespace) -> int:
 
     from biped_balance.cli.common import UsageError
     from biped_balance.control.strategies import STRATEGIES
+    from biped_balance.model.lip import NAO_STEPS
     from biped_balance.model.params import PRESETS
     from biped_balance.reports import stepping
-    from biped_balance.studies.stepping.capturability import NAO_STEPS
 
     check_out_dir(args.out)
     ankle_hip = tuple(n.strip() for n in args.ankle_hip.split(","))

@@ -1,7 +1,7 @@
 """``biped-balance stepping``: how far stepping extends recovery, and which strategy each push needs.
 
 * N-step capturability of the linear inverted pendulum (Koolen et al. 2012;
-  :mod:`biped_balance.studies.stepping`) with NAO's step limits: the largest
+  :mod:`biped_balance.model.lip`) with NAO's step limits: the largest
   impulse recoverable with 0, 1, 2 and unlimited steps, forward and backward,
   for a point foot, the sole, and the sole with the single-support ankle
   torque limit; and how the one-step limit moves with step length and time.
@@ -30,10 +30,7 @@ import numpy as np
 
 from biped_balance.control.strategies import Strategy
 from biped_balance.io.files import atomic_write_text, jsonable, save_figure, write_json
-from biped_balance.model.params import ParameterError, TwoLinkParams
-from biped_balance.reports.stepping_map import map_section, plot_selection_map
-from biped_balance.reports.stepping_mujoco import mujoco_check, mujoco_section
-from biped_balance.studies.stepping.capturability import (
+from biped_balance.model.lip import (
     NAO_STEPS,
     SUPPORTS,
     CaptureRegion,
@@ -43,6 +40,9 @@ from biped_balance.studies.stepping.capturability import (
     capture_region,
     stepping_limits,
 )
+from biped_balance.model.params import ParameterError, TwoLinkParams
+from biped_balance.reports.stepping_map import map_section, plot_selection_map
+from biped_balance.reports.stepping_mujoco import mujoco_check, mujoco_section
 from biped_balance.studies.stepping.selection import (
     ANKLE_HIP_STRATEGIES,
     STRATEGY_CLASSES,

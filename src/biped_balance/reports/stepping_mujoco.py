@@ -13,8 +13,8 @@ from typing import TYPE_CHECKING
 
 from tqdm import tqdm
 
+from biped_balance.model.lip import StepLimits
 from biped_balance.model.params import TwoLinkParams
-from biped_balance.studies.stepping.capturability import StepLimits
 
 if TYPE_CHECKING:
     from biped_balance.mujoco.step.check import OneStepCheck

@@ -9,10 +9,10 @@ from numpy.testing import assert_allclose
 
 mujoco = pytest.importorskip("mujoco")
 
+from biped_balance.model.lip import capture_region, stepping_limits  # noqa: E402
 from biped_balance.model.params import PRESETS  # noqa: E402
 from biped_balance.mujoco.step.check import one_step_limit  # noqa: E402
 from biped_balance.mujoco.step.planar import planar_nao_model  # noqa: E402
-from biped_balance.studies.stepping.capturability import capture_region, stepping_limits  # noqa: E402
 
 NAO = PRESETS["nao"]
 TRUNK = NAO.l1 + NAO.lc2

@@ -11,11 +11,11 @@ from numpy.testing import assert_allclose
 mujoco = pytest.importorskip("mujoco")
 
 from biped_balance.model.events import Event  # noqa: E402
+from biped_balance.model.lip import capture_region, predicted_step, stepping_limits  # noqa: E402
 from biped_balance.model.params import PRESETS, ParameterError  # noqa: E402
 from biped_balance.model.pushes import Push  # noqa: E402
 from biped_balance.mujoco.step.planar import planar_nao_model  # noqa: E402
 from biped_balance.mujoco.step.script import StepPlan, run_step  # noqa: E402
-from biped_balance.studies.stepping.capturability import capture_region, predicted_step, stepping_limits  # noqa: E402
 
 NAO = PRESETS["nao"]
 TRUNK = NAO.l1 + NAO.lc2

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
+from biped_balance.model.lip import stepping_limits
 from biped_balance.model.params import PRESETS, ParameterError
-from biped_balance.studies.stepping.capturability import stepping_limits
 from biped_balance.studies.stepping.selection import STRATEGY_CLASSES, InPlaceLimits, in_place_limits, selection_map
 
 NAO = PRESETS["nao"]

@@ -1,6 +1,6 @@
 """A scripted recovery step on the multi-body MuJoCo NAO: does the one-step prediction hold?
 
-The pendulum of :mod:`biped_balance.studies.stepping` predicts the largest
+The pendulum of :mod:`biped_balance.model.lip` predicts the largest
 push that one step recovers.  Modules: :mod:`.planar` (the NAO model held in
 the sagittal plane, the planar leg kinematics), :mod:`.script` (one push and
 the scripted step: swing to the planned place at the step time, then hold)

@@ -1,7 +1,7 @@
 """The one-step check: the largest push the scripted step recovers on the MuJoCo NAO, beside the pendulum's.
 
 :func:`one_step_limit` bisects the impulse; each trial is :func:`~.script.run_step`
-with the step that :func:`~biped_balance.studies.stepping.capturability.predicted_step`
+with the step that :func:`~biped_balance.model.lip.predicted_step`
 plans (touchdown at the step time, at the capture point clipped to the step
 length) and the stance CoP at the pendulum's reach.
 """
@@ -12,18 +12,18 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from biped_balance.model.params import TwoLinkParams
-from biped_balance.model.pushes import Push
-from biped_balance.mujoco.engine import load_mujoco
-from biped_balance.mujoco.step.planar import planar_nao_model
-from biped_balance.mujoco.step.script import StepPlan, run_step
-from biped_balance.studies.stepping.capturability import (
+from biped_balance.model.lip import (
     NAO_STEPS,
     StepLimits,
     capture_region,
     predicted_step,
     stepping_limits,
 )
+from biped_balance.model.params import TwoLinkParams
+from biped_balance.model.pushes import Push
+from biped_balance.mujoco.engine import load_mujoco
+from biped_balance.mujoco.step.planar import planar_nao_model
+from biped_balance.mujoco.step.script import StepPlan, run_step
 
 __all__ = ["OneStepCheck", "StepTrial", "one_step_limit"]
 
@@ -107,7 +107,7 @@ def one_step_limit(
     """Bisect the largest impulse the scripted one-step recovery survives, beside the prediction.
 
     Each trial is :func:`run_step` with the step of
-    :func:`~biped_balance.studies.stepping.capturability.predicted_step` (touchdown at the
+    :func:`~biped_balance.model.lip.predicted_step` (touchdown at the
     step time, at the capture point clipped to the step length) and the
     stance CoP at the pendulum's reach (``"foot+torque"``, ``cop_margin`` of
     the toe / heel kept free in both).  The bracket starts at ``span`` times

@@ -1,6 +1,6 @@
 """A scripted recovery step on the multi-body MuJoCo NAO: the push, the swing, the landing.
 
-The pendulum of :mod:`biped_balance.studies.stepping` predicts the largest
+The pendulum of :mod:`biped_balance.model.lip` predicts the largest
 push that one step recovers.  Here the NAO model of
 :mod:`biped_balance.mujoco.nao` takes the push (a force pulse with the
 impulse, at the push height, as :func:`~biped_balance.mujoco.nao.run_nao`

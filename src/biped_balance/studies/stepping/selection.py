@@ -8,7 +8,7 @@ gets the least strategy that recovers it.  The in-place limits are the
 largest pushes that the toolkit's controllers recover on the nonlinear
 two-link model (simulated, :func:`in_place_limits`: the LQR ``ankle``
 strategy; for ankle+hip the best of ``combined`` and ``mpc``), the stepping
-limits the pendulum's closed forms (:mod:`.capturability`).
+limits the pendulum's closed forms (:mod:`biped_balance.model.lip`).
 """
 
 from __future__ import annotations
@@ -23,10 +23,10 @@ from tqdm import tqdm
 from biped_balance.control.strategies import POLICY_STRATEGIES, Strategy, StrategySettings, strategy_law
 from biped_balance.model.dynamics import FloatArray
 from biped_balance.model.foot import Foot
+from biped_balance.model.lip import NAO_STEPS, StepLimits, Support, stepping_limits
 from biped_balance.model.nao import NAO_FOOT
 from biped_balance.model.params import ParameterError, TwoLinkParams
 from biped_balance.studies.search.push import PushLimit, recoverable_push
-from biped_balance.studies.stepping.capturability import NAO_STEPS, StepLimits, Support, stepping_limits
 
 __all__ = [
     "ANKLE_HIP_STRATEGIES",

@@ -10,10 +10,7 @@ from numpy.testing import assert_allclose
 from scipy.integrate import solve_ivp
 
 from biped_balance.model.contact import capture_point
-from biped_balance.model.nao import NAO_FOOT
-from biped_balance.model.params import PRESETS, ParameterError
-from biped_balance.model.pushes import apply_impulse
-from biped_balance.studies.stepping.capturability import (
+from biped_balance.model.lip import (
     NAO_STEPS,
     StepLimits,
     capture_region,
@@ -22,6 +19,9 @@ from biped_balance.studies.stepping.capturability import (
     n_step_distance,
     stepping_limits,
 )
+from biped_balance.model.nao import NAO_FOOT
+from biped_balance.model.params import PRESETS, ParameterError
+from biped_balance.model.pushes import apply_impulse
 
 NAO = PRESETS["nao"]
 TRUNK = NAO.l1 + NAO.lc2
