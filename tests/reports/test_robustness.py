@@ -19,15 +19,17 @@ from biped_balance.model.params import ParameterError, preset
 from biped_balance.model.pushes import Push
 from biped_balance.reports import robustness as report
 from biped_balance.sim.kernel import run_batch
+from biped_balance.studies.robustness import gains
 from biped_balance.studies.robustness import spec as rs
 from biped_balance.studies.robustness import study as rb
 from biped_balance.studies.robustness import trials as rt
+from biped_balance.studies.robustness.gains import GainDesign
 
 NAO = preset("nao")
 FAST = StrategySettings(duration=2.0, dt=4e-3)
-COMBINED = design_for("combined", NAO, FAST, name="combined")
-LQR_PD = design_for("lqr+pd", NAO, FAST, name="lqr+pd")
-PD = design_for("pd", NAO, FAST, name="ankle-pd")
+COMBINED = GainDesign(design_for("combined", NAO, FAST, name="combined"))
+LQR_PD = GainDesign(design_for("lqr+pd", NAO, FAST, name="lqr+pd"))
+PD = GainDesign(design_for("pd", NAO, FAST, name="ankle-pd"))
 
 
 def _spec(**changes):
@@ -51,25 +53,25 @@ def _spec(**changes):
     return replace(base, **changes)
 
 
-def _metrics(batch, spec):
-    return rt.run_trials(batch, spec)
+def _metrics(design, batch, spec):
+    return design.run_trials(batch, spec)
 
 
 @pytest.mark.parametrize("family", list(rs.FAMILIES))
 def test_reference_level_is_the_nominal_run_bit_for_bit_and_other_levels_differ(family):
     spec = _spec()
-    nominal = _metrics(rt.nominal_batch(COMBINED, spec), spec)
+    nominal = _metrics(COMBINED, COMBINED.nominal_batch(spec), spec)
     reference, other = spec.levels[family]
-    assert rt.is_nominal(COMBINED, spec, family, reference)
-    assert not rt.is_nominal(COMBINED, spec, family, other)
-    at_ref = _metrics(rt.trial_batch(COMBINED, spec, family, reference), spec)
+    assert COMBINED.is_nominal(spec, family, reference)
+    assert not COMBINED.is_nominal(spec, family, other)
+    at_ref = _metrics(COMBINED, COMBINED.trial_batch(spec, family, reference), spec)
     reps = at_ref.event.size // nominal.event.size
     assert reps == (spec.samples if rs.FAMILIES[family].sampled else 1)
     for name in ("event", "event_time", "return_time", "peak_torque"):
         want = np.concatenate([getattr(nominal, name)] * reps)
         assert_array_equal(getattr(at_ref, name), want, err_msg=f"{family} {name}")
     # The perturbation is really applied: the trials at the other level differ.
-    moved = _metrics(rt.trial_batch(COMBINED, spec, family, other), spec)
+    moved = _metrics(COMBINED, COMBINED.trial_batch(spec, family, other), spec)
     changed = (moved.event != at_ref.event) | ~np.isclose(moved.return_time, at_ref.return_time, equal_nan=True)
     changed |= ~np.isclose(moved.peak_torque, at_ref.peak_torque).any(axis=1)
     assert changed.any(), family
@@ -81,8 +83,8 @@ def test_scores_are_deterministic_with_a_seed_and_the_seed_matters():
     b = rb.run_robustness([COMBINED], spec)
     assert a.rows == b.rows
     c = rb.run_robustness([COMBINED], replace(spec, seed=5))
-    ma = [_metrics(rt.trial_batch(COMBINED, spec, "angle-noise", 0.02), spec).return_time]
-    mc = [_metrics(rt.trial_batch(COMBINED, replace(spec, seed=5), "angle-noise", 0.02), spec).return_time]
+    ma = [_metrics(COMBINED, COMBINED.trial_batch(spec, "angle-noise", 0.02), spec).return_time]
+    mc = [_metrics(COMBINED, COMBINED.trial_batch(replace(spec, seed=5), "angle-noise", 0.02), spec).return_time]
     assert not np.array_equal(ma, mc, equal_nan=True)
     # The zero levels do not depend on the seed.
     assert [r for r in a.rows if r.level == 0] == [r for r in c.rows if r.level == 0]
@@ -92,7 +94,7 @@ def test_score_is_the_recovered_fraction_of_single_trials():
     spec = _spec(families=("model-error",))
     result = rb.run_robustness([LQR_PD], spec)
     row = next(r for r in result.rows if r.level == 0.2)
-    batch = rt.trial_batch(LQR_PD, spec, "model-error", 0.2)
+    batch = LQR_PD.trial_batch(spec, "model-error", 0.2)
     codes = []
     for params, push in zip(batch.params, batch.pushes, strict=True):  # one member per kernel call
         m = run_batch(
@@ -129,37 +131,37 @@ def test_perturbed_params_scale_each_field_within_the_level():
         assert (p.alpha, p.g) == (NAO.alpha, NAO.g)
     # The draws are shared by every level: common random numbers.
     spec = _spec()
-    lo = rt.trial_batch(COMBINED, spec, "model-error", 0.1).params
-    hi = rt.trial_batch(COMBINED, spec, "model-error", 0.2).params
+    lo = COMBINED.trial_batch(spec, "model-error", 0.1).params
+    hi = COMBINED.trial_batch(spec, "model-error", 0.2).params
     assert_allclose(hi[0].m1 / NAO.m1 - 1, 2 * (lo[0].m1 / NAO.m1 - 1), rtol=1e-12)
 
 
 def test_discrete_family_uses_the_sampled_design_and_tends_to_the_continuous_one():
     spec = _spec()
     for design in (COMBINED, LQR_PD):
-        batch = rt.trial_batch(design, spec, "period-dlqr", 0.02)
+        batch = design.trial_batch(spec, "period-dlqr", 0.02)
         assert batch.period == 0.02
-        assert_array_equal(batch.controller.K, discrete_gain(design, 0.02))
+        assert_array_equal(batch.controller.K, discrete_gain(design.design, 0.02))
         assert_array_equal(batch.controller.torque_limit, design.controller.torque_limit)
         assert not np.allclose(batch.controller.K, design.controller.K, rtol=1e-3)
         # The redesign tends to the continuous gain as the period shrinks (first order).
         errs = []
         for period in (0.008, 0.004):
-            K = rt.discrete_design(design, period).K
+            K = gains.discrete_design(design.design, period).K
             errs.append(np.abs(K - design.controller.K).max() / np.abs(design.controller.K).max())
         assert errs[1] < 0.6 * errs[0] and errs[1] < 0.05
     # Level 0 keeps the continuous design: the same trials as the ZOH family's level 0.
-    a = _metrics(rt.trial_batch(COMBINED, spec, "period-dlqr", 0.0), spec)
-    b = _metrics(rt.trial_batch(COMBINED, spec, "period-zoh", 0.0), spec)
+    a = _metrics(COMBINED, COMBINED.trial_batch(spec, "period-dlqr", 0.0), spec)
+    b = _metrics(COMBINED, COMBINED.trial_batch(spec, "period-zoh", 0.0), spec)
     assert_array_equal(a.return_time, b.return_time)
-    assert rt.trial_batch(PD, spec, "period-dlqr", 0.02) is None  # no LQR part to redesign
+    assert PD.trial_batch(spec, "period-dlqr", 0.02) is None  # no LQR part to redesign
 
 
 def test_torque_limit_levels_are_per_joint_and_doubled_on_the_lumped_model():
     spec = _spec()
-    batch = rt.trial_batch(COMBINED, spec, "torque-limit", JOINT_STALL_TORQUE)
+    batch = COMBINED.trial_batch(spec, "torque-limit", JOINT_STALL_TORQUE)
     assert_allclose(batch.controller.torque_limit, [15.56, 15.56], rtol=1e-15)
-    assert rt.is_nominal(COMBINED, spec, "torque-limit", JOINT_TORQUE)  # NAO_TORQUE_LIMIT = 2 x JOINT_TORQUE
+    assert COMBINED.is_nominal(spec, "torque-limit", JOINT_TORQUE)  # NAO_TORQUE_LIMIT = 2 x JOINT_TORQUE
     result = rb.run_robustness([PD], _spec(families=("torque-limit",)))
     assert any("6.046 N·m = 2 x 3.023 N·m" in note for note in result.notes)
 
@@ -210,7 +212,7 @@ def test_spec_validation():
 def test_designs_with_the_same_name_get_distinct_labels():
     # Regression: two designs with one name collided (their rows and nominal scores were one label).
     assert rb.unique_labels(["a", "b", "a", "a (2)", "a"]) == ("a", "b", "a (3)", "a (2)", "a (4)")
-    other = replace(COMBINED, name=PD.name)
+    other = COMBINED.labelled(PD.name)
     result = rb.run_robustness([PD, other], _spec(families=("delay",)))
     assert result.designs == (PD.name, f"{PD.name} (2)")
     assert set(result.nominal) == set(result.designs)
@@ -306,7 +308,7 @@ def test_default_specs_per_engine():
     assert rs.default_spec().base_period() == StrategySettings().dt
     # A family the engine cannot model is reported, not silently dropped.
     spec = replace(nao, families=("model-error",), levels={"model-error": (0.0,)})
-    assert rt.trial_batch(COMBINED, spec, "model-error", 0.0) is None
+    assert COMBINED.trial_batch(spec, "model-error", 0.0) is None
 
 
 def test_render_marks_nominal_and_not_applicable():
@@ -327,24 +329,24 @@ def test_a_policy_design_reference_level_is_its_nominal_run_and_other_levels_dif
     spec = _spec()
     reference, other = spec.levels[family]
     if family not in POLICY_FAMILIES:
-        assert rt.trial_batch(design, spec, family, reference) is None
-        assert rt.trial_batch(design, spec, family, other) is None
+        assert design.trial_batch(spec, family, reference) is None
+        assert design.trial_batch(spec, family, other) is None
         return
-    nominal = _metrics(rt.nominal_batch(design, spec), spec)
-    assert rt.is_nominal(design, spec, family, reference) and not rt.is_nominal(design, spec, family, other)
-    at_ref = _metrics(rt.trial_batch(design, spec, family, reference), spec)
+    nominal = _metrics(design, design.nominal_batch(spec), spec)
+    assert design.is_nominal(spec, family, reference) and not design.is_nominal(spec, family, other)
+    at_ref = _metrics(design, design.trial_batch(spec, family, reference), spec)
     reps = at_ref.event.size // nominal.event.size
     assert reps == (spec.samples if family == "model-error" else 1)
     for name in ("event", "event_time", "return_time", "peak_torque"):
         assert_array_equal(getattr(at_ref, name), np.concatenate([getattr(nominal, name)] * reps), err_msg=name)
-    moved = _metrics(rt.trial_batch(design, spec, family, other), spec)
+    moved = _metrics(design, design.trial_batch(spec, family, other), spec)
     changed = (moved.event != at_ref.event) | ~np.isclose(moved.return_time, at_ref.return_time, equal_nan=True)
     changed |= ~np.isclose(moved.peak_torque, at_ref.peak_torque).any(axis=1)
     assert changed.any(), family
     if family == "model-error":  # each perturbed robot's members equal that robot run alone
         from biped_balance.sim.policy_loop import run_closed_loop
 
-        batch = rt.trial_batch(design, spec, family, other)
+        batch = design.trial_batch(spec, family, other)
         for i in (0, len(batch.pushes) - 1):
             alone = run_closed_loop(
                 batch.params[i],

@@ -55,9 +55,11 @@ def run(args: argparse.Namespace) -> int:
     from biped_balance.control.strategies import POLICY_STRATEGIES
     from biped_balance.io.designs import design_for, load_design
     from biped_balance.reports import robustness
+    from biped_balance.studies.robustness.gains import GainDesign
     from biped_balance.studies.robustness.policies import policy_design
     from biped_balance.studies.robustness.spec import default_spec
     from biped_balance.studies.robustness.study import default_designs
+    from biped_balance.studies.robustness.trials import TrialDesign
 
     if args.engine != "two-link":
         require_mujoco()
@@ -66,9 +68,12 @@ def run(args: argparse.Namespace) -> int:
     spec = default_spec(args.engine, robot=robot, seed=args.seed, period=args.period, quick=args.quick)
     if args.samples is not None:
         spec = replace(spec, samples=args.samples)
-    designs: list[Any] = list(default_designs(robot))
+    designs: list[TrialDesign[Any]] = list(default_designs(robot))
     for name in dict.fromkeys(args.strategy):
-        designs.append(policy_design(name, robot) if name in POLICY_STRATEGIES else design_for(name, robot, name=name))
+        if name in POLICY_STRATEGIES:
+            designs.append(policy_design(name, robot))
+        else:
+            designs.append(GainDesign(design_for(name, robot, name=name)))
     for path in args.design:
         try:
             design = load_design(path)
@@ -76,7 +81,7 @@ def run(args: argparse.Namespace) -> int:
             raise UsageError(f"--design {path}: {exc}") from None
         if design.name in {d.name for d in designs}:  # e.g. tune's own copy of the paper design
             design = replace(design, name=f"{design.name} ({Path(path).name})")
-        designs.append(design)
+        designs.append(GainDesign(design))
     result = robustness.run(designs, spec, progress=not args.quiet)
     robustness.write(result, args.out)
     print(robustness.render(result))

@@ -20,7 +20,7 @@ from biped_balance.studies.robustness.spec import FAMILIES, MUJOCO_FAMILIES, Rob
 from biped_balance.studies.robustness.study import RobustnessResult, run_robustness
 
 if TYPE_CHECKING:
-    from biped_balance.io.designs import ControllerDesign
+    from biped_balance.studies.robustness.trials import TrialDesign
 
 __all__ = ["CSV_COLUMNS", "plot_robustness", "render", "run", "write"]
 
@@ -28,7 +28,7 @@ CSV_COLUMNS = ("design", "strategy", "family", "level", "unit", "score", "recove
 
 
 def run(
-    designs: Sequence[ControllerDesign], spec: RobustnessSpec | None = None, *, progress: bool = False
+    designs: Sequence[TrialDesign[Any]], spec: RobustnessSpec | None = None, *, progress: bool = False
 ) -> RobustnessResult:
     """Score the designs (:func:`biped_balance.studies.robustness.study.run_robustness`)."""
     return run_robustness(designs, spec, progress=progress)

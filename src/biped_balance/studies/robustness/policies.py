@@ -1,7 +1,8 @@
 """The policy strategies (MPC, capture point) in the robustness study.
 
 A :class:`PolicyDesign` stands beside the fixed-gain designs
-(:class:`biped_balance.io.designs.ControllerDesign`): a policy of
+(:class:`biped_balance.studies.robustness.gains.GainDesign`), another
+:class:`~biped_balance.studies.robustness.trials.TrialDesign`: a policy of
 :func:`biped_balance.control.strategies.strategy_law`, rebuilt where a family
 changes what it is designed with.  Per family:
 
@@ -36,14 +37,7 @@ from biped_balance.sim.policy_loop import Policy, run_closed_loop
 from biped_balance.studies.robustness.spec import MUJOCO_FAMILIES, RobustnessSpec
 from biped_balance.studies.robustness.trials import TrialBatch, model_draws
 
-__all__ = [
-    "POLICY_FAMILIES",
-    "PolicyDesign",
-    "policy_design",
-    "policy_nominal_batch",
-    "policy_trial_batch",
-    "run_policy_trials",
-]
+__all__ = ["POLICY_FAMILIES", "PolicyDesign", "policy_design", "run_policy_trials"]
 
 POLICY_FAMILIES = ("model-error", "delay", "period-dlqr", "torque-limit")
 """The families that apply to a policy (see the module docstring)."""
@@ -78,6 +72,55 @@ class PolicyDesign:
             raise ParameterError(f"{self.strategy} is a fixed-gain strategy, not a policy")
         return law
 
+    def labelled(self, name: str) -> PolicyDesign:
+        """The same policy under label ``name``."""
+        return replace(self, name=name)
+
+    def nominal_batch(self, spec: RobustnessSpec) -> TrialBatch[Policy]:
+        """The unperturbed trials: the policy at the spec's period (its own when None)."""
+        pushes = spec.pushes()
+        return TrialBatch([spec.robot] * len(pushes), self.law(period=spec.period), pushes, spec.period)
+
+    def trial_batch(self, spec: RobustnessSpec, family: str, level: float) -> TrialBatch[Policy] | None:
+        """The trials of ``family`` at ``level`` for a policy (None: not applicable, see the module docstring)."""
+        if family not in POLICY_FAMILIES or (spec.engine != "two-link" and family not in MUJOCO_FAMILIES[spec.engine]):
+            return None
+        pushes = spec.pushes()
+        robot = spec.robot
+        if family == "model-error":
+            if spec.engine != "two-link":
+                return None  # as for the gains: the MuJoCo bodies are their own
+            draws = model_draws(spec)
+            members = pushes * spec.samples
+            params = [perturbed_params(robot, level, draws[i // len(pushes)]) for i in range(len(members))]
+            return TrialBatch(params, self.law(period=spec.period), members, spec.period)
+        base = [robot] * len(pushes)
+        if family == "period-dlqr":
+            period = level if level > 0 else spec.period
+            if spec.engine != "two-link" and period is None:
+                return None
+            return TrialBatch(base, self.law(period=period), pushes, period)
+        if family == "torque-limit":
+            limit = (2.0 * level, 2.0 * level)
+            law = self.law(period=spec.period, torque_limit=limit)
+            return TrialBatch(base, law, pushes, spec.period, torque_limit=limit)
+        assert family == "delay"
+        delay = round(level)
+        if spec.engine != "two-link":
+            return TrialBatch(base, self.law(period=spec.period), pushes, spec.period, delay=delay)
+        imperfect = Imperfections(delay=delay)
+        return TrialBatch(base, self.law(period=spec.period), pushes, spec.period, imperfections=imperfect)
+
+    def is_nominal(self, spec: RobustnessSpec, family: str, level: float) -> bool:
+        """Whether ``level`` of ``family`` reproduces the policy's unperturbed run."""
+        # level 0 of period-dlqr keeps the policy's own period
+        lim = self.settings.torque_limit
+        return lim[0] == lim[1] and lim[0] / 2 == level if family == "torque-limit" else level == 0
+
+    def run_trials(self, batch: TrialBatch[Policy], spec: RobustnessSpec) -> BatchMetrics:
+        """The trials of ``batch`` on the policy loop (:func:`run_policy_trials`)."""
+        return run_policy_trials(batch, spec)
+
 
 def policy_design(name: Strategy, params: TwoLinkParams, settings: StrategySettings | None = None) -> PolicyDesign:
     """The :class:`PolicyDesign` of policy strategy ``name`` for ``params``."""
@@ -86,44 +129,7 @@ def policy_design(name: Strategy, params: TwoLinkParams, settings: StrategySetti
     return PolicyDesign(name=name, strategy=name, params=params, settings=settings or StrategySettings())
 
 
-def policy_nominal_batch(design: PolicyDesign, spec: RobustnessSpec) -> TrialBatch:
-    """The unperturbed trials: the policy at the spec's period (its own when None)."""
-    pushes = spec.pushes()
-    return TrialBatch([spec.robot] * len(pushes), design.law(period=spec.period), pushes, spec.period)
-
-
-def policy_trial_batch(design: PolicyDesign, spec: RobustnessSpec, family: str, level: float) -> TrialBatch | None:
-    """The trials of ``family`` at ``level`` for a policy (None: not applicable, see the module docstring)."""
-    if family not in POLICY_FAMILIES or (spec.engine != "two-link" and family not in MUJOCO_FAMILIES[spec.engine]):
-        return None
-    pushes = spec.pushes()
-    robot = spec.robot
-    if family == "model-error":
-        if spec.engine != "two-link":
-            return None  # as for the gains: the MuJoCo bodies are their own
-        draws = model_draws(spec)
-        members = pushes * spec.samples
-        params = [perturbed_params(robot, level, draws[i // len(pushes)]) for i in range(len(members))]
-        return TrialBatch(params, design.law(period=spec.period), members, spec.period)
-    base = [robot] * len(pushes)
-    if family == "period-dlqr":
-        period = level if level > 0 else spec.period
-        if spec.engine != "two-link" and period is None:
-            return None
-        return TrialBatch(base, design.law(period=period), pushes, period)
-    if family == "torque-limit":
-        limit = (2.0 * level, 2.0 * level)
-        law = design.law(period=spec.period, torque_limit=limit)
-        return TrialBatch(base, law, pushes, spec.period, torque_limit=limit)
-    assert family == "delay"
-    delay = round(level)
-    if spec.engine != "two-link":
-        return TrialBatch(base, design.law(period=spec.period), pushes, spec.period, delay=delay)
-    imperfect = Imperfections(delay=delay)
-    return TrialBatch(base, design.law(period=spec.period), pushes, spec.period, imperfections=imperfect)
-
-
-def run_policy_trials(batch: TrialBatch, spec: RobustnessSpec) -> BatchMetrics:
+def run_policy_trials(batch: TrialBatch[Policy], spec: RobustnessSpec) -> BatchMetrics:
     """The trials of a policy batch on the policy loop: one run per parameter set, in the batch's order."""
     s = spec.settings
     groups: dict[TwoLinkParams, list[int]] = {}  # the members of each robot (one per model draw)

@@ -8,9 +8,11 @@ recovered (no failure event, both angles back within the band at the end of
 the horizon).  Every design meets the same absolute pushes on the same robot.
 
 The families and how each perturbs the trials are in
-:mod:`biped_balance.studies.robustness.trials`; the spec (families, levels, pushes) in
-:mod:`biped_balance.studies.robustness.spec`; the policy strategies in
-:mod:`biped_balance.studies.robustness.policies`.
+:mod:`biped_balance.studies.robustness.trials` (what a design is to a trial: a
+:class:`~biped_balance.studies.robustness.trials.TrialDesign`); the spec
+(families, levels, pushes) in :mod:`biped_balance.studies.robustness.spec`; the
+fixed-gain designs in :mod:`biped_balance.studies.robustness.gains`, the policy
+strategies in :mod:`biped_balance.studies.robustness.policies`.
 
 Engines: the compiled two-link kernel (``two-link``, default); the NAO V5
 multi-body MuJoCo model (``mujoco``: :func:`biped_balance.mujoco.nao.run_nao`,
@@ -33,7 +35,7 @@ import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
-from typing import TYPE_CHECKING, Any, TypeAlias
+from typing import Any
 
 import numpy as np
 from tqdm import tqdm
@@ -44,14 +46,9 @@ from biped_balance.model.events import Outcome, outcome_codes
 from biped_balance.model.nao import JOINT_STALL_TORQUE, JOINT_TORQUE, NAO_TORQUE_LIMIT
 from biped_balance.model.params import ParameterError, TwoLinkParams
 from biped_balance.sim.result import Trajectory
+from biped_balance.studies.robustness.gains import GainDesign
 from biped_balance.studies.robustness.spec import FAMILIES, MUJOCO_FAMILIES, RobustnessSpec
-from biped_balance.studies.robustness.trials import TrialBatch, is_nominal, nominal_batch, run_trials, trial_batch
-
-if TYPE_CHECKING:
-    from biped_balance.io.designs import ControllerDesign
-    from biped_balance.studies.robustness.policies import PolicyDesign
-
-    Design: TypeAlias = ControllerDesign | PolicyDesign
+from biped_balance.studies.robustness.trials import TrialBatch, TrialDesign
 
 __all__ = [
     "ENGINE_NOTES",
@@ -162,13 +159,13 @@ class RobustnessResult:
         return np.array([r.score for r in self.rows if r.design == design and r.family == family])
 
 
-def _outcomes_two_link(batch: TrialBatch, spec: RobustnessSpec) -> list[str]:
-    """Outcome labels of the trials on the kernel."""
-    result = run_trials(batch, spec)
+def _outcomes_two_link(design: TrialDesign[Any], batch: TrialBatch[Any], spec: RobustnessSpec) -> list[str]:
+    """Outcome labels of the trials on the two-link engine (the design's: the kernel or the policy loop)."""
+    result = design.run_trials(batch, spec)
     return [Outcome(int(k)).label for k in outcome_codes(result.event, result.recovered)]
 
 
-def _outcomes_mujoco(batch: TrialBatch, spec: RobustnessSpec) -> list[str]:
+def _outcomes_mujoco(design: TrialDesign[Any], batch: TrialBatch[Any], spec: RobustnessSpec) -> list[str]:
     """Outcome labels of the trials on a MuJoCo model (one run each); settled: joint rates below REST_RATE."""
     s = spec.settings
     names = []
@@ -200,7 +197,7 @@ def _outcomes_mujoco(batch: TrialBatch, spec: RobustnessSpec) -> list[str]:
     return names
 
 
-def _row(design: Design, family: str, level: float, outcomes: list[str] | None, nominal: bool) -> ScoreRow:
+def _row(design: TrialDesign[Any], family: str, level: float, outcomes: list[str] | None, nominal: bool) -> ScoreRow:
     if outcomes is None:
         return ScoreRow(design.name, design.strategy, family, level, math.nan, 0, 0, nominal, {})
     recovered = outcomes.count("recovered")
@@ -222,14 +219,15 @@ def _row(design: Design, family: str, level: float, outcomes: list[str] | None, 
 
 
 def run_robustness(
-    designs: Sequence[Design], spec: RobustnessSpec | None = None, *, progress: bool = False
+    designs: Sequence[TrialDesign[Any]], spec: RobustnessSpec | None = None, *, progress: bool = False
 ) -> RobustnessResult:
     """Score every design under every family and level of ``spec``.
 
     Parameters
     ----------
-    designs : sequence of ControllerDesign or PolicyDesign
-        Compared side by side (a policy: :mod:`biped_balance.studies.robustness.policies`); each runs on
+    designs : sequence of TrialDesign
+        Compared side by side (fixed gains: :class:`~biped_balance.studies.robustness.gains.GainDesign`, a
+        policy: :class:`~biped_balance.studies.robustness.policies.PolicyDesign`); each runs on
         ``spec.robot``.  Designs that share a name are labelled apart
         (:func:`unique_labels`).
     spec : RobustnessSpec, optional
@@ -245,7 +243,7 @@ def run_robustness(
         for d, label in zip(designs, names, strict=True)
         if label != d.name
     ]
-    designs = [replace(d, name=label) for d, label in zip(designs, names, strict=True)]
+    designs = [d.labelled(label) for d, label in zip(designs, names, strict=True)]
     start = time.perf_counter()
     outcomes_of = _outcomes_two_link if spec.engine == "two-link" else _outcomes_mujoco
     rows: list[ScoreRow] = []
@@ -253,11 +251,11 @@ def run_robustness(
     nominal_failures: dict[str, dict[str, int]] = {}
     jobs = [(d, f, lv) for d in designs for f in spec.families for lv in spec.levels[f]]
     for design, family, level in tqdm(jobs, desc="robustness", disable=not progress, unit="level"):
-        batch = trial_batch(design, spec, family, level)
-        row = _row(design, family, level, None if batch is None else outcomes_of(batch, spec), False)
-        rows.append(replace(row, nominal=is_nominal(design, spec, family, level)))
+        batch = design.trial_batch(spec, family, level)
+        row = _row(design, family, level, None if batch is None else outcomes_of(design, batch, spec), False)
+        rows.append(replace(row, nominal=design.is_nominal(spec, family, level)))
     for design in designs:
-        base = _row(design, "nominal", 0.0, outcomes_of(nominal_batch(design, spec), spec), True)
+        base = _row(design, "nominal", 0.0, outcomes_of(design, design.nominal_batch(spec), spec), True)
         nominal[design.name], nominal_failures[design.name] = base.score, base.failures
         if design.params != spec.robot:
             notes.append(f"design {design.name!r} was designed for other model parameters than the simulated robot")
@@ -299,7 +297,7 @@ def unique_labels(names: Sequence[str]) -> tuple[str, ...]:
     return tuple(out)
 
 
-def default_designs(robot: TwoLinkParams, settings: StrategySettings | None = None) -> list[ControllerDesign]:
+def default_designs(robot: TwoLinkParams, settings: StrategySettings | None = None) -> list[GainDesign]:
     """The designs every run compares, on NAO's limits.
 
     The paper's (hip LQR with Q = I, R = 1e-11, plus the ankle PD of its
@@ -310,7 +308,7 @@ def default_designs(robot: TwoLinkParams, settings: StrategySettings | None = No
     from biped_balance.io.designs import design_for, paper_design
 
     return [
-        paper_design(robot, settings),
-        design_for("pd", robot, settings, name="ankle-pd"),
-        design_for("combined", robot, settings, name="combined"),
+        GainDesign(paper_design(robot, settings)),
+        GainDesign(design_for("pd", robot, settings, name="ankle-pd")),
+        GainDesign(design_for("combined", robot, settings, name="combined")),
     ]

@@ -1,11 +1,16 @@
 """The trials of the robustness study (:mod:`biped_balance.studies.robustness.study`): what each family changes.
 
-For one design, family and level, :func:`trial_batch` gives the robots,
-controller, pushes, period and imperfections of the trials
-(:class:`TrialBatch`); :func:`nominal_batch` the unperturbed ones and
-:func:`is_nominal` whether a level reproduces them; :func:`run_trials` runs a
-batch on the two-link kernel (a policy's on the policy loop,
-:mod:`biped_balance.studies.robustness.policies`).
+What a trial runs is a :class:`TrialDesign`: for one family and level its
+:meth:`~TrialDesign.trial_batch` gives the robots, controller, pushes, period
+and imperfections of the trials (:class:`TrialBatch`);
+:meth:`~TrialDesign.nominal_batch` the unperturbed ones and
+:meth:`~TrialDesign.is_nominal` whether a level reproduces them;
+:meth:`~TrialDesign.run_trials` runs a batch on the two-link engine.  Two kinds
+implement it: a fixed-gain design
+(:class:`biped_balance.studies.robustness.gains.GainDesign`, on the compiled
+kernel: :func:`run_kernel_trials`) and a policy such as the MPC
+(:class:`biped_balance.studies.robustness.policies.PolicyDesign`, on the policy
+loop).
 
 Families (level and unit):
 
@@ -50,41 +55,79 @@ nominal ones (tested).
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass, replace
-from typing import TYPE_CHECKING, TypeAlias
+from dataclasses import dataclass
+from typing import Generic, Protocol, TypeVar
 
 import numpy as np
 
 from biped_balance.control.law import Controller
 from biped_balance.model.dynamics import FloatArray
-from biped_balance.model.nao import JOINT_TORQUE
-from biped_balance.model.params import TwoLinkParams, model_error_draws, perturbed_params
+from biped_balance.model.params import TwoLinkParams, model_error_draws
 from biped_balance.model.pushes import Push
 from biped_balance.sim.kernel import BatchMetrics, Imperfections, run_batch
 from biped_balance.sim.policy_loop import Policy
-from biped_balance.studies.robustness.spec import FAMILIES, MUJOCO_FAMILIES, RobustnessSpec
+from biped_balance.studies.robustness.spec import FAMILIES, RobustnessSpec
 
-if TYPE_CHECKING:
-    from biped_balance.io.designs import ControllerDesign
-    from biped_balance.studies.robustness.policies import PolicyDesign
+__all__ = ["TrialBatch", "TrialDesign", "kernel_imperfections", "model_draws", "run_kernel_trials"]
 
-    Design: TypeAlias = ControllerDesign | PolicyDesign
-
-__all__ = ["TrialBatch", "discrete_design", "is_nominal", "model_draws", "nominal_batch", "run_trials", "trial_batch"]
+LawT = TypeVar("LawT", Controller, Policy)
+"""What a batch's trials run: a fixed-gain :class:`~biped_balance.control.law.Controller` or a policy."""
 
 
 @dataclass(frozen=True, eq=False)
-class TrialBatch:
+class TrialBatch(Generic[LawT]):
     """The trials of one (design, family, level)."""
 
     params: list[TwoLinkParams]
-    controller: Controller | Policy
+    controller: LawT
     pushes: list[Push]
     period: float | None
     imperfections: Imperfections | None = None  # the two-link engine
     delay: int = 0
     torque_limit: tuple[float, float] | None = None  # MuJoCo actuator range
+
+
+class TrialDesign(Protocol[LawT]):
+    """What a robustness trial runs: a fixed-gain design or a policy, each with its own trials per family.
+
+    Attributes: ``name`` (its label in the tables), ``strategy`` (its strategy's name) and ``params`` (the robot it
+    is designed for).
+    """
+
+    @property
+    def name(self) -> str:
+        """Its label in the tables."""
+        ...
+
+    @property
+    def strategy(self) -> str:
+        """Its strategy's name."""
+        ...
+
+    @property
+    def params(self) -> TwoLinkParams:
+        """The robot it is designed for."""
+        ...
+
+    def labelled(self, name: str) -> TrialDesign[LawT]:
+        """The same design under another label."""
+        ...
+
+    def trial_batch(self, spec: RobustnessSpec, family: str, level: float) -> TrialBatch[LawT] | None:
+        """The trials of ``family`` at ``level`` (None: not applicable to this design or engine)."""
+        ...
+
+    def nominal_batch(self, spec: RobustnessSpec) -> TrialBatch[LawT]:
+        """The unperturbed trials."""
+        ...
+
+    def is_nominal(self, spec: RobustnessSpec, family: str, level: float) -> bool:
+        """Whether ``level`` of ``family`` reproduces the unperturbed run."""
+        ...
+
+    def run_trials(self, batch: TrialBatch[LawT], spec: RobustnessSpec) -> BatchMetrics:
+        """The trials of ``batch`` on the two-link engine, one member each, in the batch's order."""
+        ...
 
 
 def model_draws(spec: RobustnessSpec) -> FloatArray:
@@ -93,25 +136,7 @@ def model_draws(spec: RobustnessSpec) -> FloatArray:
     return np.array(model_error_draws(spec.samples, spec.seed, stream=1))
 
 
-def _nominal_limit(controller: Controller) -> float | None:
-    lim = controller.torque_limit
-    return float(lim[0]) / 2 if lim[0] == lim[1] and math.isfinite(lim[0]) else None
-
-
-def discrete_design(design: ControllerDesign, period: float) -> Controller | None:
-    """The design with its LQR rows redesigned for ``period`` (None: no LQR part to redesign)."""
-    from biped_balance.control.analysis import DesignError
-    from biped_balance.control.redesign import discrete_controller_of
-
-    if design.strategy == "pd":
-        return None
-    try:
-        return discrete_controller_of(design, period)
-    except DesignError:  # its K is not the LQR of its own Q and R
-        return None
-
-
-def _imperfections(family: str, level: float, seed: int) -> Imperfections:
+def kernel_imperfections(family: str, level: float, seed: int) -> Imperfections:
     """The kernel's imperfections of one noise, lag or delay level."""
     # Each family its own noise stream, the same at every level (common random numbers).
     stream = seed * 16 + list(FAMILIES).index(family)
@@ -125,80 +150,8 @@ def _imperfections(family: str, level: float, seed: int) -> Imperfections:
     )
 
 
-def trial_batch(design: Design, spec: RobustnessSpec, family: str, level: float) -> TrialBatch | None:
-    """The trials of ``family`` at ``level`` (None: not applicable to this design or engine)."""
-    from biped_balance.studies.robustness.policies import PolicyDesign, policy_trial_batch
-
-    if isinstance(design, PolicyDesign):
-        return policy_trial_batch(design, spec, family, level)
-    pushes = spec.pushes()
-    robot = spec.robot
-    c = design.controller
-    period = spec.period
-    samples = spec.samples if FAMILIES[family].sampled else 1
-    if spec.engine != "two-link":
-        if family not in MUJOCO_FAMILIES[spec.engine]:
-            return None
-        if spec.engine == "mujoco-twin" and family == "delay" and level > 1:
-            return None  # the twin delays by one period or none
-        if spec.engine == "mujoco" and family == "torque-limit" and level > JOINT_TORQUE:
-            return None  # the multi-body motors saturate at their own limit
-        samples = spec.samples if family == "model-error" else 1
-    params = [robot] * (samples * len(pushes))
-    members = pushes * samples
-    if family == "model-error":
-        draws = model_draws(spec)
-        params = [perturbed_params(robot, level, draws[i // len(pushes)]) for i in range(len(members))]
-        return TrialBatch(params, c, members, period)
-    if family in ("period-zoh", "period-dlqr"):
-        period = level if level > 0 else None
-        if spec.engine != "two-link" and period is None:
-            return None  # the twin always runs at a controller period
-        if family == "period-dlqr" and period is not None:
-            sampled = discrete_design(design, period)
-            if sampled is None:
-                return None
-            c = sampled
-        return TrialBatch(params, c, members, period)
-    if family == "torque-limit":
-        limit = (2.0 * level, 2.0 * level)
-        return TrialBatch(params, replace(c, torque_limit=np.array(limit)), members, period, torque_limit=limit)
-    if spec.engine != "two-link":
-        return TrialBatch(params, c, members, period, delay=round(level))
-    return TrialBatch(params, c, members, period, imperfections=_imperfections(family, level, spec.seed))
-
-
-def nominal_batch(design: Design, spec: RobustnessSpec) -> TrialBatch:
-    """The unperturbed trials: the design's own controller on the robot at the spec's period."""
-    from biped_balance.studies.robustness.policies import PolicyDesign, policy_nominal_batch
-
-    if isinstance(design, PolicyDesign):
-        return policy_nominal_batch(design, spec)
-    return TrialBatch([spec.robot] * len(spec.pushes()), design.controller, spec.pushes(), spec.period)
-
-
-def is_nominal(design: Design, spec: RobustnessSpec, family: str, level: float) -> bool:
-    """Whether ``level`` of ``family`` reproduces the unperturbed run of ``design``."""
-    from biped_balance.studies.robustness.policies import PolicyDesign
-
-    if isinstance(design, PolicyDesign):  # level 0 of period-dlqr keeps the policy's own period
-        lim = design.settings.torque_limit
-        return lim[0] == lim[1] and lim[0] / 2 == level if family == "torque-limit" else level == 0
-    if family == "period-zoh":
-        return (level if level > 0 else None) == spec.period
-    if family == "period-dlqr":
-        return level == 0 and spec.period is None
-    if family == "torque-limit":
-        return _nominal_limit(design.controller) == level
-    return level == 0
-
-
-def run_trials(batch: TrialBatch, spec: RobustnessSpec) -> BatchMetrics:
-    """The trials of ``batch`` on the compiled kernel, one member each (a policy's on the policy loop)."""
-    if not isinstance(batch.controller, Controller):
-        from biped_balance.studies.robustness.policies import run_policy_trials
-
-        return run_policy_trials(batch, spec)
+def run_kernel_trials(batch: TrialBatch[Controller], spec: RobustnessSpec) -> BatchMetrics:
+    """The trials of a fixed-gain ``batch`` on the compiled kernel, one member each."""
     s = spec.settings
     return run_batch(
         batch.params,
