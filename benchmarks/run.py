@@ -362,7 +362,7 @@ def bench_lqr(n: int) -> list[dict]:
         )
         for _ in range(n)
     ]
-    models = [bb.linearize(v, actuation="both") for v in variants]
+    models = [bb.linearize(v, actuation="ankle+hip") for v in variants]
     wall = timed(lambda: lqr_batch(models, R=1.0), repeat=2)
     sample = models[:200]
 

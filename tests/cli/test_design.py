@@ -46,11 +46,21 @@ def test_design_json(run_cli):
 
 def test_design_param_override_and_q(run_cli):
     code, out, _ = run_cli(
-        "design", "--param", "m1=2.0", "--param", "lc2=0.1", "--q", "1,2,3,4", "--json", "--actuation", "both"
+        "design", "--param", "m1=2.0", "--param", "lc2=0.1", "--q", "1,2,3,4", "--json", "--actuation", "ankle+hip"
     )
     data = json.loads(out)
     assert code == 0 and data["params"]["m1"] == 2.0 and data["params"]["lc2"] == 0.1
-    assert data["actuation"] == "both" and data["controllable"] is True
+    assert data["actuation"] == "ankle+hip" and data["controllable"] is True
+
+
+def test_actuation_both_is_still_accepted_as_the_former_name_of_ankle_hip(run_cli):
+    # The CLI published --actuation both before the vocabulary was one ("ankle+hip", as the bound's modes).
+    code, old, _ = run_cli("design", "--json", "--actuation", "both")
+    assert code == 0
+    _, new, _ = run_cli("design", "--json", "--actuation", "ankle+hip")
+    assert old == new and json.loads(old)["actuation"] == "ankle+hip"
+    code, _, err = run_cli("design", "--actuation", "knee")
+    assert code == 2 and "ankle+hip" in err and len(err.strip().splitlines()) == 1
 
 
 def test_design_text_output(run_cli):
@@ -62,8 +72,8 @@ def test_default_design_is_the_combined_lqr_and_paper_is_one_flag_away(run_cli):
     nao = preset("nao")
     _, out, _ = run_cli("design", "--json")
     data = json.loads(out)
-    assert data["actuation"] == "both"
-    assert_allclose(data["K"], lqr(linearize(nao, actuation="both"), R=1.0).K, rtol=1e-12)
+    assert data["actuation"] == "ankle+hip"
+    assert_allclose(data["K"], lqr(linearize(nao, actuation="ankle+hip"), R=1.0).K, rtol=1e-12)
     _, out, _ = run_cli("design", "--paper", "--json")
     data = json.loads(out)
     assert data["actuation"] == "hip"

@@ -59,7 +59,7 @@ def test_simulate_text(run_cli):
         (["simulate", "--duration", "1", "--dt", "0.3"], "multiple"),
         (["simulate", "--torque-limit", "-3"], "--torque-limit"),
         (["simulate", "--paper", "--method", "rk4"], "too large for RK4"),
-        (["simulate", "--paper", "--actuation", "both"], "--paper"),
+        (["simulate", "--paper", "--actuation", "ankle+hip"], "--paper"),
         (["simulate", "--out", "."], "is a directory"),
         (["simulate", "--push-impulse", "1", "--push-force", "2"], "not both"),
         (["simulate", "--push-force", "2"], "--push-duration"),
@@ -86,7 +86,7 @@ def test_simulate_with_push_writes_balance_columns(run_cli, tmp_path):
         "--controller",
         "lqr",
         "--actuation",
-        "both",
+        "ankle+hip",
         "--r",
         "1",
         "--x0",
@@ -121,7 +121,7 @@ def test_simulate_reports_a_failure_event(run_cli):
         "--controller",
         "lqr",
         "--actuation",
-        "both",
+        "ankle+hip",
         "--r",
         "1",
         "--x0",
@@ -195,7 +195,7 @@ def test_simulate_robot_runs_on_the_robots_own_limits_foot_and_ranges(run_cli):
     code, out, _ = run_cli("simulate", "--robot", "unitree-h1", "--push-impulse", "3", "--json")
     assert code == 0
     metrics = json.loads(out)["metrics"]
-    design = lqr(linearize(h1.params, model="physical", actuation="both"), Q=[1.0] * 4, R=1.0)
+    design = lqr(linearize(h1.params, model="physical", actuation="ankle+hip"), Q=[1.0] * 4, R=1.0)
     law = lqr_controller(design, torque_limit=h1.torque_limit, velocity_limit=h1.velocity_limit)
     criteria = FailureCriteria(foot=h1.foot, joint_range=h1.joint_range)
     push = Push("impulse", 3.0, h1.params.l1 + h1.params.lc2)

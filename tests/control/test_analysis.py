@@ -87,7 +87,7 @@ def test_one_pbh_test_for_one_system_a_batch_and_the_z_plane():
 def test_zoh_against_the_block_matrix_exponential():
     import scipy.linalg
 
-    lin = linearize(preset("nao"), actuation="both")
+    lin = linearize(preset("nao"), actuation="ankle+hip")
     T = 0.01
     big = np.zeros((6, 6))
     big[:4, :4], big[:4, 4:] = lin.A, lin.B_torque
@@ -101,8 +101,8 @@ def _paper_and_tame():
     """The paper's section-5 law (hip LQR R = 1e-11 + ankle PD) and a tame LQR (R = 1), on NAO."""
     nao = preset("nao")
     paper = lqr_plus_pd(lqr(linearize(nao), Q=np.eye(4), R=1e-11), 20.0, 2.0)
-    tame = lqr_controller(lqr(linearize(nao, actuation="both"), Q=np.eye(4), R=1.0))
-    return linearize(nao, actuation="both"), paper, tame
+    tame = lqr_controller(lqr(linearize(nao, actuation="ankle+hip"), Q=np.eye(4), R=1.0))
+    return linearize(nao, actuation="ankle+hip"), paper, tame
 
 
 @pytest.mark.parametrize("period", [0.002, 0.01])

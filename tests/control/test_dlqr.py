@@ -19,7 +19,7 @@ DISCRETE_CASES = [
     (name, model, act, r, period)
     for name in ("nao", "paper-mid")
     for model in ("paper", "physical")
-    for act in ("hip", "ankle", "both")
+    for act in ("hip", "ankle", "ankle+hip")
     for r in (1e-3, 1.0)
     for period in (0.002, 0.01)
 ]
@@ -42,7 +42,7 @@ def test_dlqr_matches_python_control_on_the_zoh_model(name, model, actuation, r,
 
 
 @pytest.mark.parametrize("r", [1e-11, 1e-3, 1.0])
-@pytest.mark.parametrize("actuation", ["hip", "both"])
+@pytest.mark.parametrize("actuation", ["hip", "ankle+hip"])
 def test_dlqr_dare_residual_and_stable_discrete_poles(actuation, r):
 
     lin = linearize(preset("nao"), actuation=actuation)
@@ -66,7 +66,7 @@ def test_dlqr_dare_residual_and_stable_discrete_poles(actuation, r):
     assert np.all(design.equivalent_poles.real < 0)
 
 
-@pytest.mark.parametrize("actuation", ["hip", "ankle", "both"])
+@pytest.mark.parametrize("actuation", ["hip", "ankle", "ankle+hip"])
 def test_dlqr_converges_to_the_continuous_lqr_at_first_order(actuation):
 
     lin = linearize(preset("nao"), actuation=actuation)
@@ -87,7 +87,7 @@ def test_discrete_controller_reproduces_the_sampled_linear_closed_loop():
     from biped_balance.sim.simulate import simulate
 
     params = preset("nao")
-    lin = linearize(params, actuation="both")
+    lin = linearize(params, actuation="ankle+hip")
     T = 0.01
     ctrl = discrete_controller(lin, T, Q=np.eye(4), R=1.0)
     design = dlqr(lin, T, Q=np.eye(4), R=1.0)

@@ -17,7 +17,7 @@ CASES = [
     (name, model, act, r)
     for name in ("nao", "paper-mid")
     for model in ("paper", "physical")
-    for act in ("hip", "ankle", "both")
+    for act in ("hip", "ankle", "ankle+hip")
     for r in (1e-3, 1.0)
 ]
 
@@ -55,7 +55,7 @@ def test_paper_weights_riccati_residual_and_stability(name, model):
 
 
 def test_full_weights_are_accepted():
-    lin = linearize(preset("nao"), actuation="both")
+    lin = linearize(preset("nao"), actuation="ankle+hip")
     Q = np.array([[2, 0.5, 0, 0], [0.5, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]])
     R = np.array([[1.0, 0.2], [0.2, 2.0]])
     design = lqr(lin, Q=Q, R=R)
@@ -78,7 +78,7 @@ def test_batched_lqr_matches_scipy_entry_by_entry():
         )
         for _ in range(1200)  # above the size that splits the batch over threads
     ]
-    for actuation, r, rtol in (("hip", 1.0, 1e-9), ("both", 0.1, 1e-9), ("hip", 1e-11, 1e-4)):
+    for actuation, r, rtol in (("hip", 1.0, 1e-9), ("ankle+hip", 0.1, 1e-9), ("hip", 1e-11, 1e-4)):
         models = [linearize(p, actuation=actuation) for p in variants]
         K, P = lqr_batch(models, R=r)
         act = np.flatnonzero(np.diag(models[0].B_N))

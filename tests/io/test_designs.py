@@ -78,7 +78,7 @@ def test_armature_is_exported_and_older_files_read_as_none(tmp_path):
     assert (doc["params"]["Ja1"], doc["params"]["Ja2"]) == (0.02, 0.01)
     _same_design(design, load_design(path))
     # the gains see the rotors: the design file's poles are those of the model with them
-    lin = linearize(robot, model="physical", actuation="both")
+    lin = linearize(robot, model="physical", actuation="ankle+hip")
     poles = np.sort_complex(np.linalg.eigvals(lin.A - lin.B_torque @ design.controller.K))
     assert_allclose([complex(*z) for z in doc["controller"]["closed_loop_poles"]], poles, rtol=1e-12)
     # a file written before the armature existed has no Ja: it is the model without rotors
@@ -125,17 +125,17 @@ def test_file_documents_conventions_version_and_poles(tmp_path):
     assert "positive forward" in conv["state_meaning"]["q1"] and "pi/2 + q1" in conv["pd_setpoint"]
     assert "-K x + u0" in conv["law"] and "velocity_limit" in conv["law"]
     # the listed poles are those of the LQR design (independent: eig of A - B K of python's design)
-    lqr_design = lqr(linearize(NAO, actuation="both"), Q=np.eye(4), R=1.0)
+    lqr_design = lqr(linearize(NAO, actuation="ankle+hip"), Q=np.eye(4), R=1.0)
     listed = np.array([complex(*p) for p in doc["controller"]["closed_loop_poles"]])
     assert_allclose(np.sort_complex(listed), np.sort_complex(lqr_design.poles), rtol=1e-9)
     disc = doc["discrete"]
     z = np.array([complex(*p) for p in disc["closed_loop_poles"]])
-    d_ref = dlqr(linearize(NAO, actuation="both"), 0.01, Q=np.eye(4), R=1.0)
+    d_ref = dlqr(linearize(NAO, actuation="ankle+hip"), 0.01, Q=np.eye(4), R=1.0)
     assert_allclose(np.sort_complex(z), np.sort_complex(d_ref.poles), rtol=1e-9, atol=1e-12)
     assert disc["period"] == 0.01 and disc["spectral_radius"] < 1
     assert doc["controller"]["spectral_abscissa"] == pytest.approx(lqr_design.spectral_abscissa, rel=1e-9)
     # the continuous gain sampled at the period, from the block-exponential ZOH (independent of zoh())
-    lin = linearize(NAO, actuation="both")
+    lin = linearize(NAO, actuation="ankle+hip")
     big = np.zeros((6, 6))
     big[:4, :4], big[:4, 4:] = lin.A * 0.01, lin.B_torque * 0.01
     E = scipy.linalg.expm(big)

@@ -206,7 +206,7 @@ def test_armature_adds_to_the_diagonal_only():
 
 
 # Computed by the code at commit 96523fe, before the armature fields existed (float.hex):
-# accelerations at two states and the lower half of A and B (actuation "both"); with the
+# accelerations at two states and the lower half of A and B (actuation "ankle+hip"); with the
 # default armature 0 every bit must stay.
 BEFORE_ARMATURE = {
     ("nao", "accel"): (
@@ -288,7 +288,7 @@ def test_default_armature_changes_no_bit(key):
         x = [[0.1, -0.2, 0.3, -0.4], [-0.7, 1.1, -2.5, 4.0]]
         got = forward_dynamics(x, [[1.0, -0.5], [-3.0, 2.0]], p)[:, 2:].ravel()
     else:
-        lin = linearize(p, model=what, actuation="both")
+        lin = linearize(p, model=what, actuation="ankle+hip")
         got = np.concatenate([lin.A[2:].ravel(), lin.B[2:].ravel()])
     assert_array_equal(got, [float.fromhex(v) for v in BEFORE_ARMATURE[key]])
 

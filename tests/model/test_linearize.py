@@ -77,7 +77,7 @@ def _fd_jacobian(p, h=1e-6):
 def test_physical_variant_is_the_jacobian_of_the_nonlinear_model(name):
     p = _params(name)
     A_fd, B_fd = _fd_jacobian(p)
-    lin = linearize(p, model="physical", actuation="both")
+    lin = linearize(p, model="physical", actuation="ankle+hip")
     scale = np.abs(lin.A).max()
     assert_allclose(lin.A, A_fd, rtol=1e-7, atol=1e-7 * scale)
     assert_allclose(lin.B, B_fd, rtol=1e-8, atol=1e-9)
@@ -90,7 +90,7 @@ def test_physical_upright_is_unstable_and_gravity_destabilising():
     assert lin.open_loop_poles.real.max() > 0
 
 
-@pytest.mark.parametrize("actuation, columns", [("hip", [1]), ("ankle", [0]), ("both", [0, 1])])
+@pytest.mark.parametrize("actuation, columns", [("hip", [1]), ("ankle", [0]), ("ankle+hip", [0, 1])])
 def test_actuation_selects_input_columns(actuation, columns):
     lin = linearize(preset("nao"), model="physical", actuation=actuation)
     for j in range(2):

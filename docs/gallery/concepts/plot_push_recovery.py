@@ -28,7 +28,7 @@ from biped_balance.model.nao import NAO_FOOT
 from biped_balance.model.pushes import Push
 
 params = bb.preset("nao")
-design = bb.lqr(bb.linearize(params, model="physical", actuation="both"), Q=1.0, R=1.0)
+design = bb.lqr(bb.linearize(params, model="physical", actuation="ankle+hip"), Q=1.0, R=1.0)
 controller = bb.lqr_controller(design, torque_limit=bb.NAO_TORQUE_LIMIT)
 trunk_com = params.l1 + params.lc2  # push height above the ankle, m
 

@@ -18,7 +18,7 @@ from biped_balance.model.pushes import Push
 from biped_balance.mujoco import run_nao, run_twin
 
 params = bb.preset("nao")
-design = bb.lqr(bb.linearize(params, model="physical", actuation="both"), Q=1.0, R=1.0)
+design = bb.lqr(bb.linearize(params, model="physical", actuation="ankle+hip"), Q=1.0, R=1.0)
 controller = bb.lqr_controller(design, torque_limit=bb.NAO_TORQUE_LIMIT)
 push = Push("impulse", 1.0, height=params.l1 + params.lc2)
 

@@ -80,7 +80,7 @@ for warning in imported.warnings:
 # The imported robot in the toolkit: the combined LQR at its own torque limits, a push at the
 # trunk's centre of mass, judged on its own foot.
 params = robot.params
-design = bb.lqr(bb.linearize(params, model="physical", actuation="both"), Q=1.0, R=1.0)
+design = bb.lqr(bb.linearize(params, model="physical", actuation="ankle+hip"), Q=1.0, R=1.0)
 controller = bb.lqr_controller(design, torque_limit=robot.torque_limit)
 push = Push("impulse", 1.0, height=params.l1 + params.lc2)
 traj = bb.simulate(

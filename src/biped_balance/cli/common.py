@@ -289,8 +289,15 @@ def add_quiet(parser: argparse.ArgumentParser) -> None:
 
 PAPER_DESIGN = ("hip", "1", PAPER_R_SCALE)
 """The paper's design: (actuation, Q, R) = hip only, Q = I, R = 1e-11 I."""
-DEFAULT_DESIGN = ("both", "1", 1.0)
+DEFAULT_DESIGN = ("ankle+hip", "1", 1.0)
 """The default design: the combined (ankle and hip) LQR with Q = I, R = I, which recovers on NAO's limits."""
+ACTUATION_ALIASES = {"both": "ankle+hip"}
+"""Former ``--actuation`` names, still accepted (the vocabulary: :data:`biped_balance.model.linearize.Actuation`)."""
+
+
+def actuation_name(text: str) -> str:
+    """An ``--actuation`` value in the toolkit's vocabulary: ``both`` (its older name) is ``ankle+hip``."""
+    return ACTUATION_ALIASES.get(text, text)
 
 
 def design_options() -> Parser:
@@ -307,7 +314,11 @@ def design_options() -> Parser:
         "the output says why)",
     )
     parser.add_argument(
-        "--actuation", choices=ACTUATIONS, default=None, help="actuated joints for design (default both; --paper: hip)"
+        "--actuation",
+        type=actuation_name,
+        choices=ACTUATIONS,
+        default=None,
+        help="actuated joints for design (default ankle+hip, also accepted as both; --paper: hip)",
     )
     parser.add_argument("--q", default=None, help="Q: one scalar or 4 diagonal entries (default 1 = I)")
     parser.add_argument("--r", type=positive, default=None, help="R = r I (default 1; --paper: 1e-11)")

@@ -10,7 +10,7 @@ import math
 from dataclasses import dataclass
 
 from biped_balance.control.analysis import DesignError
-from biped_balance.model.linearize import Actuation
+from biped_balance.model.linearize import ACTUATIONS, Actuation
 from biped_balance.model.nao import NAO_JOINT_RANGE, NAO_TORQUE_LIMIT, NAO_VELOCITY_LIMIT
 
 __all__ = ["FRICTION_MODELS", "MPCSettings"]
@@ -36,7 +36,7 @@ class MPCSettings:
         Diagonal state weight per sample.
     R : tuple of 2 floats
         Diagonal torque weight per sample, (N·m)^-2.
-    actuation : {"both", "hip", "ankle"}
+    actuation : {"ankle+hip", "hip", "ankle"}
         Which torques the MPC may use.
     friction : {"viscous", "tangent"}
         Friction slope of the prediction model (see :data:`FRICTION_MODELS`).
@@ -81,7 +81,7 @@ class MPCSettings:
     horizon: int = 40
     Q: tuple[float, float, float, float] = (3.0, 3.0, 1.0, 1.0)
     R: tuple[float, float] = (0.3, 0.3)
-    actuation: Actuation = "both"
+    actuation: Actuation = "ankle+hip"
     friction: str = "viscous"
     delay: int = 0
     torque_limit: tuple[float, float] = NAO_TORQUE_LIMIT
@@ -103,8 +103,8 @@ class MPCSettings:
             raise DesignError(f"horizon must be an integer within 1 … 1000 periods (got {self.horizon!r})")
         if self.delay not in (0, 1):
             raise DesignError(f"delay must be 0 or 1 periods (got {self.delay!r})")
-        if self.actuation not in ("both", "hip", "ankle"):
-            raise DesignError(f"actuation must be one of both, hip, ankle (got {self.actuation!r})")
+        if self.actuation not in ACTUATIONS:
+            raise DesignError(f"actuation must be one of {', '.join(ACTUATIONS)} (got {self.actuation!r})")
         if self.friction not in FRICTION_MODELS:
             raise DesignError(f"friction must be one of {', '.join(FRICTION_MODELS)} (got {self.friction!r})")
         if len(self.Q) != 4 or any(not (math.isfinite(q) and q >= 0) for q in self.Q):

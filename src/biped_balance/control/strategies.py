@@ -84,7 +84,12 @@ GAIN_STRATEGIES: tuple[Strategy, ...] = tuple(n for n in STRATEGIES if n not in 
 """The fixed-gain strategies (a :class:`Controller` each: the kernel, export, tune)."""
 LQR_STRATEGIES: tuple[Strategy, ...] = ("ankle", "ankle-only", "hip", "combined", "lqr+pd")
 """The strategies designed by LQR from Q and R (all but the plain ankle PD)."""
-LQR_ACTUATION: dict[Strategy, Actuation] = {"ankle-only": "ankle", "hip": "hip", "combined": "both", "lqr+pd": "hip"}
+LQR_ACTUATION: dict[Strategy, Actuation] = {
+    "ankle-only": "ankle",
+    "hip": "hip",
+    "combined": "ankle+hip",
+    "lqr+pd": "hip",
+}
 """The torques each LQR on the two-link model may use (``ankle`` designs on the locked-hip pendulum instead)."""
 
 

@@ -288,7 +288,7 @@ def _limits(arr: FloatArray) -> list[float | None]:
 def design_to_dict(design: ControllerDesign, *, period: float | None = None) -> dict[str, Any]:
     """The JSON document of a design (see :data:`CONVENTIONS`), with the discrete gain for ``period``."""
     c = design.controller
-    lin = linearize(design.params, model="physical", actuation="both")
+    lin = linearize(design.params, model="physical", actuation="ankle+hip")
     poles = np.linalg.eigvals(lin.A - lin.B_torque @ c.K)
     doc: dict[str, Any] = {
         "format": FORMAT,

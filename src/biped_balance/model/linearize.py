@@ -48,8 +48,13 @@ __all__ = [
 
 Model = Literal["paper", "physical"]
 """Linearisation: ``"paper"`` (eqs 2-15 as printed) or ``"physical"`` (the exact Jacobian)."""
-Actuation = Literal["hip", "ankle", "both"]
-"""Which joint torques a controller may use (B_N of eq 7)."""
+Actuation = Literal["hip", "ankle", "ankle+hip"]
+"""Which joint torques a controller may use (B_N of eq 7): the toolkit's one actuation vocabulary.
+
+``"ankle+hip"`` is both joints, as in the bound's modes
+(:data:`biped_balance.studies.bound.recovery_model.MODES`); the CLI's
+``--actuation`` still accepts ``both``, its name before the vocabulary was one.
+"""
 MODELS: tuple[Model, ...] = get_args(Model)
 ACTUATIONS: tuple[Actuation, ...] = get_args(Actuation)
 
@@ -105,8 +110,8 @@ class LinearModel:
 
 
 def actuation_matrix(actuation: Actuation) -> FloatArray:
-    """B_N of eq (7) for ``"hip"`` (the paper's case), ``"ankle"`` or ``"both"``."""
-    table = {"hip": [0.0, 1.0], "ankle": [1.0, 0.0], "both": [1.0, 1.0]}
+    """B_N of eq (7) for ``"hip"`` (the paper's case), ``"ankle"`` or ``"ankle+hip"``."""
+    table = {"hip": [0.0, 1.0], "ankle": [1.0, 0.0], "ankle+hip": [1.0, 1.0]}
     if actuation not in table:
         raise ValueError(f"actuation must be one of {', '.join(ACTUATIONS)} (got {actuation!r})")
     return np.diag(table[actuation])
@@ -138,7 +143,7 @@ def linearize(params: TwoLinkParams, *, model: Model = "physical", actuation: Ac
     model : {"physical", "paper"}, keyword-only
         ``"physical"``: exact Jacobian of the nonlinear model; ``"paper"``:
         eqs (2)-(15) as printed.
-    actuation : {"hip", "ankle", "both"}, keyword-only
+    actuation : {"hip", "ankle", "ankle+hip"}, keyword-only
         Which torques the controller may use (B_N of eq 7).
 
     Returns

@@ -86,7 +86,7 @@ def _plant(
     if dynamics not in DYNAMICS:
         raise SimulationError(f"dynamics must be one of {', '.join(DYNAMICS)} (got {dynamics!r})")
     # The linear plant takes both torques (B_torque); actuation only matters for design.
-    lin = linearize(params, model=model if dynamics == "linear" else "physical", actuation="both")
+    lin = linearize(params, model=model if dynamics == "linear" else "physical", actuation="ankle+hip")
     if dynamics == "linear":
         return (lambda x, u: x @ lin.A.T + u @ lin.B_torque.T), lin
     return (lambda x, u: forward_dynamics(x, u, params)), lin

@@ -44,7 +44,7 @@ def test_metrics_equal_the_library_routes(spec_of, fast):
         assert table["event"][i] == "recovered"
         bmap = basin.compute(nao, "combined", grid=(5, 5), settings=settings)
         assert_allclose(table["basin_area"][i], bmap.recovered_area, rtol=1e-12)
-        lin = linearize(nao, model="physical", actuation="both")
+        lin = linearize(nao, model="physical", actuation="ankle+hip")
         radius, abscissa, _ = spectral_measures(np.linalg.eigvals(lin.A - lin.B_torque @ ctl.K))
         assert_allclose([table["spectral_radius"][i], table["spectral_abscissa"][i]], [radius, abscissa], rtol=1e-12)
 
@@ -66,7 +66,7 @@ def test_spectral_metrics_with_a_period_are_the_sampled_loops(spec_of, fast):
     held = evaluate_points(spec_of(trial={**fast, "period": 0.01}, metrics=metrics, axes=axes), pts)
     cont = evaluate_points(spec_of(metrics=metrics, axes=axes), pts)
     nao = preset("nao")
-    lin = linearize(nao, model="physical", actuation="both")
+    lin = linearize(nao, model="physical", actuation="ankle+hip")
     for i, r in enumerate((1e-11, 1.0)):
         ctl = strategy_controller("combined", nao, StrategySettings(R=r))
         spectrum = loop_spectrum(lin, ctl, period=0.01)
@@ -112,7 +112,7 @@ def test_model_error_records_the_worst_case_over_perturbed_robots(spec_of, fast)
     assert table["push_forward"][0] == nominal[0].impulse
     absc = []
     for p in robots:
-        lin = linearize(p, model="physical", actuation="both")
+        lin = linearize(p, model="physical", actuation="ankle+hip")
         absc.append(spectral_measures(np.linalg.eigvals(lin.A - lin.B_torque @ ctl.K))[1])
     assert_allclose(table["spectral_abscissa"][1], max(absc), rtol=1e-12)
     with pytest.raises(SpecError, match="0 <= model_error < 1"):

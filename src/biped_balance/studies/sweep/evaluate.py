@@ -124,7 +124,7 @@ def _spectral(b: _Batch) -> dict[str, np.ndarray]:
     for d in b.designs:
         if not isinstance(d.controller, Controller):
             raise DesignError(f"the spectral metrics are a fixed gain's ({d.strategy} is a policy, not a gain)")
-        lin = linearize(d.params, model="physical", actuation="both")
+        lin = linearize(d.params, model="physical", actuation="ankle+hip")
         spectrum = loop_spectrum(lin, d.controller, period=b.trial.period)  # the held law's, with a period
         rad.append(spectrum.spectral_radius)
         absc.append(spectrum.spectral_abscissa)

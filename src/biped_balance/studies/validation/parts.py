@@ -221,7 +221,7 @@ def overlay(
             "twin": float(np.abs(twin.x[:, 0]).max()),
             "nao": float(np.abs(nao.q[:, 0] - eq[0]).max()),
         },
-        linear_damping=linearize(params, model="physical", actuation="both").F.diagonal().tolist(),
+        linear_damping=linearize(params, model="physical", actuation="ankle+hip").F.diagonal().tolist(),
         final_q={
             "nonlinear": nonlinear.x[-1, :2].tolist(),
             "twin": twin.x[-1, :2].tolist(),
@@ -357,7 +357,7 @@ def paper_cases(period: float, duration: float, *, models: ModelCache) -> PaperC
         twin = run_twin(p, controller, PAPER_X0[dist], duration=duration, period=period, model=models.twin(p, **PINNED))
         x_tk = sampled.x[k][::stride]
         n = min(twin.t.size, x_tk.shape[0])
-        both = linearize(p, model="physical", actuation="both")
+        both = linearize(p, model="physical", actuation="ankle+hip")
         Ad, Bd = zoh(both.A, both.B, period)
         twins.append(twin)
         rows.append(
