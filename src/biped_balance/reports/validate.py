@@ -22,7 +22,7 @@ from biped_balance.reports.validation_figures import plot_outcomes, plot_overlay
 from biped_balance.studies.validation.grid import TrialResult
 from biped_balance.studies.validation.parts import COULOMB_MODES, DT, IMPULSES
 from biped_balance.studies.validation.policies import PolicyGrid
-from biped_balance.studies.validation.study import Validation, run_validation
+from biped_balance.studies.validation.study import Validation, ValidationSpec, run_validation
 
 __all__ = ["IMPULSES", "PAPER_DURATION", "document", "findings", "render", "render_summary", "run", "write"]
 
@@ -44,18 +44,17 @@ def run(
     """Run the comparison (:func:`biped_balance.studies.validation.study.run_validation`).
 
     ``paper_duration`` None: :data:`PAPER_DURATION`.  The other options are
-    :func:`~biped_balance.studies.validation.study.run_validation`'s.
+    :class:`~biped_balance.studies.validation.study.ValidationSpec`'s (checked there).
     """
-    return run_validation(
-        params,
+    spec = ValidationSpec(
         period=period,
         duration=duration,
         delay=delay,
         impulses=impulses,
         paper_duration=PAPER_DURATION if paper_duration is None else paper_duration,
         policies=policies,
-        progress=progress,
     )
+    return run_validation(params, spec, progress=progress)
 
 
 def document(result: Validation) -> dict[str, Any]:

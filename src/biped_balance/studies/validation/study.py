@@ -13,7 +13,9 @@ Models (:mod:`biped_balance.mujoco`):
 Both run the controllers at NAO's DCM period (10 ms, 12 ms for V6 with
 ``period=0.012``) with zero-order hold.  The toolkit predicts each run twice:
 linear plant and nonlinear plant (pinned ankle, flat-foot checks as failure
-criteria), both with the same period.  Four parts (:func:`run_validation`):
+criteria), both with the same period.  What a run does is a frozen, validated
+:class:`ValidationSpec`; four parts (:func:`run_validation`), all in its
+frozen result :class:`Validation`:
 
 1. a push grid (strategies x impulses at the trunk's CoM): fall / no fall on
    every model and prediction (confusion tables), return times, peak torques
@@ -39,6 +41,7 @@ subset for the reproduction report is :mod:`biped_balance.studies.validation.qui
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -47,7 +50,7 @@ from typing import Any
 from tqdm import tqdm
 
 from biped_balance.control.strategies import Strategy, StrategySettings, strategy_controller
-from biped_balance.model.params import TwoLinkParams
+from biped_balance.model.params import ParameterError, TwoLinkParams
 from biped_balance.mujoco.cache import ModelCache
 from biped_balance.mujoco.multibody import NaoRun
 from biped_balance.mujoco.nao import run_nao
@@ -67,10 +70,57 @@ from biped_balance.studies.validation.parts import (
 )
 from biped_balance.studies.validation.policies import PolicyGrid, policy_grid
 
-__all__ = ["PAPER_DURATION", "Validation", "run_validation"]
+__all__ = ["PAPER_DURATION", "Validation", "ValidationSpec", "run_validation"]
 
 PAPER_DURATION = 10.0
 """s per run of the paper's cases (default)."""
+
+
+def _positive(name: str, value: float) -> None:
+    if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
+        raise ParameterError(f"{name} must be finite and > 0 s (got {value!r})")
+
+
+@dataclass(frozen=True)
+class ValidationSpec:
+    """What a validation runs (see the module docstring); checked on construction (:class:`ParameterError`).
+
+    Attributes
+    ----------
+    period : float
+        Controller period, s: a whole number of the 1 ms steps (0.01: NAO V5's DCM; 0.012: V6).
+    duration : float
+        s per push trial.
+    delay : int
+        Measurement delay in controller periods (every model and the nonlinear prediction; the linear
+        prediction has none), >= 0.
+    impulses : tuple of float
+        The push grid, N·s at the trunk's CoM height (finite, at least one).
+    paper_duration : float
+        s per run of the paper's cases.
+    policies : bool
+        Also run the policy strategies (MPC, capture point; needs DAQP).
+    """
+
+    period: float = 0.01
+    duration: float = 3.0
+    delay: int = 0
+    impulses: tuple[float, ...] = IMPULSES
+    paper_duration: float = PAPER_DURATION
+    policies: bool = True
+
+    def __post_init__(self) -> None:
+        _positive("period", self.period)
+        if abs(round(self.period / DT) * DT - self.period) > 1e-12:
+            raise ParameterError(f"period must be a whole number of {DT * 1e3:g} ms steps (got {self.period} s)")
+        _positive("duration", self.duration)
+        _positive("paper_duration", self.paper_duration)
+        if isinstance(self.delay, bool) or not isinstance(self.delay, int) or self.delay < 0:
+            raise ParameterError(f"delay must be a whole number of periods >= 0 (got {self.delay!r})")
+        impulses = tuple(self.impulses)
+        if not impulses or not all(isinstance(v, int | float) and math.isfinite(v) for v in impulses):
+            raise ParameterError(f"impulses must be one or more finite N·s values (got {self.impulses!r})")
+        object.__setattr__(self, "impulses", impulses)
 
 
 @dataclass(frozen=True, eq=False)
@@ -141,39 +191,20 @@ class Validation:
         }
 
 
-def run_validation(
-    params: TwoLinkParams,
-    *,
-    period: float = 0.01,
-    duration: float = 3.0,
-    delay: int = 0,
-    impulses: tuple[float, ...] = IMPULSES,
-    paper_duration: float = PAPER_DURATION,
-    policies: bool = True,
-    progress: bool = True,
-) -> Validation:
-    """Run the whole protocol (see the module docstring).
+def run_validation(params: TwoLinkParams, spec: ValidationSpec | None = None, *, progress: bool = True) -> Validation:
+    """Run the whole protocol of ``spec`` (default :class:`ValidationSpec`; see the module docstring).
 
     Parameters
     ----------
     params : TwoLinkParams
         Two-link model of the predictions, the twin and the controller designs
         (the NAO multi-body model is always NAO V5).
-    period : float, keyword-only
-        Controller period, s (a whole number of 1 ms steps).
-    duration : float, keyword-only
-        s per push trial.
-    delay : int, keyword-only
-        Measurement delay in controller periods (every model and the nonlinear
-        prediction; the linear prediction has none).
-    impulses : tuple of float, keyword-only
-        Push grid, N·s at the trunk's CoM height.
-    paper_duration : float, keyword-only
-        s per run of the paper's cases.
-    policies : bool, keyword-only
-        Also run the policy strategies (MPC, capture point; needs DAQP).
+    spec : ValidationSpec, optional
+        Period, durations, delay, push grid, and whether to run the policies.
     progress : bool, keyword-only
     """
+    spec = spec or ValidationSpec()
+    period, duration, delay, impulses = spec.period, spec.duration, spec.delay, spec.impulses
     start = time.perf_counter()
     models = ModelCache()
     settings = StrategySettings(duration=duration, dt=DT)
@@ -193,11 +224,11 @@ def run_validation(
     tables["twin_vs_nao"] = confusion(rows, "twin", "nao")
     over = overlay(params, period=period, duration=duration, delay=delay, standing=standing["combined"], models=models)
     steps.update()
-    paper = paper_cases(period, paper_duration, models=models)
+    paper = paper_cases(period, spec.paper_duration, models=models)
     steps.update()
     coulomb = coulomb_study(params, period=period, duration=duration, impulses=impulses, models=models)
     steps.update()
-    grid, note = _policies(params, period, duration, delay, impulses, models) if policies else (None, "not asked")
+    grid, note = _policies(params, period, duration, delay, impulses, models) if spec.policies else (None, "not asked")
     steps.update()
     steps.close()
     response = instant_response(models)
