@@ -35,6 +35,11 @@ def test_reproduce_writes_everything(tmp_path):
     assert report.count("reproduced**") == len(result.claims)
     assert [c["verdict"] for c in data["claims"]] == [c.verdict for c in result.claims]
     assert data["figures"] == list(result.figures) and len(result.figures) == 12
+    # the MuJoCo summary: typed in the result, its as_dict in the JSON, its section in the report
+    assert data["validation"] == (
+        None if result.validation is None else json.loads(json.dumps(result.validation.as_dict()))
+    )
+    assert "## Validation in MuJoCo" in report
     # the linear printed-model run is exact, so its return time equals the linear theory's
     row = next(r for r in data["rows"] if (r["figure"], r["variant"], r["plant"]) == (2, "paper", "linear"))
     assert row["return_time"] is not None and row["spectral_abscissa"] < 0

@@ -122,7 +122,7 @@ def test_quick_summary_for_the_reproduction_report():
     assert small.twin_max_difference < 0.01 and small.nao_max_difference < 0.05
     assert summary.rows[2].twin in ("diverged", "foot-tilt") and summary.rows[2].nao != "none"
     assert summary.paper_R_sampled_spectral_radius > 1.0
-    text = "\n".join(validate.render_summary(summary.as_dict()))
+    text = "\n".join(validate.render_summary(summary))
     assert "Validation in MuJoCo" in text and text.count("\n| ") == 4  # header + 3 rows
 
 

@@ -197,7 +197,7 @@ def render_report(result: ReproduceResult) -> str:
         lines += part(result)
     from biped_balance.reports.validate import render_summary
 
-    lines += ["", *render_summary(None if result.validation is None else dict(result.validation))]
+    lines += ["", *render_summary(result.validation)]
     lines += [
         "",
         "Figures: " + ", ".join(f"`{f}`" for f in result.figures),

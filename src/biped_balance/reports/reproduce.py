@@ -21,7 +21,7 @@ import time
 from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from tqdm import tqdm
@@ -48,6 +48,9 @@ from biped_balance.reports.plotting import plot_r_sweep, plot_states
 from biped_balance.sim.result import Trajectory
 from biped_balance.sim.simulate import simulate
 from biped_balance.studies.errata import AblationStep, Erratum, ablation, errata
+
+if TYPE_CHECKING:
+    from biped_balance.studies.validation.quick import QuickSummary
 
 __all__ = [
     "CSV_COLUMNS",
@@ -156,7 +159,7 @@ class ReproduceResult:
         The paper's claims with verdicts.
     errata, ablation : dict
         Per preset (``"paper-mid"``, ``"paper-golden"``).
-    validation : mapping or None
+    validation : QuickSummary or None
         :func:`biped_balance.studies.validation.quick.quick_summary` (None without the [mujoco] extra).
     elapsed_s : float
         Run time, s.
@@ -173,7 +176,7 @@ class ReproduceResult:
     claims: tuple[Claim, ...]
     errata: Mapping[str, tuple[Erratum, ...]]
     ablation: Mapping[str, tuple[AblationStep, ...]]
-    validation: Mapping[str, Any] | None
+    validation: QuickSummary | None
     elapsed_s: float
     trajectories: Mapping[tuple[int, str, str, str], Trajectory] = field(repr=False)
 
@@ -197,7 +200,7 @@ class ReproduceResult:
             "ablation": {name: [asdict(a) for a in rows] for name, rows in self.ablation.items()},
             "figures": list(self.figures),
             "nao_torque_limit": NAO_TORQUE_LIMIT,
-            "validation": self.validation,
+            "validation": None if self.validation is None else self.validation.as_dict(),
             "elapsed_s": self.elapsed_s,
         }
 
@@ -320,7 +323,7 @@ def write(result: ReproduceResult, out: str | Path = "reproduce-output") -> list
     return paths
 
 
-def _validation_summary() -> dict[str, Any] | None:
+def _validation_summary() -> QuickSummary | None:
     """The MuJoCo validation summary (about a second) when the [mujoco] extra is installed, else None."""
     from biped_balance.mujoco.engine import load_mujoco
 
@@ -330,7 +333,7 @@ def _validation_summary() -> dict[str, Any] | None:
         return None
     from biped_balance.studies.validation.quick import quick_summary
 
-    return quick_summary(preset("nao")).as_dict()
+    return quick_summary(preset("nao"))
 
 
 def _write_figures(

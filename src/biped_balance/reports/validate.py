@@ -11,7 +11,6 @@ predict NAO, with this run's numbers) and ``write(result, out)``:
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -22,6 +21,7 @@ from biped_balance.reports.validation_figures import plot_outcomes, plot_overlay
 from biped_balance.studies.validation.grid import TrialResult
 from biped_balance.studies.validation.parts import COULOMB_MODES, DT, IMPULSES
 from biped_balance.studies.validation.policies import PolicyGrid
+from biped_balance.studies.validation.quick import QuickSummary
 from biped_balance.studies.validation.study import Validation, ValidationSpec, run_validation
 
 __all__ = ["IMPULSES", "PAPER_DURATION", "document", "findings", "render", "render_summary", "run", "write"]
@@ -77,30 +77,30 @@ def write(result: Validation, out: str | Path) -> list[Path]:
     return paths
 
 
-def render_summary(summary: Mapping[str, Any] | None) -> list[str]:
-    """Markdown lines of the report's validation section from a stored :meth:`QuickSummary.as_dict`.
+def render_summary(summary: QuickSummary | None) -> list[str]:
+    """Markdown lines of the report's validation section from a :class:`QuickSummary`.
 
     ``None``: the extra is not installed.
     """
     lines = ["## Validation in MuJoCo (summary; `biped-balance validate` runs the full comparison)", ""]
     if summary is None:
         return [*lines, "Not run: the `[mujoco]` extra is not installed (`pip install 'biped-balance[mujoco]'`).", ""]
-    eq = summary["standing_offset"]
+    eq = summary.standing_offset
     lines += [
-        f"Combined LQR on NAO's two-link model, controller every {1000 * summary['period']:.0f} ms, pushes at the "
-        f"trunk's CoM ({summary['push_height']:.4f} m), {summary['duration']:g} s. NAO (multi-body: two legs, knee "
+        f"Combined LQR on NAO's two-link model, controller every {1000 * summary.period:.0f} ms, pushes at the "
+        f"trunk's CoM ({summary.push_height:.4f} m), {summary.duration:g} s. NAO (multi-body: two legs, knee "
         f"servos, soles on a floor) stands at q = ({eq[0]:+.4f}, {eq[1]:+.4f}) rad, not 0: its link CoMs are off "
         "the link lines. The paper's R = 1e-11 hip design sampled at this period has spectral radius "
-        f"{summary['paper_R_sampled_spectral_radius']:.3g} (unstable), so validate runs R = 1 designs.",
+        f"{summary.paper_R_sampled_spectral_radius:.3g} (unstable), so validate runs R = 1 designs.",
         "",
         "| impulse (N·s) | toolkit (nonlinear) | twin | NAO | max abs(Δq) twin / NAO (rad), up to the toolkit's "
         "event | peak torque toolkit (before its event) / twin / NAO (N·m) |",
         "|---|---|---|---|---|---|",
     ]
-    for r in summary["rows"]:
+    for r in summary.rows:
         lines.append(
-            f"| {r['impulse']:g} | {r['toolkit']} | {r['twin']} | {r['nao']} | "
-            f"{r['twin_max_difference']:.4f} / {r['nao_max_difference']:.4f} | {cell(r['peak_torque'], '.2f')} |"
+            f"| {r.impulse:g} | {r.toolkit} | {r.twin} | {r.nao} | "
+            f"{r.twin_max_difference:.4f} / {r.nao_max_difference:.4f} | {cell(r.peak_torque, '.2f')} |"
         )
     return [*lines, ""]
 
