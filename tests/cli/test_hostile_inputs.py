@@ -15,7 +15,7 @@ from pathlib import Path
 
 import pytest
 
-from biped_balance.studies.bound_records import shipped_records
+from biped_balance.studies.bound.records import shipped_records
 
 PARAMS = [
     (["design", "--param", "l1=1e308"], "l1 (leg length) must be within [0.001, 100] m (got 1e+308)"),

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
+from biped_balance.model.lip import stepping_limits
 from biped_balance.model.params import PRESETS
 from biped_balance.reports import stepping
-from biped_balance.studies.stepping.capturability import stepping_limits
 from biped_balance.studies.stepping.selection import STRATEGY_CLASSES
 
 NAO = PRESETS["nao"]
@@ -57,7 +57,7 @@ MAP_TOLERANCE = 0.05
 
 def test_the_map_at_the_trunk_com_is_the_strategies_table(result: stepping.SteppingResult) -> None:
     from biped_balance.control.strategies import StrategySettings, strategy_law
-    from biped_balance.studies.push import recoverable_push
+    from biped_balance.studies.search.push import recoverable_push
 
     trunk = NAO.l1 + NAO.lc2
     table = recoverable_push(NAO, strategy_law("ankle", NAO, StrategySettings()), [trunk], max_impulse=4.0)

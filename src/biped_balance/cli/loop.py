@@ -161,7 +161,7 @@ def push(args: argparse.Namespace, robot: TwoLinkParams) -> Push | None:
         return None
     if not 0.0 <= args.push_start < args.duration:
         raise UsageError(f"--push-start must be within [0, --duration = {args.duration:g}) s (got {args.push_start:g})")
-    from biped_balance.studies.bound import search_upper
+    from biped_balance.studies.bound.study import search_upper
 
     upper = search_upper(robot)  # the bound's own search limit: no torque history recovers more
     given = impulse if impulse is not None else args.push_force * (args.push_duration or 0.0)

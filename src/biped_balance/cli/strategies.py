@@ -46,7 +46,7 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 def run(args: argparse.Namespace) -> int:
     """Run ``biped-balance strategies`` with the parsed ``args``; return the exit code."""
     from biped_balance.reports import strategies
-    from biped_balance.studies.bound import search_upper
+    from biped_balance.studies.bound.study import search_upper
 
     robot = params(args)
     settings = trial_settings(args)
@@ -61,7 +61,7 @@ def run(args: argparse.Namespace) -> int:
         )
     bound: strategies.Bound | Literal["shipped"] | None = "shipped" if args.bound is None else None
     if args.bound not in (None, "none"):
-        from biped_balance.studies.bound_records import load_matching_bound
+        from biped_balance.studies.bound.records import load_matching_bound
 
         try:
             bound = load_matching_bound(

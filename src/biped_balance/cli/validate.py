@@ -136,7 +136,7 @@ def _robot_check(args: argparse.Namespace) -> int:
 def run(args: argparse.Namespace) -> int:
     """Run ``biped-balance validate`` with the parsed ``args``; return the exit code."""
     from biped_balance.reports import validate
-    from biped_balance.studies.bound import search_upper
+    from biped_balance.studies.bound.study import search_upper
 
     require_mujoco()
     if args.robot is not None:

@@ -332,7 +332,7 @@ def design_to_dict(design: ControllerDesign, *, period: float | None = None) -> 
         non-finite floats into JSON values.
     """
     c = design.controller
-    lin = linearize(design.params, model="physical", actuation="both")
+    lin = linearize(design.params, model="physical", actuation="ankle+hip")
     poles = np.linalg.eigvals(lin.A - lin.B_torque @ c.K)
     doc: dict[str, Any] = {
         "format": FORMAT,

@@ -1,0 +1,337 @@
+"""Optimal control of push recovery on the full nonlinear two-link model (CasADi + IPOPT).
+
+The dynamics are the toolkit's own: :func:`biped_balance.model.dynamics.accel_terms`
+and :func:`biped_balance.model.contact.foot_wrench_terms` are plain arithmetic on
+``np.sin``/``np.cos``/``np.exp``, so they are called here on CasADi symbols (with
+CasADi's numpy mode on) and the optimiser sees exactly the simulator's equations.
+
+Problem (multiple shooting): states ``X_k`` at ``t_k = k dt`` (``dt`` 10 ms),
+torques ``U_k`` held over ``[t_k, t_k+1)``, RK4 with ``substeps`` steps inside
+each interval; ``X_0`` the state just after the push, ``X_N = 0`` (at rest,
+upright) at the horizon.  Path constraints at every RK4 point (both ends of each
+interval with the interval's torque): CoP inside the support, friction cone,
+vertical ground force above ``min_normal_force`` (no lift-off), and, with the
+hip locked, the holding torque within the hip limit; bounds at the nodes:
+torque limits, joint velocity limits, joint ranges.  These are the failure
+events of :class:`biped_balance.model.events.Event` (tip-toe, tip-heel, slip,
+lift-off, joint-range) made constraints.
+
+The modes, the limits and the constraint functions are in :mod:`biped_balance.studies.bound.recovery_model`.
+
+Needs the ``optimal`` extra (``pip install biped-balance[optimal]``).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import shutil
+import signal
+import tempfile
+import threading
+import weakref
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from biped_balance.model.dynamics import FloatArray, param_vector
+from biped_balance.model.params import ParameterError, TwoLinkParams
+from biped_balance.studies.bound.recovery_model import (
+    CONSTRAINTS,
+    OcpSettings,
+    check_mode,
+    constraint_values,
+    mode_dynamics,
+)
+
+__all__ = ["OcpSolution", "RecoveryProblem", "casadi"]
+
+
+def _interruptible(solver: Any, **args: Any) -> Any:
+    """``solver(**args)``, with a Ctrl-C during it raised as KeyboardInterrupt once IPOPT has returned.
+
+    CasADi polls Python's signals between its function evaluations and turns the
+    KeyboardInterrupt into a failed solve (``NonIpopt_Exception_Thrown``), which a search
+    would take for an infeasible push and go on from. Here the interrupt is noted, still
+    ends the IPOPT run at CasADi's next poll (milliseconds), and is raised after it.
+    """
+    if threading.current_thread() is not threading.main_thread() or (
+        signal.getsignal(signal.SIGINT) is not signal.default_int_handler
+    ):
+        return solver(**args)  # signals are the main thread's; a custom handler is the caller's
+    hit: list[int] = []
+
+    def note(signum: int, frame: Any) -> None:
+        hit.append(signum)
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGINT, note)
+    try:
+        sol = solver(**args)
+    finally:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+    if hit:
+        raise KeyboardInterrupt
+    return sol
+
+
+def casadi() -> Any:
+    """The casadi module, with numpy mode on; a one-line error naming the extra if it is missing."""
+    # IPOPT's linear algebra (CasADi's bundled OpenBLAS) on one thread unless the user says otherwise:
+    # its matrices are small, and spare BLAS threads spinning beside other work cost more than they give.
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+    try:
+        import casadi as ca
+    except ImportError:  # pragma: no cover - depends on the installation
+        raise ParameterError("trajectory optimisation needs casadi: pip install 'biped-balance[optimal]'") from None
+    # numpy functions on CasADi symbols return CasADi expressions (the model code calls np.sin etc.).
+    ca.GlobalOptions.setNumpyMode(1)
+    return ca
+
+
+@dataclass(frozen=True, eq=False)
+class OcpSolution:
+    """One solve of the recovery problem.
+
+    Attributes
+    ----------
+    mode : str
+    success : bool
+        IPOPT converged and the constraints hold to ``violation <= 1e-6``.
+    status : str
+        IPOPT's return status.
+    impulse : float
+        The push magnitude of this solution, N·s (fixed, or the maximised one).
+    t : ndarray (N + 1,)
+        Times of the holds' ends, s.
+    x : ndarray (N + 1, 4)
+        States there (``x[0]`` just after the push).
+    u : ndarray (N, 2)
+        Torques at the start of each hold (in ``ankle`` mode ``tau2`` is
+        the holding torque there), N·m.
+    control : ndarray (N, 2)
+        The decision torques, held over each interval (``tau2`` unused in ``ankle`` mode).
+    t_fine : ndarray (K,)
+        Times of every RK4 step's start and of the horizon, ``K = N substeps + 1``, s.
+    x_fine : ndarray (K, 4)
+        States there.
+    path : ndarray (N, substeps + 1, 11)
+        Constraint values (:data:`CONSTRAINTS`) at the RK4 points of each hold
+        (its start, each step's end), with the hold's torque.
+    multipliers : ndarray (N, substeps + 1, 11)
+        |Lagrange multiplier| of each path constraint (0 for families the mode does not use).
+    violation : float
+        Largest constraint or bound violation of the returned point.
+    iterations : int
+    warm : dict
+        Primal and dual values for warm-starting the next solve (``x`` alone
+        warm-starts another mode: the variables have the same layout).
+    """
+
+    mode: str
+    success: bool
+    status: str
+    impulse: float
+    t: FloatArray
+    x: FloatArray
+    u: FloatArray
+    control: FloatArray
+    t_fine: FloatArray
+    x_fine: FloatArray
+    path: FloatArray
+    multipliers: FloatArray
+    violation: float
+    iterations: int
+    warm: dict[str, Any]
+
+
+def _rk4(f: Any, h: float, x: Any) -> Any:
+    """One RK4 step of ``f`` from ``x``, the formula of :func:`~biped_balance.sim.simulate.simulate_torque`."""
+    k1 = f(x)
+    k2 = f(x + 0.5 * h * k1)
+    k3 = f(x + 0.5 * h * k2)
+    k4 = f(x + h * k3)
+    return x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+
+
+class RecoveryProblem:
+    """The NLP of one (params, mode, settings), built once and solved for many pushes.
+
+    Decision variables: the states at the holds' ends ``X`` (4, N + 1), the
+    torques ``U`` (2, N) and the impulse ``P``; ``X_0 = P v`` with ``v`` the
+    velocity jump of a unit impulse (a parameter, so that one problem serves
+    every height and direction).  Each hold is ``substeps`` calls of one RK4
+    step function (so that compiled code holds it, and its derivatives, once).
+    :meth:`solve` fixes ``P``; :meth:`maximize` frees it and maximises it.
+    """
+
+    def __init__(self, params: TwoLinkParams, mode: str, settings: OcpSettings) -> None:
+        ca = casadi()
+        self.mode, self.settings, self.params = check_mode(mode), settings, params
+        s, n, m = settings, settings.steps, settings.substeps
+        p = [float(v) for v in param_vector(params)]
+        x, u = ca.SX.sym("x", 4), ca.SX.sym("u", 2)
+
+        def f(z: Any) -> Any:
+            return ca.vertcat(*mode_dynamics(ca.vertsplit(z), ca.vertsplit(u), p, mode)[0])
+
+        rk4 = ca.Function("rk4", [x, u], [_rk4(f, s.dt / m, x)])
+        point = ca.Function(
+            "point", [x, u], [ca.vertcat(*constraint_values(ca.vertsplit(x), ca.vertsplit(u), p, mode, s))]
+        )
+        tau = ca.Function("tau", [x, u], [ca.vertcat(*mode_dynamics(ca.vertsplit(x), ca.vertsplit(u), p, mode)[1])])
+        xm, um = ca.MX.sym("x", 4), ca.MX.sym("u", 2)
+        z, points, states = xm, [], []
+        for _ in range(m):
+            points.append(point(z, um))
+            states.append(z)
+            z = rk4(z, um)
+        points.append(point(z, um))
+        hold = ca.Function("hold", [xm, um], [z, ca.horzcat(*points), ca.horzcat(*states), tau(xm, um)]).map(n)
+        self.keep = [
+            i
+            for i, name in enumerate(CONSTRAINTS)
+            if not (mode != "ankle" and name.startswith("hip-hold")) and not (mode == "ankle" and "range-hip" in name)
+        ]
+        X, U, P = ca.MX.sym("X", 4, n + 1), ca.MX.sym("U", 2, n), ca.MX.sym("P")
+        v, weight, smooth = ca.MX.sym("v", 4), ca.MX.sym("weight"), ca.MX.sym("smooth")
+        nxt, path, fine, torques = hold(X[:, :n], U)
+        path_kept = ca.vertcat(*[path[i, :] for i in self.keep])
+        scaled = U / np.asarray(s.torque_limit)[:, None]
+        # A smooth regulariser makes the feasible solution unique; -weight P maximises the push.
+        cost = smooth * (s.dt * ca.sumsqr(scaled) + 10.0 * ca.sumsqr(scaled[:, 1:] - scaled[:, :-1])) - weight * P
+        # With the hip locked, q2 = dq2 = 0 are bounds as well as dynamics (CasADi then warns that the
+        # NLP is "overconstrained"; IPOPT removes the fixed variables).  Leaving those rows out was
+        # tried: IPOPT then no longer detected an infeasible push (104 iterations -> 300, the limit).
+        g = ca.veccat(X[:, 0] - P * v, nxt - X[:, 1:], path_kept)
+        self.n_eq = 4 * (n + 1)
+        self.n_path = int(path_kept.numel())
+        opts: dict[str, Any] = {
+            "print_time": False,
+            "ipopt.print_level": 0,
+            "ipopt.sb": "yes",
+            "ipopt.max_iter": s.max_iter,
+            "ipopt.tol": s.tol,
+            "ipopt.constr_viol_tol": 1e-9,
+        }
+        scratch = None
+        if s.jit:
+            # Compiled derivatives: the Lagrangian Hessian is 10x faster than CasADi's virtual machine.
+            # CasADi writes its C source in the working folder and the object and library in "directory":
+            # both go to a private folder, built from inside it and removed with this problem.
+            scratch = tempfile.mkdtemp(prefix="biped-balance-jit-")
+            weakref.finalize(self, shutil.rmtree, scratch, ignore_errors=True)
+            # The folder goes with this problem, files and all: CasADi itself need not remove them.
+            jit = {"flags": ["-O1"], "verbose": False, "directory": scratch + os.sep, "cleanup": False}
+            opts.update({"jit": True, "compiler": "shell", "jit_options": jit, "jit_cleanup": False})
+        nlp = {"x": ca.veccat(X, U, P), "p": ca.vertcat(v, weight, smooth), "f": cost, "g": g}
+        try:
+            with contextlib.nullcontext() if scratch is None else contextlib.chdir(scratch):
+                self.solver = ca.nlpsol("recovery", "ipopt", nlp, opts)
+        except RuntimeError:
+            if not s.jit:
+                raise
+            # No working C compiler: the same problem, interpreted.
+            opts = {k: val for k, val in opts.items() if k not in ("jit", "compiler", "jit_options", "jit_cleanup")}
+            self.solver = ca.nlpsol("recovery", "ipopt", nlp, opts)
+        self.evaluate = ca.Function("evaluate", [X, U], [path, torques, fine])
+        self.lbg = np.zeros(self.n_eq + self.n_path)
+        self.ubg = np.concatenate([np.zeros(self.n_eq), np.full(self.n_path, np.inf)])
+
+    def _bounds(self, impulse: tuple[float, float]) -> tuple[FloatArray, FloatArray]:
+        s, n = self.settings, self.settings.steps
+        div = s.criteria.divergence_limit
+        # The joint ranges are path constraints; the bounds keep the nodes within the divergence limit.
+        xl = np.tile([[-div], [-div], [-s.velocity_limit[0]], [-s.velocity_limit[1]]], (1, n + 1))
+        xu = -xl
+        if self.mode == "ankle":
+            xl[[1, 3]] = xu[[1, 3]] = 0.0
+        # The push starts the motion at t = 0 (X_0 = P v, a constraint) and must end it at rest.
+        xl[:, 0], xu[:, 0] = -np.inf, np.inf
+        xl[:, -1] = xu[:, -1] = 0.0
+        lim = np.asarray(s.torque_limit, dtype=np.float64)
+        ul, uu = np.tile(-lim[:, None], (1, n)), np.tile(lim[:, None], (1, n))
+        unused = {"ankle": 1, "hip": 0}.get(self.mode)
+        if unused is not None:
+            ul[unused] = uu[unused] = 0.0
+        lbx = np.concatenate([xl.ravel("F"), ul.ravel("F"), [impulse[0]]])
+        ubx = np.concatenate([xu.ravel("F"), uu.ravel("F"), [impulse[1]]])
+        return lbx, ubx
+
+    def solve(self, impulse: float, velocity: FloatArray, warm: dict[str, Any] | None = None) -> OcpSolution:
+        """Recover from the push ``impulse`` (N·s, >= 0) whose unit velocity jump is ``velocity`` (4,)."""
+        return self._run((impulse, impulse), velocity, (0.0, 1.0), warm, impulse)
+
+    def maximize(
+        self,
+        velocity: FloatArray,
+        *,
+        upper: float,
+        guess: float = 0.1,
+        warm: dict[str, Any] | None = None,
+        smooth: float = 1e-4,
+    ) -> OcpSolution:
+        """The largest impulse in ``[0, upper]`` N·s from which the problem has a solution (locally).
+
+        A cold start begins at ``guess`` N·s (a small push is easy to recover
+        from).  The regulariser is scaled by ``smooth`` so that it hardly moves
+        the maximum (at the optimum the two balance).
+        """
+        return self._run((0.0, upper), velocity, (1.0, smooth), warm, guess)
+
+    def _run(
+        self,
+        impulse: tuple[float, float],
+        velocity: FloatArray,
+        weights: tuple[float, float],
+        warm: dict[str, Any] | None,
+        start: float,
+    ) -> OcpSolution:
+        s, n = self.settings, self.settings.steps
+        lbx, ubx = self._bounds(impulse)
+        v = np.asarray(velocity, dtype=np.float64)
+        if warm is None or len(warm["x"]) != len(lbx):
+            t = np.arange(n + 1) * s.dt
+            guess_x = start * v[:, None] * np.exp(-t / 0.3)[None, :]
+            guess = np.concatenate([guess_x.ravel("F"), np.zeros(2 * n), [start]])
+            args: dict[str, Any] = {"x0": np.clip(guess, lbx, ubx)}
+        else:
+            args = {"x0": np.clip(warm["x"], lbx, ubx)}
+            if "lam_g" in warm and len(warm["lam_g"]) == len(self.lbg):  # duals only from the same problem
+                args |= {"lam_x0": warm["lam_x"], "lam_g0": warm["lam_g"]}
+        sol = _interruptible(self.solver, lbx=lbx, ubx=ubx, lbg=self.lbg, ubg=self.ubg, p=np.append(v, weights), **args)
+        stats = self.solver.stats()
+        w, g = np.asarray(sol["x"]).ravel(), np.asarray(sol["g"]).ravel()
+        violation = max(
+            float(np.max(np.maximum(self.lbg - g, 0.0))),
+            float(np.max(np.maximum(g - self.ubg, 0.0))),
+            float(np.max(np.maximum(lbx - w, 0.0))),
+            float(np.max(np.maximum(w - ubx, 0.0))),
+        )
+        X = w[: 4 * (n + 1)].reshape(n + 1, 4)
+        U = w[4 * (n + 1) : 4 * (n + 1) + 2 * n].reshape(n, 2)
+        path, tau, fine = (np.asarray(a) for a in self.evaluate(X.T, U.T))
+        shape = (len(CONSTRAINTS), n, s.substeps + 1)
+        # map() puts hold k's constraint points in columns k (substeps + 1) ... (k + 1) (substeps + 1) - 1
+        path = path.reshape(shape).transpose(1, 2, 0)
+        lam = np.zeros(shape)
+        lam_path = np.abs(np.asarray(sol["lam_g"]).ravel()[self.n_eq :])  # column-major: families vary fastest
+        lam[self.keep] = lam_path.reshape(-1, len(self.keep)).T.reshape(len(self.keep), n, -1)
+        return OcpSolution(
+            mode=self.mode,
+            success=bool(stats["success"]) and violation <= 1e-6,
+            status=str(stats["return_status"]),
+            impulse=float(w[-1]),
+            t=np.arange(n + 1, dtype=np.float64) * s.dt,
+            x=X,
+            u=tau.T,
+            control=U,
+            t_fine=np.arange(n * s.substeps + 1, dtype=np.float64) * (s.dt / s.substeps),
+            x_fine=np.vstack([fine.T, X[-1:]]),
+            path=path,
+            multipliers=lam.transpose(1, 2, 0),
+            violation=violation,
+            iterations=int(stats["iter_count"]),
+            warm={"x": w, "lam_x": np.asarray(sol["lam_x"]).ravel(), "lam_g": np.asarray(sol["lam_g"]).ravel()},
+        )

@@ -1,0 +1,92 @@
+"""The CasADi recovery problem: its dynamics are the toolkit's, its constraints the failure events."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+pytest.importorskip("casadi")
+
+from biped_balance.model.contact import foot_wrench_terms
+from biped_balance.model.dynamics import forward_dynamics, param_vector
+from biped_balance.model.params import preset
+from biped_balance.studies.bound.ocp import RecoveryProblem, casadi
+from biped_balance.studies.bound.recovery_model import (
+    CONSTRAINTS,
+    OcpSettings,
+    constraint_values,
+    mode_dynamics,
+    unit_push_velocity,
+)
+
+NAO = preset("nao")
+
+
+def _symbolic(mode: str):
+    ca = casadi()
+    x, u = ca.SX.sym("x", 4), ca.SX.sym("u", 2)
+    p = list(param_vector(NAO))
+    xdot, tau = mode_dynamics(ca.vertsplit(x), ca.vertsplit(u), p, mode)
+    g = constraint_values(ca.vertsplit(x), ca.vertsplit(u), p, mode, OcpSettings())
+    return ca.Function("f", [x, u], [ca.vertcat(*xdot), ca.vertcat(*tau), ca.vertcat(*g)])
+
+
+def test_casadi_dynamics_equal_the_toolkit_at_random_states() -> None:
+    f = _symbolic("ankle+hip")
+    rng = np.random.default_rng(12)
+    for _ in range(50):
+        x = rng.uniform([-1, -1, -6, -6], [1, 1, 6, 6])
+        u = rng.uniform(-6, 6, 2)
+        np.testing.assert_allclose(np.asarray(f(x, u)[0]).ravel(), forward_dynamics(x, u, NAO), rtol=1e-12, atol=1e-12)
+
+
+def test_casadi_ground_constraints_equal_the_toolkit() -> None:
+    f = _symbolic("ankle+hip")
+    s = OcpSettings()
+    rng = np.random.default_rng(3)
+    heel, toe = s.support
+    for _ in range(20):
+        x = rng.uniform([-0.5, -0.5, -3, -3], [0.5, 0.5, 3, 3])
+        u = rng.uniform(-6, 6, 2)
+        ddq = forward_dynamics(x, u, NAO)[2:]
+        foot = s.criteria.foot
+        fx, fz, cop = foot_wrench_terms(
+            *x, *ddq, u[0], 0.0, param_vector(NAO), (foot.sole_height, foot.mass, foot.com_x)
+        )
+        g = np.asarray(f(x, u)[2]).ravel()
+        mu = s.criteria.friction_coefficient * (1 - s.friction_margin)
+        expected = [
+            fz - s.min_normal_force,
+            mu * fz - fx,
+            mu * fz + fx,
+            cop + heel - s.cop_margin,
+            toe - cop - s.cop_margin,
+        ]
+        np.testing.assert_allclose(g[:5], expected, rtol=1e-12, atol=1e-12)
+    assert len(g) == len(CONSTRAINTS)
+
+
+def test_hip_mode_has_a_passive_ankle() -> None:
+    f = _symbolic("hip")
+    x = np.array([0.1, -0.2, 0.5, 1.0])
+    np.testing.assert_allclose(
+        np.asarray(f(x, [3.0, 1.0])[0]).ravel(), forward_dynamics(x, [0.0, 1.0], NAO), atol=1e-12
+    )
+
+
+def test_a_compiled_problem_leaves_no_files_in_the_working_folder(tmp_path, monkeypatch) -> None:
+    # CasADi's JIT writes C source, object and library files; they belong in a private scratch folder.
+    import gc
+    import glob
+    import tempfile
+
+    monkeypatch.chdir(tmp_path)
+    before = set(glob.glob(f"{tempfile.gettempdir()}/biped-balance-jit-*"))
+    nao = preset("nao")
+    problem = RecoveryProblem(nao, "ankle", OcpSettings(horizon=0.1, dt=0.02, jit=True))
+    sol = problem.solve(0.05, unit_push_velocity(nao, "ankle", nao.l1 + nao.lc2), None)
+    assert sol.success
+    assert list(tmp_path.iterdir()) == []
+    del problem, sol
+    gc.collect()
+    assert set(glob.glob(f"{tempfile.gettempdir()}/biped-balance-jit-*")) == before
