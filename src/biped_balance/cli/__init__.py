@@ -58,15 +58,34 @@ COMMANDS: tuple[ModuleType, ...] = (
 """The subcommand modules, in ``--help`` order."""
 
 
-def parser() -> argparse.ArgumentParser:
-    """The ``biped-balance`` parser with every subcommand of :data:`COMMANDS`."""
+def parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
+    """The ``biped-balance`` parser with every subcommand of :data:`COMMANDS`.
+
+    Parameters
+    ----------
+    argv : sequence of str or None
+        The command line about to be parsed. When it names a subcommand, only that
+        subcommand's options are built (the others are listed with their help line):
+        building an option group may import the library, and ``--help`` and
+        ``--version`` should not wait for it. None builds every subcommand.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The top-level parser.
+    """
     from biped_balance import __version__
 
+    names = [command.__name__.rsplit(".", 1)[1] for command in COMMANDS]
+    chosen = next((a for a in argv or () if not a.startswith("-")), None) if argv is not None else None
     top = Parser(prog=PROG, description="Balance analysis and control of a sagittal two-link biped.")
     top.add_argument("--version", action="version", version=f"{PROG} {__version__}")
     sub = top.add_subparsers(dest="command", required=True, parser_class=Parser)
-    for command in COMMANDS:
-        command.add_parser(sub).set_defaults(run=command.run)
+    for name, command in zip(names, COMMANDS, strict=True):
+        if argv is None or name == chosen:
+            command.add_parser(sub).set_defaults(run=command.run)
+        else:  # listed in --help; never parsed (the chosen command is another one)
+            sub.add_parser(name, help=command.HELP, add_help=False)
     return top
 
 
@@ -83,8 +102,11 @@ def _errors() -> tuple[type[Exception], ...]:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``biped-balance`` console script; returns the exit code."""
     try:
-        args = parser().parse_args(argv)
+        argv = sys.argv[1:] if argv is None else list(argv)
+        args = parser(argv).parse_args(argv)
         return int(args.run(args))
+    except SystemExit:  # --help, --version: before _errors(), whose imports they should not wait for
+        raise
     except _errors() as exc:
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         return 2

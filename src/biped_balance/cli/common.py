@@ -16,7 +16,6 @@ from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING, NoReturn, cast
 
-from biped_balance.control.lqr import PAPER_R_SCALE
 from biped_balance.model.contact import MAX_STEP_LENGTH
 from biped_balance.model.events import MAX_FRICTION
 from biped_balance.model.params import ACTUATOR_RANGES, PRESETS, ParameterError, TwoLinkParams, preset
@@ -379,8 +378,6 @@ def add_quiet(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
-PAPER_DESIGN = ("hip", "1", PAPER_R_SCALE)
-"""The paper's design: (actuation, Q, R) = hip only, Q = I, R = 1e-11 I."""
 DEFAULT_DESIGN = ("ankle+hip", "1", 1.0)
 """The default design: the combined (ankle and hip) LQR with Q = I, R = I, which recovers on NAO's limits."""
 ACTUATION_ALIASES = {"both": "ankle+hip"}
@@ -419,7 +416,10 @@ def design_options() -> Parser:
 
 def design_choice(args: argparse.Namespace) -> tuple[Actuation, tuple[float, float, float, float], float]:
     """(actuation, diag Q, R) of the design options: the defaults, or the paper's with --paper."""
-    actuation, q_text, r = PAPER_DESIGN if args.paper else DEFAULT_DESIGN
+    from biped_balance.control.lqr import PAPER_R_SCALE  # scipy: only once a design is made
+
+    # The paper's design: hip only, Q = I, R = 1e-11 I (eq 23).
+    actuation, q_text, r = ("hip", "1", PAPER_R_SCALE) if args.paper else DEFAULT_DESIGN
     if args.paper:
         given = [f"--{name}" for name in ("actuation", "q", "r") if getattr(args, name) is not None]
         if given:

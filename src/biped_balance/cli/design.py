@@ -7,8 +7,6 @@ import json
 from typing import Any
 
 from biped_balance.cli.common import design_choice, design_options, params
-from biped_balance.io.files import jsonable
-from biped_balance.reports import design
 
 HELP = "linearise and design an LQR (default: the combined LQR; --paper: the paper's)"
 
@@ -22,6 +20,9 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``biped-balance design`` with the parsed ``args``; return the exit code."""
+    from biped_balance.io.files import jsonable
+    from biped_balance.reports import design
+
     actuation, q, r = design_choice(args)
     report = design.run(params(args), model=args.model, actuation=actuation, Q=q, R=r)
     print(json.dumps(jsonable(design.as_dict(report))) if args.json else design.render(report, label=args.preset))

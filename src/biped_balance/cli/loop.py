@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import math
+from typing import TYPE_CHECKING
 
 from biped_balance.cli.common import (
     Parser,
@@ -23,17 +24,15 @@ from biped_balance.cli.common import (
     positive,
     size_within,
 )
-from biped_balance.control.law import Controller, ankle_pd, lqr_controller, lqr_plus_pd, no_control
-from biped_balance.control.lqr import lqr
-from biped_balance.control.strategies import POLICY_STRATEGIES, StrategySettings, strategy_law
-from biped_balance.model.linearize import linearize
-from biped_balance.model.nao import NAO_TORQUE_LIMIT
-from biped_balance.model.params import TwoLinkParams
-from biped_balance.model.pushes import Push
-from biped_balance.reports import simulation
-from biped_balance.reports.simulation import SimulationReport
-from biped_balance.sim.policy_loop import Policy
-from biped_balance.sim.simulate import DYNAMICS, METHODS
+
+# The control and simulation stack (scipy, numba) is imported when a run is built, not when the
+# parser is: `--help` and `--version` stay instant.
+if TYPE_CHECKING:
+    from biped_balance.control.law import Controller
+    from biped_balance.model.params import TwoLinkParams
+    from biped_balance.model.pushes import Push
+    from biped_balance.reports.simulation import SimulationReport
+    from biped_balance.sim.policy_loop import Policy
 
 Limit = tuple[float, float] | None
 
@@ -43,8 +42,8 @@ MAX_RATE = 100.0
 """Largest initial joint rate of --x0, rad/s: beyond the velocity limit of every robot here (NAO's 6.4)."""
 DEFAULT_PUSH = 1.0
 """Impulse of the default push, N·s, at the trunk's CoM."""
-CONTROLLERS = ("lqr", "lqr+pd", "pd", "none", *POLICY_STRATEGIES)
-"""The choices of --controller: the fixed-gain laws and the policy strategies."""
+FIXED_CONTROLLERS = ("lqr", "lqr+pd", "pd", "none")
+"""The fixed-gain laws of --controller (the policy strategies are its other choices)."""
 
 
 def run_options() -> Parser:
@@ -53,12 +52,15 @@ def run_options() -> Parser:
     The defaults show a recovery: the design of :func:`biped_balance.cli.common.design_choice`
     (combined LQR) on NAO's torque and velocity limits, upright, a 1 N·s push at the trunk's CoM, 3 s.
     """
+    from biped_balance.control.strategies import POLICY_STRATEGIES
+    from biped_balance.sim.simulate import DYNAMICS, METHODS
+
     parser = Parser(add_help=False)
     parser.add_argument("--x0", default="0,0,0,0", help="q1,q2,dq1,dq2: deviation from upright, rad and rad/s")
     parser.add_argument("--dynamics", choices=DYNAMICS, default="nonlinear")
     parser.add_argument(
         "--controller",
-        choices=CONTROLLERS,
+        choices=(*FIXED_CONTROLLERS, *POLICY_STRATEGIES),
         default="lqr",
         help="lqr (default; --actuation, --q, --r), lqr+pd, pd, none, or the policies mpc (constrained MPC) and "
         "capture-point (capture point + hip flywheel) at the 10 ms DCM period (or --period) with their own weights",
@@ -108,6 +110,9 @@ def run_options() -> Parser:
 
 def _policy(args: argparse.Namespace, robot: TwoLinkParams, torque: Limit, velocity: Limit) -> Policy:
     """The policy of ``--controller mpc|capture-point``: its constraints from the limits and the support options."""
+    from biped_balance.control.law import Controller
+    from biped_balance.control.strategies import StrategySettings, strategy_law
+
     given = [f"--{name}" for name in ("actuation", "q", "r") if getattr(args, name) is not None]
     if args.paper or given:
         flags = ", ".join(["--paper"] * args.paper + given)
@@ -126,7 +131,11 @@ def _policy(args: argparse.Namespace, robot: TwoLinkParams, torque: Limit, veloc
 
 def controller(args: argparse.Namespace, robot: TwoLinkParams) -> Controller | Policy:
     """The control law of --controller with its gains and actuator limits (NAO's, or --robot's)."""
-    from biped_balance.model.nao import NAO_VELOCITY_LIMIT
+    from biped_balance.control.law import ankle_pd, lqr_controller, lqr_plus_pd, no_control
+    from biped_balance.control.lqr import lqr
+    from biped_balance.control.strategies import POLICY_STRATEGIES
+    from biped_balance.model.linearize import linearize
+    from biped_balance.model.nao import NAO_TORQUE_LIMIT, NAO_VELOCITY_LIMIT
 
     nao = None if args.paper else "nao"  # the paper's design runs without actuator limits
     torque = joint_limit(args.torque_limit or nao, "--torque-limit", NAO_TORQUE_LIMIT, "N·m")
@@ -153,6 +162,8 @@ def controller(args: argparse.Namespace, robot: TwoLinkParams) -> Controller | P
 
 def push(args: argparse.Namespace, robot: TwoLinkParams) -> Push | None:
     """The push of --push-impulse or --push-force (None without either)."""
+    from biped_balance.model.pushes import Push
+
     if args.push_impulse is not None and args.push_force is not None:
         raise UsageError("give either --push-impulse or --push-force, not both")
     height = robot.l1 + robot.lc2 if args.push_height is None else args.push_height
@@ -181,6 +192,8 @@ def push(args: argparse.Namespace, robot: TwoLinkParams) -> Push | None:
 
 def run_simulation(args: argparse.Namespace) -> SimulationReport:
     """Simulate the closed loop the run options describe (sizes checked before anything is allocated)."""
+    from biped_balance.reports import simulation
+
     size_within("--duration", args.duration / args.dt, MAX_SAMPLES, "samples (duration / dt)")
     robot = params(args)
     x0 = floats(args.x0, 4, "--x0")

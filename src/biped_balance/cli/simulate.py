@@ -10,8 +10,6 @@ from typing import Any
 
 from biped_balance.cli.common import UsageError, add_force, design_options, robot_inputs
 from biped_balance.cli.loop import run_options, run_simulation
-from biped_balance.io.files import jsonable
-from biped_balance.reports import simulation
 
 HELP = "simulate a closed loop (default: a push the combined LQR recovers on NAO; --paper: the paper's design)"
 DEFAULT_NAME = "simulation.csv"
@@ -58,6 +56,9 @@ def output_file(text: str, default_name: str, args: argparse.Namespace) -> Path:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``biped-balance simulate`` with the parsed ``args``; return the exit code."""
+    from biped_balance.io.files import jsonable
+    from biped_balance.reports import simulation
+
     out = None if args.out is None else output_file(args.out, DEFAULT_NAME, args)
     report = run_simulation(args)
     if out is not None:
