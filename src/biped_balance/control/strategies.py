@@ -174,6 +174,26 @@ def scaled_design(settings: StrategySettings, scale: float) -> StrategySettings:
     so that the robot gets the same design relative to its own weight and size (the
     cross-robot study, :mod:`biped_balance.reports.robots`, and ``strategies --robot``).
     Limits, trial and criteria are kept.
+
+    Parameters
+    ----------
+    settings : StrategySettings
+        The design for the reference robot.
+    scale : float
+        Ratio of weight moments ``s``, dimensionless (finite, > 0; 1 keeps the design).
+
+    Returns
+    -------
+    StrategySettings
+        A new settings object: ``R / s²``, (N·m)^-2; ``kp · s``, N·m/rad; ``kd · s``,
+        N·m·s/rad; the hip lock's stiffness and damping times ``s``, N·m/rad and
+        N·m·s/rad; everything else as in ``settings``.
+
+    Raises
+    ------
+    ParameterError
+        If ``scale`` is not finite and > 0, or the scaled design is out of
+        :class:`StrategySettings`' ranges (e.g. ``kp · s`` above the PD gain limit).
     """
     if not (math.isfinite(scale) and scale > 0):
         raise ParameterError(f"design scale must be finite and > 0 (got {scale})")

@@ -375,6 +375,24 @@ def read_json(path: str | os.PathLike[str], what: str) -> Any:
 
     Refused, each naming the file: unreadable, larger than :data:`MAX_JSON_BYTES`, not UTF-8 (a
     binary file), not JSON, or nested too deep for the parser (a ``RecursionError`` otherwise).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file to read (UTF-8 JSON, at most :data:`MAX_JSON_BYTES` bytes).
+    what : str
+        What the file holds (``"design"``, ``"bound"``), named in the error messages.
+
+    Returns
+    -------
+    Any
+        The parsed value, as :func:`json.loads` returns it (dict, list, str, int,
+        float, bool or None); not checked against any schema.
+
+    Raises
+    ------
+    ValueError
+        One line naming the file, for each refusal above.
     """
     name = f"{what} file {str(path)!r}"
     try:

@@ -153,6 +153,19 @@ def lip_omega(params: TwoLinkParams, foot: Foot = NAO_FOOT) -> float:
     """``omega = sqrt(g / z)``, 1/s, ``z`` the upright CoM height above the sole.
 
     The same pendulum as :func:`biped_balance.model.contact.capture_point`.
+
+    Parameters
+    ----------
+    params : TwoLinkParams
+        Model constants; ``z`` is the links' CoM height above the ankle axis at
+        ``q = 0`` plus the sole height.
+    foot : Foot
+        The feet (``foot.sole_height``, m, adds to ``z``); NAO V5's by default.
+
+    Returns
+    -------
+    float
+        ``omega``, 1/s (> 0).
     """
     com, _ = com_state(np.zeros(4), params)
     return math.sqrt(params.g / (float(com[1]) + foot.sole_height))
@@ -164,6 +177,20 @@ def com_velocity_per_impulse(params: TwoLinkParams, heights: ArrayLike) -> Float
     The upright robot at rest takes the impulse as the toolkit's push model
     does (:func:`biped_balance.model.pushes.apply_impulse`: both joints free,
     ``dq = M^-1 J_x^T P``); the map is linear in ``P``, so one unit impulse gives it.
+
+    Parameters
+    ----------
+    params : TwoLinkParams
+        Model constants.
+    heights : array_like
+        Heights of the pushed point above the ankle axis, m, within 0 … l1 + l2
+        (not checked here; :func:`stepping_limits` checks them); any shape.
+
+    Returns
+    -------
+    ndarray, shape of ``heights``
+        ``k(h)``: horizontal CoM velocity just after a 1 N·s impulse (+ forward),
+        (m/s)/(N·s).
     """
     h = np.asarray(heights, dtype=np.float64)
     x = apply_impulse(np.zeros((*h.shape, 4)), h, np.ones_like(h), params)
@@ -202,6 +229,18 @@ def n_step_distance(
         1/s (> 0).
     stepping : bool, keyword-only
         ``s_N``: at least one step is taken, at most ``n``.
+
+    Returns
+    -------
+    float
+        ``d_N`` (N steps or fewer), or with ``stepping`` ``s_N``: the largest ICP
+        offset from the stance ankle from which the robot comes to rest, m (>= 0).
+
+    Raises
+    ------
+    ParameterError
+        If ``n`` is not a whole number >= 0 (>= 1 with ``stepping``) or inf, a
+        reach or the step length is < 0, or the step time or ``omega`` is not > 0.
     """
     if not (n >= (1 if stepping else 0) and (math.isinf(n) or float(n).is_integer())):
         raise ParameterError(f"n must be a whole number >= {int(stepping)} or inf (got {n})")
@@ -285,12 +324,40 @@ def capture_region(
 ) -> CaptureRegion:
     """N-step capture distances of the pendulum of ``params`` in one direction (see module docstring).
 
-    ``support``: ``"point"`` (point foot), ``"foot"`` (the sole,
-    ``foot.toe`` / ``foot.heel`` both landed and while stepping) or
-    ``"foot+torque"`` (the sole, and the static CoP reach of the ankle torque:
-    two ankles standing, ``steps.ankle_torque`` alone while stepping and
-    landed ahead of the front foot).  ``cop_margin``: fraction of the toe
-    (heel) kept free, in [0, 0.5).
+    Parameters
+    ----------
+    params : TwoLinkParams
+        Model constants (the pendulum's ``omega``, :func:`lip_omega`; the masses
+        and ``g`` for the ankle torque's CoP reach).
+    direction : int, keyword-only
+        +1 forward (the toe's reach, ``steps.step_length``), -1 backward (the
+        heel's, ``steps.step_length_back``).
+    support : {"point", "foot", "foot+torque"}, keyword-only
+        ``"point"`` (point foot), ``"foot"`` (the sole, ``foot.toe`` /
+        ``foot.heel`` both landed and while stepping) or ``"foot+torque"`` (the
+        sole, and the static CoP reach of the ankle torque: two ankles standing,
+        ``steps.ankle_torque`` alone while stepping and landed ahead of the front
+        foot); see :data:`Support`.
+    steps : StepLimits, keyword-only
+        Step length, step time and stance ankle torque; NAO's
+        (:data:`NAO_STEPS`) by default.
+    foot : Foot, keyword-only
+        Sole geometry (toe, heel, sole height, m) and feet mass, kg; NAO V5's by
+        default.
+    cop_margin : float, keyword-only
+        Fraction of the toe (heel) kept free, in [0, 0.5).
+
+    Returns
+    -------
+    CaptureRegion
+        The reaches ``r_0``, ``r_1``, ``r`` and the distances ``d_N`` and
+        ``s_N``, m, with ``omega``, 1/s, the step length, m, and time, s.
+
+    Raises
+    ------
+    ParameterError
+        If ``cop_margin`` is outside [0, 0.5), ``direction`` is not +1 or -1,
+        or ``support`` is not one of :data:`SUPPORTS`.
     """
     if not 0 <= cop_margin < 0.5:
         raise ParameterError(f"cop_margin must be within [0, 0.5) (got {cop_margin})")
@@ -367,6 +434,34 @@ def stepping_limits(
     """:class:`SteppingLimit` per height, ``[h0 forward, h0 backward, h1 forward, ...]``.
 
     Heights must be within (0, l1 + l2] m (at the ankle an impulse moves nothing).
+
+    Parameters
+    ----------
+    params : TwoLinkParams
+        Model constants.
+    heights : float or array_like, shape (n,)
+        Push heights above the ankle axis, m, each within (0, l1 + l2].
+    support : {"point", "foot", "foot+torque"}, keyword-only
+        The stance foot's CoP reach, as in :func:`capture_region`.
+    steps : StepLimits, keyword-only
+        Step length, step time and stance ankle torque; :data:`NAO_STEPS` by
+        default.
+    foot : Foot, keyword-only
+        Sole geometry, m, and feet mass, kg; NAO V5's by default.
+    cop_margin : float, keyword-only
+        Fraction of the toe (heel) kept free, in [0, 0.5).
+
+    Returns
+    -------
+    list of SteppingLimit
+        ``2 n`` limits, forward then backward for each height in the order
+        given; impulses in N·s.
+
+    Raises
+    ------
+    ParameterError
+        If a height is outside (0, l1 + l2], or for a bad ``support``,
+        ``cop_margin`` (see :func:`capture_region`).
     """
     hs = np.atleast_1d(np.asarray(heights, dtype=np.float64))
     top = params.l1 + params.l2
@@ -426,7 +521,40 @@ def predicted_step(
     foot: Foot = NAO_FOOT,
     cop_margin: float = 0.0,
 ) -> PredictedStep:
-    """The one step of the pendulum after an impulse (N·s, signed) at ``height`` (m): ICP at touchdown, step."""
+    """The one step of the pendulum after an impulse (N·s, signed) at ``height`` (m): ICP at touchdown, step.
+
+    Parameters
+    ----------
+    params : TwoLinkParams
+        Model constants.
+    impulse : float
+        Horizontal impulse on the upright robot at rest, N·s (signed, + forward;
+        0 counts as forward).
+    height : float
+        Height of the pushed point above the ankle axis, m, within 0 … l1 + l2
+        (not checked here).
+    support : {"point", "foot", "foot+torque"}, keyword-only
+        The stance foot's CoP reach, as in :func:`capture_region`.
+    steps : StepLimits, keyword-only
+        Step length, step time and stance ankle torque; :data:`NAO_STEPS` by
+        default.
+    foot : Foot, keyword-only
+        Sole geometry, m, and feet mass, kg; NAO V5's by default.
+    cop_margin : float, keyword-only
+        Fraction of the toe (heel) kept free, in [0, 0.5).
+
+    Returns
+    -------
+    PredictedStep
+        The ICP at touchdown and the step, m from the stance ankle (signed, +
+        forward), the touchdown time, s (the step time), and whether the
+        step captures the robot.
+
+    Raises
+    ------
+    ParameterError
+        For a bad ``support`` or ``cop_margin`` (see :func:`capture_region`).
+    """
     direction = 1 if impulse >= 0 else -1
     r = capture_region(params, direction=direction, support=support, steps=steps, foot=foot, cop_margin=cop_margin)
     xi0 = abs(impulse) * float(com_velocity_per_impulse(params, [height])[0]) / r.omega

@@ -111,6 +111,30 @@ def named_robot(name: str) -> RobotFile:
     A preset (:data:`biped_balance.model.params.PRESETS`) is what ``--preset NAME``
     runs on: its parameters with NAO's foot, joint ranges, torque and velocity
     limits and DCM period.  :class:`ParameterError` for an unknown name.
+
+    Parameters
+    ----------
+    name : str
+        One of :data:`NAMES`: a robot of :data:`ROBOT_NAMES` or a preset of
+        :data:`biped_balance.model.params.PRESETS`.
+
+    Returns
+    -------
+    RobotFile
+        The shipped robot file, read and validated; for a preset, one built in
+        memory (its ``source`` says so, ``sha256`` empty), the total mass, kg, and
+        CoM height above the sole, m, including NAO's feet.
+
+    Raises
+    ------
+    ParameterError
+        For an unknown name.
+
+    Examples
+    --------
+    >>> robot = named_robot("nao")
+    >>> robot.name, robot.foot.sole_height > 0
+    ('nao', True)
     """
     if name in ROBOT_NAMES:
         return robot_preset(name)
@@ -143,7 +167,20 @@ def named_robot(name: str) -> RobotFile:
 
 
 def shipped_source(source: Provenance) -> Path | None:
-    """The shipped model file a robot file was imported from (same name and sha256), if one is."""
+    """The shipped model file a robot file was imported from (same name and sha256), if one is.
+
+    Parameters
+    ----------
+    source : Provenance
+        A robot file's ``[source]`` table (``RobotFile.source``): its ``file``
+        name and ``sha256`` are compared with each file of ``sources/``.
+
+    Returns
+    -------
+    Path or None
+        The shipped file whose name is ``source.file`` and whose SHA-256 is
+        ``source.sha256``; None if none is (another file, or a changed one).
+    """
     import hashlib
 
     for file in _SOURCES.values():

@@ -50,6 +50,33 @@ def step_count(
 
     A :class:`SimulationError` names both quantities (``names``) otherwise: ``round`` of an
     infinite quotient (1e308 s, or a step of 1e-300 s) would raise, and a huge one allocate.
+
+    Parameters
+    ----------
+    duration : float
+        Time to divide into steps, s (finite, > 0): a run's horizon or a controller period.
+    dt : float
+        Step, s (finite, > 0).
+    names : tuple of 2 str, keyword-only
+        Names of ``duration`` and ``dt`` in the error messages.
+    cap : float, keyword-only
+        Most steps allowed; :data:`MAX_STEPS` by default.
+
+    Returns
+    -------
+    int
+        ``round(duration / dt)``, the number of steps (0 if ``duration < dt / 2``).
+
+    Raises
+    ------
+    SimulationError
+        If ``duration`` or ``dt`` is not a finite number > 0, or ``duration / dt``
+        exceeds ``cap``.
+
+    Examples
+    --------
+    >>> step_count(4.0, 2e-3)
+    2000
     """
     duration = check_positive(names[0], duration)
     dt = check_positive(names[1], dt)
