@@ -65,3 +65,30 @@ def test_simulate_policy_is_simulate_on_the_same_law():
         assert_allclose(got.u, ref.u, rtol=0, atol=1e-9)
         assert got.settings["controller"]["name"] == "combined" and got.settings["period"] == 0.01
     assert ref.failed  # the second push fails: the cut is checked too
+
+
+def test_closed_loop_runs_a_compiled_policy_in_the_kernel():
+    # run_closed_loop (the studies' entry) sends the capture-point policy to the kernel, at its own period, with
+    # the measurement delay; the kernel refuses an unknown law code and the policy still refuses noise.
+    from biped_balance.control.strategies import strategy_law
+    from biped_balance.sim.kernel import Imperfections
+    from biped_balance.sim.policy_loop import run_closed_loop
+
+    s = StrategySettings()
+    policy = strategy_law("capture-point", NAO, s)
+    trunk = NAO.l1 + NAO.lc2
+    pushes = [Push("impulse", m, trunk) for m in (0.5, 2.0, 3.5)]
+    kwargs = dict(duration=1.5, dt=s.dt, pushes=pushes, criteria=s.criteria, band=s.band)
+    for delay in (0, 1):
+        got = run_closed_loop(NAO, policy, np.zeros((3, 4)), imperfections=Imperfections(delay=delay), **kwargs)
+        ref = run_policy_batch(
+            NAO, policy, np.zeros((3, 4)), period=policy.period, delay=delay, compiled=False, **kwargs
+        )
+        assert got.infeasible is not None and ref.infeasible is None
+        assert_array_equal(got.event, ref.event)
+        assert_allclose(got.return_time, ref.return_time, rtol=0, atol=1e-12)
+    assert got.event[0] == 0 and got.event[2] != 0
+    with pytest.raises(SimulationError, match="law code"):
+        run_batch(NAO, strategy_controller("combined", NAO), np.zeros((1, 4)), duration=0.1, dt=0.01, law=(7, []))
+    with pytest.raises(SimulationError, match="noise"):
+        run_closed_loop(NAO, policy, np.zeros((3, 4)), imperfections=Imperfections(angle_noise=0.01), **kwargs)

@@ -52,7 +52,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from biped_balance.control.law import Controller, limit_terms
-from biped_balance.model.dynamics import FloatArray, mass_terms, param_vector
+from biped_balance.control.momentum import N_CONSTANTS as _N_LAW
+from biped_balance.control.momentum import momentum_terms, qp2_terms
+from biped_balance.model.contact import foot_wrench_terms
+from biped_balance.model.dynamics import FloatArray, accel_terms, bias_terms, mass_terms, param_vector, smooth_sign
 from biped_balance.model.events import Event, FailureCriteria
 from biped_balance.model.params import TwoLinkParams
 from biped_balance.model.pushes import Push, push_terms
@@ -66,8 +69,19 @@ from llvmlite import ir as llvm_ir
 from numba.core import types
 from numba.extending import intrinsic, register_jitable
 
-# The library's elementwise functions compiled in as they are (control law, impulses).
-_JITABLE = (mass_terms, limit_terms, push_terms)
+# The library's elementwise functions compiled in as they are (control law, impulses, and the
+# capture-point policy's law with the dynamics and foot wrench it evaluates).
+_JITABLE = (
+    mass_terms,
+    limit_terms,
+    push_terms,
+    smooth_sign,
+    bias_terms,
+    accel_terms,
+    foot_wrench_terms,
+    qp2_terms,
+    momentum_terms,
+)
 
 
 def _cache_dir() -> str:
@@ -283,7 +297,8 @@ _X0 = 40  # 4 rows
 _NCONST = 44
 (_Q1, _Q2, _W1, _W2, _U1, _U2, _CMD1, _CMD2, _ACT, _EV, _EVT, _LAST, _PK1, _PK2) = range(14)
 _Y = 14  # measured state, 4 rows
-_NVAR = 18
+_RAW1, _RAW2, _BAD = 18, 19, 20  # a policy's command before the motor law; its infeasible updates
+_NVAR = 21
 _LANES = 16  # members per block: two AVX-512 or four AVX2 vectors
 
 
@@ -350,7 +365,7 @@ def lane_table(params: TwoLinkParams, criteria: FailureCriteria, *, push_height:
 
 
 def _kernel_source(  # type: ignore[no-untyped-def]
-    CONST, P, crit, dt, n_steps, hold, band, record, imp, delay, seed, first, ev, evt, ret, peak, xs, us
+    CONST, P, crit, dt, n_steps, hold, band, record, imp, delay, seed, first, law, G, ev, evt, ret, peak, bad, xs, us
 ):
     nb = CONST.shape[0]
     noisy = imp[0] != 0.0 or imp[1] != 0.0 or imp[2] != 0.0
@@ -409,6 +424,17 @@ def _kernel_source(  # type: ignore[no-untyped-def]
                             V[_CMD1, j] = imp[2] * _normal(seed, g, tick, 4)
                             V[_CMD2, j] = imp[2] * _normal(seed, g, tick, 5)
                         V[_Y, j], V[_Y + 1, j], V[_Y + 2, j], V[_Y + 3, j] = y1, y2, y3, y4
+                if law == 1:  # the capture-point policy (control.momentum), one lane at a time
+                    for j in range(min(_LANES, nb - base)):
+                        if V[_ACT, j] != 0.0:
+                            if delay > 0 or noisy:
+                                y1, y2, y3, y4 = V[_Y, j], V[_Y + 1, j], V[_Y + 2, j], V[_Y + 3, j]
+                            else:
+                                y1, y2, y3, y4 = V[_Q1, j], V[_Q2, j], V[_W1, j], V[_W2, j]
+                            m = base + j
+                            r1, r2, feasible = momentum_terms(y1, y2, y3, y4, P[m], G[m])
+                            V[_RAW1, j], V[_RAW2, j] = r1, r2
+                            V[_BAD, j] += 0.0 if feasible else 1.0
                 for j in range(_LANES):
                     if delay > 0 or noisy:
                         y1, y2, y3, y4 = V[_Y, j], V[_Y + 1, j], V[_Y + 2, j], V[_Y + 3, j]
@@ -416,8 +442,13 @@ def _kernel_source(  # type: ignore[no-untyped-def]
                     else:
                         y1, y2, y3, y4 = V[_Q1, j], V[_Q2, j], V[_W1, j], V[_W2, j]
                         n1 = n2 = 0.0
-                    v1 = C[_U0, j] - (C[_K, j] * y1 + C[_K + 1, j] * y2 + C[_K + 2, j] * y3 + C[_K + 3, j] * y4)
-                    v2 = C[_U0 + 1, j] - (C[_K + 4, j] * y1 + C[_K + 5, j] * y2 + C[_K + 6, j] * y3 + C[_K + 7, j] * y4)
+                    if law == 1:
+                        v1, v2 = V[_RAW1, j], V[_RAW2, j]
+                    else:
+                        v1 = C[_U0, j] - (C[_K, j] * y1 + C[_K + 1, j] * y2 + C[_K + 2, j] * y3 + C[_K + 3, j] * y4)
+                        v2 = C[_U0 + 1, j] - (
+                            C[_K + 4, j] * y1 + C[_K + 5, j] * y2 + C[_K + 6, j] * y3 + C[_K + 7, j] * y4
+                        )
                     if noisy:
                         v1 += n1
                         v2 += n2
@@ -501,6 +532,17 @@ def _kernel_source(  # type: ignore[no-untyped-def]
             evt[m] = V[_EVT, j]
             ret[m] = math.nan if (code != 0.0 or V[_LAST, j] == n_steps) else (V[_LAST, j] + 1.0) * dt
             peak[m, 0], peak[m, 1] = V[_PK1, j], V[_PK2, j]
+            bad[m] = V[_BAD, j]
+
+
+def _momentum_rows_source(x, p, g, out):  # type: ignore[no-untyped-def]
+    # control.momentum.momentum_terms over the rows of x (batch, 4): torques into out, the infeasible count back
+    count = 0
+    for i in range(x.shape[0]):
+        u1, u2, feasible = momentum_terms(x[i, 0], x[i, 1], x[i, 2], x[i, 3], p, g)
+        out[i, 0], out[i, 1] = u1, u2
+        count += 0 if feasible else 1
+    return count
 
 
 @dataclass(frozen=True)
@@ -575,6 +617,8 @@ class BatchMetrics:
     x : ndarray (batch, n, 4) or None
         Full trajectories (``record=True``), frozen after an event.
     u : ndarray (batch, n, 2) or None
+    infeasible : ndarray of int (batch,) or None
+        A compiled policy's control updates without a feasible QP (``run_batch(..., law=...)``).
     """
 
     event: NDArray[np.int64]
@@ -584,6 +628,7 @@ class BatchMetrics:
     t: FloatArray | None = None
     x: FloatArray | None = None
     u: FloatArray | None = None
+    infeasible: NDArray[np.int64] | None = None
 
     @property
     def recovered(self) -> NDArray[np.bool_]:
@@ -643,6 +688,9 @@ class Compiled:
         Accelerations of one lane (:func:`biped_balance.model.dynamics.accel_terms` with pushes).
     event
         Event code of one lane (:func:`biped_balance.model.events.failure_code`), a float.
+    momentum
+        :func:`biped_balance.control.momentum.momentum_terms` over rows:
+        ``momentum(x (k, 4), param_vector, constants, out (k, 2)) -> infeasible count``.
     """
 
     kernel: Any
@@ -650,6 +698,7 @@ class Compiled:
     exp_neg: Any
     accel: Any
     event: Any
+    momentum: Any
 
 
 @functools.cache
@@ -669,9 +718,11 @@ def compiled() -> Compiled:
         _accel = numba.njit(cache=True, inline="always", fastmath=_FASTMATH)(_accel_source)
         _event = numba.njit(cache=True, inline="always", fastmath=_FASTMATH)(_event_source)
         kernel = numba.njit(parallel=True, cache=True, fastmath=_FASTMATH)(_kernel_source)
+        # the policy's law over rows, for Policy.torque (the kernel inlines the same function)
+        momentum = numba.njit(cache=True)(_momentum_rows_source)
     finally:
         numba.config.CACHE_DIR = previous  # type: ignore[attr-defined]
-    return Compiled(kernel=kernel, sincos=_sincos, exp_neg=_exp_neg, accel=_accel, event=_event)
+    return Compiled(kernel=kernel, sincos=_sincos, exp_neg=_exp_neg, accel=_accel, event=_event, momentum=momentum)
 
 
 def _rows(values: list[FloatArray], width: int, nb: int) -> FloatArray:
@@ -725,9 +776,13 @@ def _run_chunks(
     record: bool,
     imp: Imperfections,
     chunk: int | None,
-) -> tuple[NDArray[np.int64], FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
-    """The kernel over the members in chunks of ``chunk``: event, event time, return time, peak torque, x, u."""
+    law: int = 0,
+    G: FloatArray | None = None,
+) -> tuple[NDArray[np.int64], FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+    """The kernel over the members in chunks of ``chunk``: event, event/return time, peak torque, x, u, infeasible."""
     nb = CONST.shape[0]
+    G = np.zeros((nb, 1)) if G is None else G
+    bad = np.zeros(nb)
     lag = -math.expm1(-h / imp.torque_lag) if imp.torque_lag > 0 else 1.0
     imp_vec = np.array([imp.angle_noise, imp.rate_noise, imp.torque_noise, lag])
     ev = np.zeros(nb, dtype=np.int64)
@@ -753,14 +808,17 @@ def _run_chunks(
             imp.delay,
             imp.seed,
             lo,
+            law,
+            G[sl],
             ev[sl],
             evt[sl],
             ret[sl],
             peak[sl],
+            bad[sl],
             xs[sl] if record else xs,
             us[sl] if record else us,
         )
-    return ev, evt, ret, peak, xs, us
+    return ev, evt, ret, peak, xs, us, bad
 
 
 def run_batch(
@@ -777,6 +835,7 @@ def run_batch(
     record: bool = False,
     chunk: int | None = None,
     imperfections: Imperfections | None = None,
+    law: tuple[int, ArrayLike] | None = None,
 ) -> BatchMetrics:
     """Run the compiled closed loop over a batch.
 
@@ -806,6 +865,12 @@ def run_batch(
     imperfections : Imperfections, optional, keyword-only
         Sensor noise, measurement delay, torque noise and motor lag (see
         :class:`Imperfections`); default: none.
+    law : tuple of (int, array_like), optional, keyword-only
+        A compiled policy's law in place of ``u0 - K x``: its code and
+        constants (one row, or one per member), as a policy's ``kernel_law()``
+        gives them (1: :func:`biped_balance.control.momentum.momentum_terms`);
+        the controllers then give only the motor law's limits.  Default: the
+        controllers' affine feedback.
 
     Returns
     -------
@@ -832,8 +897,25 @@ def run_batch(
         if len(pushes) != nb:
             raise SimulationError(f"pushes must give one entry per member ({nb}), got {len(pushes)}")
         _write_pushes(CONST, P, pushes, h, n)
-    ev, evt, ret, peak, xs, us = _run_chunks(
-        CONST, P, crit, h=h, n=n, hold=hold, band=band, record=record, imp=imperfections or Imperfections(), chunk=chunk
+    code, G = 0, None
+    if law is not None:
+        code = int(law[0])
+        if code != 1:
+            raise SimulationError(f"law code must be 1 (the capture-point policy) (got {code})")
+        G = np.ascontiguousarray(np.broadcast_to(np.atleast_2d(np.asarray(law[1], dtype=np.float64)), (nb, _N_LAW)))
+    ev, evt, ret, peak, xs, us, bad = _run_chunks(
+        CONST,
+        P,
+        crit,
+        h=h,
+        n=n,
+        hold=hold,
+        band=band,
+        record=record,
+        imp=imperfections or Imperfections(),
+        chunk=chunk,
+        law=code,
+        G=G,
     )
     return BatchMetrics(
         event=ev,
@@ -843,4 +925,5 @@ def run_batch(
         t=t if record else None,
         x=xs if record else None,
         u=us if record else None,
+        infeasible=bad.astype(np.int64) if law is not None else None,
     )

@@ -17,6 +17,13 @@ velocities, as in the kernel.  Results are the kernel's
 
 Vectorised over the batch in numpy; the cost is the policy's (one QP per
 member and period for the MPC, where its constraints bind).
+
+A policy whose law is compiled into the kernel (a ``kernel_law()`` method
+giving its code and constants: the capture-point policy,
+:class:`biped_balance.control.momentum.MomentumPolicy`) runs in the kernel
+instead (``compiled=True``, the default of :func:`run_policy_batch` and of
+:func:`run_closed_loop`): the same law, loop and events, the kernel's RK4 and
+arithmetic (states agree with this loop to ~1e-9 rad, the events to the bit).
 """
 
 from __future__ import annotations
@@ -212,6 +219,7 @@ def run_policy_batch(
     band: float = 0.01,
     delay: int = 0,
     record: bool = False,
+    compiled: bool = True,
 ) -> BatchMetrics:
     """Run ``policy`` in closed loop on the nonlinear model over a batch.
 
@@ -238,6 +246,10 @@ def run_policy_batch(
         ``delay`` updates earlier; the ``t = 0`` state before that).
     record : bool, keyword-only
         Keep the full trajectories.
+    compiled : bool, keyword-only
+        Run a policy with a compiled law (``kernel_law()``) in the kernel
+        (:func:`~biped_balance.sim.kernel.run_batch`); False: this numpy loop
+        for every policy.
 
     Returns
     -------
@@ -245,6 +257,20 @@ def run_policy_batch(
         Per member: event, event time and metrics, and with ``record`` the trajectories.
     """
     x = _start_states(x0, delay)
+    if compiled and callable(getattr(policy, "kernel_law", None)):
+        return _run_compiled(
+            params,
+            policy,
+            x,
+            duration=duration,
+            dt=dt,
+            period=period,
+            pushes=pushes,
+            criteria=criteria,
+            band=band,
+            record=record,
+            imperfections=Imperfections(delay=delay),
+        )
     nb = x.shape[0]
     t = time_grid(duration, dt)
     hold = hold_steps(period, dt) or 1
@@ -296,6 +322,51 @@ def run_policy_batch(
         x=xs,
         u=us,
     )
+
+
+def _run_compiled(
+    params: TwoLinkParams,
+    policy: Policy,
+    x0: FloatArray,
+    *,
+    duration: float,
+    dt: float,
+    period: float,
+    pushes: Sequence[Push | None] | None,
+    criteria: FailureCriteria | None,
+    band: float,
+    record: bool,
+    imperfections: Imperfections,
+) -> BatchMetrics:
+    """A policy with a compiled law in the kernel; its ``infeasible`` count (if it keeps one) set from the run."""
+    lim = policy.limit_vector()
+    finite = bool(np.isfinite(lim[4]) or np.isfinite(lim[5]))
+    motor = Controller(
+        K=np.zeros((2, 4)),
+        u0=np.zeros(2),
+        torque_limit=lim[:2],
+        velocity_limit=lim[2:4],
+        ankle_bounds=(float(lim[4]), float(lim[5])) if finite else None,
+        name=policy.name,
+    )
+    policy.start(x0.shape[0])
+    run = run_batch(
+        params,
+        motor,
+        x0,
+        duration=duration,
+        dt=dt,
+        pushes=pushes,
+        criteria=criteria,
+        band=band,
+        period=period,
+        record=record,
+        imperfections=imperfections,
+        law=policy.kernel_law(),  # type: ignore[attr-defined]
+    )
+    if hasattr(policy, "infeasible") and run.infeasible is not None:
+        setattr(policy, "infeasible", int(run.infeasible.sum()))  # noqa: B010 - an optional attribute
+    return run
 
 
 def _start_states(x0: ArrayLike, delay: int) -> FloatArray:
