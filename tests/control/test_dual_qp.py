@@ -1,0 +1,119 @@
+"""The numba dual active-set QP solver against DAQP: random QPs and the MPC's own QPs in closed loop."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from biped_balance.control import qp
+from biped_balance.control.dual_qp import prepare_qp, solve_dual_qp
+from biped_balance.control.mpc import build_mpc
+from biped_balance.control.mpc_policy import MPCPolicy, MPCSolver
+from biped_balance.control.mpc_settings import MPCSettings
+from biped_balance.control.strategies import StrategySettings
+from biped_balance.model.params import preset
+from biped_balance.model.pushes import Push
+from biped_balance.sim.policy_loop import run_policy_batch
+
+pytest.importorskip("daqp")
+
+NAO = preset("nao")
+
+
+def test_random_qps_match_daqp_cold_and_warm():
+    # 6 variables, a box and 15 unit-norm two-sided rows (one one-sided): the same status as DAQP, the same
+    # minimiser to 1e-9; warm-started from the solution's active set after a change of f, the same again
+    daqp = qp.import_daqp()
+    rng = np.random.default_rng(0)
+    solved = infeasible = 0
+    for _ in range(200):
+        n, m = 6, 15
+        L = rng.normal(size=(n, n))
+        H = L @ L.T + 0.5 * np.eye(n)
+        G = rng.normal(size=(m, n))
+        G /= np.linalg.norm(G, axis=1)[:, None]
+        A = np.vstack([np.eye(n), G])
+        lo = np.concatenate([-np.full(n, 2.0), rng.uniform(-2, 0, m)])
+        hi = np.concatenate([np.full(n, 2.0), rng.uniform(-0.3, 2, m)])
+        lo[n + 3] = -np.inf
+        data = prepare_qp(H, A)
+        f = rng.normal(size=n) * 3
+        active = None
+        for _ in range(2):  # cold, then warm-started from the cold solution's active set with another f
+            got = solve_dual_qp(data, f, lo, hi, warm=active)
+            ref, _, flag, _ = daqp.solve(H, f, A, hi, np.where(np.isfinite(lo), lo, -1e30))
+            assert (got.status == 1) == (flag == 1)
+            if flag == 1:
+                solved += 1
+                assert_allclose(got.x, ref, rtol=0, atol=1e-9)
+            else:
+                infeasible += 1
+            active, f = got.active, f + rng.normal(size=n) * 0.3
+    assert solved > 100 and infeasible > 10
+
+
+class _Recording(MPCSolver):
+    def solve_qp(self, x0, bounds=None):
+        step = super().solve_qp(x0, bounds)
+        self.log.append((id(self), np.array(x0), bounds, step))
+        return step
+
+
+class _RecordingPolicy(MPCPolicy):
+    def start(self, batch):
+        super().start(batch)
+        self.log = []
+
+    def make_solver(self):
+        solver = _Recording(self.mpc)
+        solver.log = self.log
+        return solver
+
+
+def test_the_mpc_qps_match_daqp_warm_started():
+    # The very QPs the MPC solves in closed loop after pushes (benchmarks/mpc.py's, shorter): every one DAQP solves
+    # without a soft violation (status 1, where the soft QP is the hard one), solved again warm-started from the
+    # previous QP of the same trajectory: the whole input sequence within 1e-8 N·m of DAQP's.
+    s = StrategySettings()
+    mpc = build_mpc(NAO, MPCSettings())
+    policy = _RecordingPolicy(mpc)
+    trunk = NAO.l1 + NAO.lc2
+    pushes = [Push("impulse", m, trunk) for m in (2.0, 2.4, -1.2)]
+    run_policy_batch(
+        NAO,
+        policy,
+        np.zeros((3, 4)),
+        duration=1.0,
+        dt=s.dt,
+        period=mpc.settings.period,
+        pushes=pushes,
+        criteria=s.criteria,
+        band=s.band,
+    )
+    data = prepare_qp(mpc.H, np.vstack([np.eye(mpc.u_max.size), mpc.G]))
+    active: dict[int, np.ndarray] = {}
+    compared, warm_iterations, cold_iterations = 0, 0, 0
+    for key, x0, bounds, step in policy.log:
+        lower, upper = bounds if bounds is not None else mpc.row_bounds(x0[None])
+        lo = np.concatenate([-mpc.u_max, np.ravel(lower)])
+        hi = np.concatenate([mpc.u_max, np.ravel(upper)])
+        got = solve_dual_qp(data, mpc.F @ x0, lo, hi, warm=active.get(key))
+        cold = solve_dual_qp(data, mpc.F @ x0, lo, hi)
+        if step.status == 1:
+            assert got.status == 1 and cold.status == 1
+            assert_allclose(got.x, step.U, rtol=0, atol=1e-8)
+            assert_allclose(cold.x, step.U, rtol=0, atol=1e-8)
+            compared += 1
+            warm_iterations += got.iterations
+            cold_iterations += cold.iterations
+        active[key] = got.active
+    assert compared >= 30
+    assert warm_iterations < cold_iterations  # the warm start saves active-set changes
+
+
+def test_bad_data_is_refused():
+    with pytest.raises(ValueError, match="positive definite"):
+        prepare_qp(-np.eye(2), np.eye(2))
+    with pytest.raises(ValueError, match="entries"):
+        solve_dual_qp(prepare_qp(np.eye(2), np.eye(2)), np.zeros(3), np.zeros(2), np.ones(2))
