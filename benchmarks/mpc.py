@@ -15,9 +15,17 @@ Rows:
   solver, warm-started from the previous step of the same trajectory (OSQP
   on the same condensed problem, polished, eps 1e-9), median and worst
   solve time, and the largest difference of OSQP's first move from DAQP's.
+* ``dual qp``: the same QPs (those DAQP solved without a soft violation)
+  solved by the numba dual active-set solver
+  (:func:`biped_balance.control.dual_qp.solve_dual_qp`), warm-started from the
+  previous QP of the same trajectory, and its largest difference from DAQP's
+  whole input sequence.
 * ``per trajectory``: the batched policy loop (:func:`run_policy_batch`)
   against the compiled kernel (:func:`run_batch`, the combined LQR at the
-  same period) on the same pushes.
+  same period) on the same pushes, in a batch of 32 and one trajectory alone:
+  the MPC (numpy loop), the capture point in the kernel (its law compiled in,
+  the default) and in the numpy loop (``compiled=False``, the same compiled
+  law per period), each as a ratio to the kernel's LQR.
 
 Prints a table and writes ``benchmarks/mpc.json``.
 """
@@ -35,6 +43,7 @@ import numpy as np
 import scipy.sparse
 
 import biped_balance as bb
+from biped_balance.control.dual_qp import prepare_qp, solve_dual_qp
 from biped_balance.control.mpc import build_mpc
 from biped_balance.control.mpc_policy import MPCPolicy, MPCSolver, MPCStep
 from biped_balance.control.mpc_settings import MPCSettings
@@ -138,6 +147,44 @@ def osqp_resolve(mpc, log) -> tuple[dict, float]:  # type: ignore[no-untyped-def
     return _stats(times), diff
 
 
+def dual_resolve(mpc, log) -> tuple[dict | None, float, int]:  # type: ignore[no-untyped-def]
+    """The logged QPs DAQP solved (status 1) again with the numba dual solver, warm-started per trajectory.
+
+    Returns the solve-time statistics, the largest difference of the input sequence from DAQP's (N·m) and how
+    many of those QPs the solver did not call optimal.
+    """
+    data = prepare_qp(mpc.H, np.vstack([np.eye(mpc.u_max.size), mpc.G]))
+    n = mpc.u_max.size
+    big = np.full(mpc.G.shape[0], np.inf)
+    solve_dual_qp(data, np.zeros(n), np.concatenate([-mpc.u_max, -big]), np.concatenate([mpc.u_max, big]))  # compile
+    active: dict[int, np.ndarray] = {}
+    times, diff, missed = [], 0.0, 0
+    for key, x0, lower, upper, _, step in log:
+        lo = np.concatenate([-mpc.u_max, lower])
+        hi = np.concatenate([mpc.u_max, upper])
+        start = time.perf_counter()
+        got = solve_dual_qp(data, mpc.F @ x0, lo, hi, warm=active.get(key))
+        wall = time.perf_counter() - start
+        active[key] = got.active
+        if step.status == 1:
+            times.append(wall)
+            if got.status != 1:
+                missed += 1
+            else:
+                diff = max(diff, float(np.abs(got.x - step.U).max()))
+    return (_stats(times) if times else None), diff, missed
+
+
+def _per_trajectory(fn, members: int, repeat: int = 3) -> float:  # type: ignore[no-untyped-def]
+    """Best of ``repeat`` wall times of ``fn()`` per member, s (the least disturbed by other jobs)."""
+    best = np.inf
+    for _ in range(repeat):
+        start = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - start)
+    return best / members
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true")
@@ -160,23 +207,46 @@ def main() -> int:
         osqp_stats, osqp_diff = osqp_resolve(mpc, policy.log)
     except ImportError:
         osqp_stats, osqp_diff = None, None
+    dual_stats, dual_diff, dual_missed = dual_resolve(mpc, policy.log)
 
-    # Per trajectory: the batched loop (all members at once) against the kernel.
+    # Per trajectory: the batched loop (all members at once) against the kernel; a batch and one alone.
     many = [Push("impulse", m, TRUNK) for m in np.linspace(-1.4, 2.8, 8 if args.quick else 32)]
     xs = np.zeros((len(many), 4))
     batch_common = dict(common, pushes=many)
-    start = time.perf_counter()
-    run_policy_batch(PARAMS, MPCPolicy(mpc), xs, period=settings.period, **batch_common)
-    loop_s = (time.perf_counter() - start) / len(many)
-    start = time.perf_counter()
+    one_common = dict(common, pushes=[Push("impulse", 0.8, TRUNK)])  # one that every law recovers: 4 s simulated
     momentum = strategy_law("capture-point", PARAMS, s)
-    run_closed_loop(PARAMS, momentum, xs, **batch_common)
-    capture_s = (time.perf_counter() - start) / len(many)
     lqr = strategy_controller("combined", PARAMS, s)
-    run_batch(PARAMS, lqr, xs[:1], period=settings.period, **dict(batch_common, pushes=many[:1]))  # compile/load
-    start = time.perf_counter()
-    run_batch(PARAMS, lqr, xs, period=settings.period, **batch_common)
-    kernel_s = (time.perf_counter() - start) / len(many)
+    nb = len(many)
+    # The numpy loops first: once the kernel's parallel threads have run they may keep spinning for a while
+    # and take CPU from single-threaded code on a small machine.
+    mpc_batch = _per_trajectory(
+        lambda: run_policy_batch(PARAMS, MPCPolicy(mpc), xs, period=settings.period, **batch_common), nb, 1
+    )
+    mpc_alone = _per_trajectory(
+        lambda: run_policy_batch(PARAMS, MPCPolicy(mpc), xs[:1], period=settings.period, **one_common), 1, 1
+    )
+    loop_batch = _per_trajectory(
+        lambda: run_policy_batch(PARAMS, momentum, xs, period=settings.period, compiled=False, **batch_common), nb, 1
+    )
+    run_batch(PARAMS, lqr, xs[:1], period=settings.period, **one_common)  # compile/load
+    run_closed_loop(PARAMS, momentum, xs[:1], **one_common)
+    batch_s = {
+        "kernel_lqr": _per_trajectory(
+            lambda: run_batch(PARAMS, lqr, xs, period=settings.period, **batch_common), nb, 5
+        ),
+        "kernel_capture_point": _per_trajectory(lambda: run_closed_loop(PARAMS, momentum, xs, **batch_common), nb, 5),
+        "policy_loop_capture_point": loop_batch,
+        "policy_loop_mpc": mpc_batch,
+    }
+    # one alone lasts milliseconds on the kernel: many tries, the best (the OS's scheduling is noise)
+    alone_s = {
+        "kernel_lqr": _per_trajectory(
+            lambda: run_batch(PARAMS, lqr, xs[:1], period=settings.period, **one_common), 1, 30
+        ),
+        "kernel_capture_point": _per_trajectory(lambda: run_closed_loop(PARAMS, momentum, xs[:1], **one_common), 1, 30),
+        "policy_loop_mpc": mpc_alone,
+    }
+    loop_s, kernel_s = batch_s["policy_loop_mpc"], batch_s["kernel_lqr"]
 
     results = {
         "machine": {
@@ -201,11 +271,14 @@ def main() -> int:
         "daqp": _stats(daqp_times) if daqp_times else None,
         "osqp": osqp_stats,
         "osqp_max_first_move_difference_Nm": osqp_diff,
-        "per_trajectory_s": {
-            "policy_loop_mpc": loop_s,
-            "policy_loop_capture_point": capture_s,
-            "kernel_lqr": kernel_s,
-            "ratio": loop_s / kernel_s,
+        "dual_qp": dual_stats,
+        "dual_qp_max_difference_Nm": dual_diff,
+        "dual_qp_not_optimal": dual_missed,
+        "per_trajectory_s": {**batch_s, "ratio": loop_s / kernel_s},
+        "one_trajectory_alone_s": alone_s,
+        "ratio_to_kernel_lqr": {
+            "batch": {name: t / kernel_s for name, t in batch_s.items()},
+            "alone": {name: t / alone_s["kernel_lqr"] for name, t in alone_s.items()},
         },
     }
     period_ms = settings.period * 1e3
@@ -217,6 +290,7 @@ def main() -> int:
         ("mpc step (with a QP)", "mpc_step_with_qp"),
         ("daqp solve", "daqp"),
         ("osqp solve (same QPs)", "osqp"),
+        ("dual qp (numba, warm)", "dual_qp"),
     ):
         row = results[key]
         if row:
@@ -227,12 +301,15 @@ def main() -> int:
             )
     if osqp_diff is not None:
         print(f"osqp first move differs from daqp by at most {osqp_diff:.2e} N·m")
-    pt = results["per_trajectory_s"]
+    print(f"dual qp differs from daqp by at most {dual_diff:.2e} N·m; not optimal on {dual_missed} of daqp's")
     print(
-        f"per {duration:g} s trajectory: policy loop (MPC) {pt['policy_loop_mpc'] * 1e3:.1f} ms, "
-        f"capture point {pt['policy_loop_capture_point'] * 1e3:.1f} ms, kernel (LQR) {pt['kernel_lqr'] * 1e3:.3f} ms, "
-        f"MPC / kernel {pt['ratio']:.0f}"
+        f"per {duration:g} s trajectory{'':<17}{f'batch of {nb} (ms)':>20}{'/ kernel LQR':>14}"
+        f"{'alone (ms)':>12}{'/ kernel LQR':>14}"
     )
+    for name in batch_s:
+        a = alone_s.get(name)
+        cells = f"{a * 1e3:>12.3f}{a / alone_s['kernel_lqr']:>14.1f}" if a is not None else f"{'-':>12}{'-':>14}"
+        print(f"{name:<44}{batch_s[name] * 1e3:>20.3f}{batch_s[name] / kernel_s:>14.1f}{cells}")
     print(f"load average (1 min) before / after: {load_before:.1f} / {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs")
     write_json(args.out, results)
     print(f"wrote {args.out}")
