@@ -2,8 +2,9 @@
 
 DAQP (Arnström, Bemporad, Axehill, "A dual active-set solver for embedded
 quadratic programming using recursive LDL' updates", IEEE TAC 67(8), 2022)
-solves the MPC's condensed QP (:mod:`biped_balance.control.mpc_policy`) and the
-capture-point controller's two-torque QP (:mod:`biped_balance.control.momentum`).
+solves the MPC's condensed QP (:mod:`biped_balance.control.mpc_policy`).  The
+capture-point controller's two-torque QP no longer needs it (solved exactly by
+:func:`biped_balance.control.momentum.qp2_terms`, compiled into the kernel).
 It is imported lazily, so that a plain import of the package does not need it
 and a missing install is one error naming the extra.
 """
