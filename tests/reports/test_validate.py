@@ -80,7 +80,7 @@ def test_validate_command(tmp_path, capsys, monkeypatch):
     assert "fails to predict" in (tmp_path / "validation.md").read_text()
     capsys.readouterr()
     for bad in (["--period", "0.0015"], ["--delay", "-1"], ["--impulses", "1,x"]):
-        assert main(["validate", *bad, "--out", str(tmp_path)]) == 2
+        assert main(["validate", *bad, "--out", str(tmp_path / "bad")]) == 2  # a new folder: the option is named
         err = capsys.readouterr().err
         assert len(err.strip().splitlines()) == 1 and bad[0] in err
 

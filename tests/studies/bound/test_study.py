@@ -9,7 +9,7 @@ import pytest
 
 pytest.importorskip("casadi")
 
-from biped_balance.model.events import Event, FailureCriteria
+from biped_balance.model.events import MAX_FRICTION, Event, FailureCriteria
 from biped_balance.model.nao import NAO_FOOT
 from biped_balance.model.params import ParameterError, preset
 from biped_balance.studies.bound.ocp import RecoveryProblem
@@ -37,7 +37,7 @@ def _maximized(params, mode: str, direction: float, **ocp) -> tuple[float, tuple
 
 
 def test_locked_hip_bound_equals_the_rigid_body_closed_form_when_torque_and_friction_are_slack() -> None:
-    # Exact nonlinear closed form (rigid_body_cop_limit): sole at the ankle, massless foot,
+    # Exact nonlinear closed form (rigid_body_cop_limit): sole at the ankle, massless foot, friction at its cap,
     # frictionless joints. The OCP approaches it from below as the horizon grows: measured
     # -2.0 % / -1.2 % at 1 s and 20 ms, -0.26 % / -0.07 % at 2 s and 10 ms.
     params = replace(NAO, c1=0.0, c2=0.0, v1=0.0, v2=0.0)
@@ -45,7 +45,7 @@ def test_locked_hip_bound_equals_the_rigid_body_closed_form_when_torque_and_fric
     slack = {
         "torque_limit": (1e3, 1e3),
         "velocity_limit": (1e3, 1e3),
-        "criteria": FailureCriteria(foot=foot, friction_coefficient=50.0, joint_range=None),
+        "criteria": FailureCriteria(foot=foot, friction_coefficient=MAX_FRICTION, joint_range=None),
         "cop_margin": 0.0,
         "friction_margin": 0.0,
     }
