@@ -101,6 +101,13 @@ def browser():
     driver.quit()
 
 
+def _done(browser):
+    """The status once every part of the page's request is drawn (None while computing)."""
+    status = browser.execute_script(MODEL, "status", "text")
+    busy = browser.execute_script(MODEL, "busy", "text")
+    return status if status and busy == "" and "computing" not in status else None
+
+
 def _wait(predicate, timeout=120.0):
     end = time.monotonic() + timeout
     while time.monotonic() < end:
@@ -113,7 +120,7 @@ def _wait(predicate, timeout=120.0):
 
 def test_push_slider_changes_plots_and_outcome(server, browser, tmp_path):
     browser.get(server + "?duration=2&strategy=ankle&impulse=0.5")
-    status = _wait(lambda: browser.execute_script(MODEL, "status", "text"))
+    status = _wait(lambda: _done(browser), timeout=600)
     assert "recovered" in status
     q1_before = browser.execute_script(MODEL, "traj", "data")["q1"]
     handle = _wait(lambda: browser.execute_script(FIND, ".noUi-handle[aria-valuenow='0.5']"))
@@ -121,9 +128,7 @@ def test_push_slider_changes_plots_and_outcome(server, browser, tmp_path):
     handle.send_keys(webdriver.common.keys.Keys.END)  # the keyboard on the slider's handle: to its maximum
     end = browser.execute_script(MODEL, "impulse", "end")  # NAO's push scale m sqrt(g h)
     impulse = _wait(lambda: (v := browser.execute_script(MODEL, "impulse", "value")) == end and v)
-    status_after = _wait(
-        lambda: (s := browser.execute_script(MODEL, "status", "text")) != status and "recovered" not in s and s
-    )
+    status_after = _wait(lambda: (s := _done(browser)) and s != status and "recovered" not in s and s)
     latency = time.monotonic() - t0
     q1_after = browser.execute_script(MODEL, "traj", "data")["q1"]
     assert impulse == pytest.approx(7.5, abs=1e-9)
@@ -143,7 +148,7 @@ def test_push_slider_changes_plots_and_outcome(server, browser, tmp_path):
 
 def test_a_bad_typed_value_is_shown_on_the_page(server, browser):
     browser.get(server + "?duration=2")
-    _wait(lambda: browser.execute_script(MODEL, "status", "text"))
+    _wait(lambda: _done(browser), timeout=600)
     box = _wait(lambda: browser.execute_script(FIND, "input[type='text']"))
     box.clear()
     box.send_keys("lots\n")
@@ -156,7 +161,7 @@ def test_a_bad_typed_value_is_shown_on_the_page(server, browser):
 def test_downloads_give_the_run_and_the_design(server, browser, tmp_path):
     browser.execute_cdp_cmd("Page.setDownloadBehavior", {"behavior": "allow", "downloadPath": str(tmp_path)})
     browser.get(server + "?duration=1")
-    _wait(lambda: browser.execute_script(MODEL, "status", "text"))
+    _wait(lambda: _done(browser), timeout=600)
     for label, fname in (
         ("download run (CSV)", "biped-balance-run.csv"),
         ("design (JSON)", "design.json"),
@@ -175,9 +180,20 @@ def test_downloads_give_the_run_and_the_design(server, browser, tmp_path):
 def test_the_policy_strategies_are_offered_and_run(server, browser):
     pytest.importorskip("daqp")
     browser.get(server + "?duration=1&strategy=mpc&impulse=0.5")
-    status = _wait(lambda: browser.execute_script(MODEL, "status", "text"))
+    status = _wait(lambda: _done(browser), timeout=600)
     assert "<b>mpc</b>" in status and "recovered" in status
     options = browser.execute_script(MODEL, "strategy", "options")
     assert {"pd", "mpc", "capture-point"} <= set(options)
     errors = [e for e in browser.get_log("browser") if e["level"] == "SEVERE"]
     assert not errors, errors
+
+
+def test_a_link_naming_a_library_robot_and_bad_values(server, browser):
+    # once a 500 (robot=) and a UnicodeDecodeError (%ff): now the page, its defaults and a notice
+    browser.get(server + "?duration=1&robot=nao-v5&strategy=%ff")
+    _wait(lambda: _done(browser), timeout=600)
+    assert browser.execute_script(MODEL, "robot", "value") == "nao-v5"
+    assert "strategy must be UTF-8" in browser.execute_script(MODEL, "message", "text")
+    factors = browser.execute_script("return Bokeh.documents[0].get_model_by_name('bars').x_range.factors")
+    assert {"pd", "mpc", "capture-point", "bound"} <= set(factors)
+    assert "robot=nao-v5" in browser.current_url

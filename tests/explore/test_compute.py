@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from biped_balance.control.strategies import LQR_STRATEGIES, strategy_controller
-from biped_balance.explore.compute import Explorer, simulate_run
+from biped_balance.control.strategies import GAIN_STRATEGIES, POLICY_STRATEGIES, STRATEGIES, strategy_controller
+from biped_balance.explore.compute import Explorer, gain_limits, simulate_run
 from biped_balance.explore.config import ExplorerConfig
 from biped_balance.model.contact import balance_quantities
 from biped_balance.model.pushes import Push
@@ -15,7 +15,9 @@ from biped_balance.studies.push import push_limits
 
 @pytest.fixture(scope="module")
 def explorer():
-    return Explorer()
+    explorer = Explorer(policies=False)  # the policies' push search: test_policy_limits_are_the_library_s
+    yield explorer
+    explorer.close()
 
 
 def test_run_matches_the_reference_simulator():
@@ -56,20 +58,64 @@ def test_design_views_are_cached_and_right(explorer):
     c = ExplorerConfig(strategy="hip", duration=2.0)
     first = explorer.compute(c)
     again = explorer.compute(c.with_value("impulse", 0.3).with_value("lean_q1", 0.02))
-    assert again.seconds["basin"] == 0.0 and again.bars is first.bars
+    assert again.seconds["basin"] == 0.0 and again.basin is first.basin
     params, s = c.params(), c.settings()
     limits = push_limits(
-        [params] * len(LQR_STRATEGIES),
-        [strategy_controller(n, params, s) for n in LQR_STRATEGIES],
+        [params] * len(GAIN_STRATEGIES),
+        [strategy_controller(n, params, s) for n in GAIN_STRATEGIES],
         [c.push_height],
         settings=s,
     )
-    assert_allclose(first.bars.forward, [lim[0].impulse for lim in limits], rtol=0, atol=0)
-    assert_allclose(first.bars.backward, [lim[1].impulse for lim in limits], rtol=0, atol=0)
+    k = len(GAIN_STRATEGIES)
+    assert first.bars.strategies == STRATEGIES
+    assert_allclose(first.bars.forward[:k], [lim[0].impulse for lim in limits], rtol=0, atol=0)
+    assert_allclose(first.bars.backward[:k], [lim[1].impulse for lim in limits], rtol=0, atol=0)
+    assert first.bars.pending == POLICY_STRATEGIES  # this explorer searches no policy limits
     assert first.basin.strategy == "hip" and first.basin.axes == ("impulse", "height")
     assert '"strategy": "hip"' in first.design_json and "#define" in first.design_c
     changed = explorer.compute(c.with_value("r", 0.1))
     assert changed.seconds["basin"] > 0.0  # a new design recomputes
+
+
+def test_push_limits_are_cached_by_what_they_depend_on(explorer):
+    c = ExplorerConfig(strategy="hip", duration=2.0)
+    # every strategy's limits do not depend on the chosen strategy, the policies' not on Q and R
+    assert explorer.gain_bars(c) is explorer.gain_bars(c.with_value("strategy", "ankle").with_value("impulse", 2.0))
+    assert explorer.gain_bars(c) is not explorer.gain_bars(c.with_value("r", 0.1))
+    keys = []
+    with_policies = Explorer()
+    with_policies._cached = lambda key, pool, fn: keys.append(key)  # the cache keys, nothing computed
+    with_policies.policy_bars(c)
+    with_policies.policy_bars(c.with_value("r", 0.1).with_value("strategy", "mpc").with_value("lean_q1", 0.1))
+    with_policies.policy_bars(c.with_value("torque_scale", 0.5))
+    with_policies.close()
+    assert keys[0] == keys[1] != keys[2]
+
+
+def test_policy_limits_are_the_library_s():
+    pytest.importorskip("daqp")
+    from biped_balance.control.strategies import strategy_law
+    from biped_balance.explore.compute import policy_limits
+
+    c = ExplorerConfig(strategy="ankle", duration=1.0, period=0.02)
+    forward, backward = policy_limits(c, names=("capture-point",))
+    params, s = c.params(), c.settings()
+    law = strategy_law("capture-point", params, s, period=0.02)
+    (fwd, bwd), *_ = push_limits([params], [law], [c.push_height], settings=s, period=0.02)
+    assert (forward[0], backward[0]) == (fwd.impulse, bwd.impulse) and fwd.impulse > 0
+
+
+def test_the_shipped_bound_where_it_matches():
+    from biped_balance.studies.bound_records import shipped_bound
+
+    bars = gain_limits(ExplorerConfig(duration=1.0))
+    p, s = ExplorerConfig().params(), ExplorerConfig().settings()
+    ref = shipped_bound(
+        p, torque_limit=s.torque_limit, velocity_limit=s.velocity_limit, criteria=s.criteria, height=p.l1 + p.lc2
+    )
+    assert bars.bound == ref and ref is not None  # duration does not enter the bound's match
+    assert bars.pending == POLICY_STRATEGIES  # filled in by with_policies
+    assert gain_limits(ExplorerConfig(duration=1.0, torque_scale=0.5)).bound is None  # other limits: no bound
 
 
 def test_csv_has_every_sample():

@@ -97,11 +97,101 @@ def test_library_robots_bring_their_own_limits_and_foot(name):
     assert s.criteria.foot == file.foot
 
 
-def test_a_robot_file_by_path(tmp_path):
+def test_a_robot_file_the_server_was_started_with(tmp_path, monkeypatch):
+    from biped_balance.explore import robots
     from biped_balance.io.robot_file import write_robot
     from biped_balance.robots import robot_preset
 
+    monkeypatch.setattr(robots, "_FILES", {})
     path = write_robot(robot_preset("robotis-op3"), tmp_path / "mine.toml")
-    assert ExplorerConfig(robot=str(path)).params().m1 == robot_preset("robotis-op3").params.m1
-    with pytest.raises(ConfigError, match=r"robot must be one of .* or a robot file"):
-        ExplorerConfig(robot=str(tmp_path / "missing.toml"))
+    assert robots.add_robot_file(path) == "mine"
+    assert ExplorerConfig(robot="mine").params().m1 == robot_preset("robotis-op3").params.m1
+    assert ExplorerConfig.from_query({"robot": [b"mine"]}).robot == "mine"
+    with pytest.raises(ConfigError, match=r"robot must be one of .*mine"):
+        ExplorerConfig(robot=str(path))  # by its name only, never by a path
+    with pytest.raises(ValueError, match="library robot's name"):
+        robots.add_robot_file(write_robot(robot_preset("robotis-op3"), tmp_path / "nao.toml"))
+    with pytest.raises(ValueError, match="cannot read robot file"):
+        robots.add_robot_file(tmp_path / "missing.toml")
+
+
+@pytest.fixture
+def opened(monkeypatch):
+    """Every path opened (builtins.open, io.open, which pathlib uses) while the test runs."""
+    import builtins
+    import io
+
+    seen = []
+    real = io.open
+
+    def spy(file, *args, **kwargs):
+        seen.append(str(file))
+        return real(file, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, "open", spy)
+    monkeypatch.setattr(io, "open", spy)
+    return seen
+
+
+@pytest.mark.parametrize("path", ["/etc/passwd", "/etc/passwd.toml", "../../etc/hosts.toml"])
+def test_a_path_in_the_address_is_never_read(path, opened, monkeypatch):
+    from biped_balance.explore import robots
+
+    def no_read(p):
+        raise AssertionError(f"read {p}")
+
+    monkeypatch.setattr(robots, "read_robot", no_read)
+    with pytest.raises(ConfigError, match="robot must be one of"):
+        ExplorerConfig.from_query({"robot": [path.encode()]})
+    config, notices = ExplorerConfig.from_link({"robot": [path.encode()], "impulse": [b"2"]})
+    assert config.robot == "nao" and config.impulse == 2.0
+    assert len(notices) == 1 and "robot must be one of" in notices[0]
+    assert not [p for p in opened if "etc" in p], opened
+
+
+def test_every_text_setting_of_a_link_parses():
+    # robot and the choices are text, never parsed as numbers (a KeyError once)
+    q = {"robot": [b"nao-v5"], "strategy": [b"lqr+pd"], "stance": [b"step"], "step_length": [b"0.05"]}
+    c = ExplorerConfig.from_query(q)
+    assert (c.robot, c.strategy, c.stance, c.step_length) == ("nao-v5", "lqr+pd", "step", 0.05)
+    assert ExplorerConfig.from_link(q) == (c, ())
+
+
+@pytest.mark.parametrize(
+    ("query", "words"),
+    [
+        ({"strategy": [b"\xff"]}, ["strategy", "UTF-8"]),
+        ({"robot": [b"\xfe\xff"]}, ["robot", "UTF-8"]),
+        ({"impulse": [b"\xff"]}, ["impulse", "UTF-8"]),
+        ({"robot": [b"x" * 10_000]}, ["robot must be one of", "…"]),
+        ({"impulse": []}, ["impulse", "text"]),
+    ],
+)
+def test_undecodable_or_odd_values_are_config_errors(query, words):
+    with pytest.raises(ConfigError) as err:
+        ExplorerConfig.from_query(query)
+    msg = str(err.value)
+    assert "\n" not in msg and len(msg) < 400
+    for w in words:
+        assert w in msg
+
+
+def test_a_link_keeps_its_good_settings_and_names_each_bad_one():
+    q = {
+        "strategy": [b"ankle"],
+        "impulse": [b"lots"],
+        "robot": [b"\xff"],
+        "colour": [b"red"],
+        "stance": [b"step"],
+        "step_length": [b"0.05"],
+        "period": [b"0.003"],
+    }
+    config, notices = ExplorerConfig.from_link(q)
+    assert config == ExplorerConfig(strategy="ankle", stance="step", step_length=0.05)
+    assert len(notices) == 4
+    text = " ".join(notices)
+    for w in ("unknown setting 'colour'", "impulse must be a number", "robot must be UTF-8", "period must be"):
+        assert w in text
+    # a setting that needs another keeps its default when that one is bad
+    config, notices = ExplorerConfig.from_link({"stance": [b"hop"], "step_length": [b"0.05"]})
+    assert config == ExplorerConfig() and len(notices) == 2

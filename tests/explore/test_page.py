@@ -10,7 +10,9 @@ from biped_balance.explore.page import Page
 
 @pytest.fixture(scope="module")
 def explorer():
-    return Explorer()
+    explorer = Explorer(policies=False)  # the policies' push search (seconds of QPs): test_compute
+    yield explorer
+    explorer.close()
 
 
 def _page(explorer, query=None):
@@ -26,9 +28,40 @@ def test_initial_state_from_the_query(explorer):
 
 
 def test_a_bad_link_is_reported_and_defaults_used(explorer):
-    page = _page(explorer, {"impulse": [b"999"], "duration": [b"2"]})
-    assert "impulse must lie in [0, 300]" in page.message.text
-    assert page.config.impulse == 1.0
+    page = _page(explorer, {"impulse": [b"999"], "duration": [b"2"], "strategy": [b"\xff"]})
+    assert "impulse must lie in [0, 300]" in page.message.text and "strategy must be UTF-8" in page.message.text
+    assert page.config.impulse == 1.0 and page.config.duration == 2.0  # the good setting is kept
+    assert page.message.render_as_text  # a value quoted from the link is never HTML
+
+
+def test_a_library_robot_in_the_link(explorer):
+    page = _page(explorer, {"robot": [b"nao-v5"], "duration": [b"2"]})
+    assert page.config.robot == "nao-v5" and page.widgets["robot"].value == "nao-v5"
+    assert page.message.text == "" and "robot=nao-v5" in page.url.text
+
+
+def test_every_strategy_and_the_bound_are_in_the_bars(monkeypatch):
+    from biped_balance.control.strategies import STRATEGIES
+    from biped_balance.explore import compute
+    from biped_balance.explore.plots import BOUND
+
+    monkeypatch.setattr(compute, "policy_limits", lambda config: (np.array([2.0, 1.5]), np.array([1.0, 0.5])))
+    explorer = Explorer()
+    page = _page(explorer, {"duration": [b"2"]})
+    explorer.close()
+    data = page.sources.bars.data
+    assert list(data["strategy"]) == [*STRATEGIES, BOUND]
+    assert list(page.figures["bars"].x_range.factors) == [*STRATEGIES, BOUND]
+    assert np.all(np.isfinite(data["forward"])) and np.all(np.isfinite(data["backward"]))
+    mpc, capture = STRATEGIES.index("mpc"), STRATEGIES.index("capture-point")
+    assert (data["forward"][mpc], data["backward"][capture]) == (2.0, 0.5)  # the policies are in, not pending
+    bound = page.last.bars.bound
+    assert bound is not None and bound.source.endswith("nao.json")  # NAO's shipped record matches the defaults
+    assert data["forward"][-1] == bound.forward and data["backward"][-1] == bound.backward
+    assert "trunk's CoM height" in page.bars_note.text and "not at this push height" in page.bars_note.text
+    assert page.busy.text == ""
+    # the legend is beside the bars, not over them
+    assert page.figures["bars"].legend[0] in page.figures["bars"].right
 
 
 def test_moving_the_push_changes_the_plots_and_outcome(explorer):
@@ -64,3 +97,50 @@ def test_csv_download_hands_over_the_library_csv(explorer):
     page = _page(explorer, {"duration": [b"1"]})
     page._send_csv()
     assert page.csv.text == page.last.run.csv()
+
+
+class _ServerDoc(Document):
+    """A document whose next-tick callbacks the test runs by hand (as a server session's event loop would)."""
+
+    def __init__(self):
+        super().__init__()
+        self.ticks = []
+
+    def add_next_tick_callback(self, callback):
+        self.ticks.append(callback)
+
+
+def test_background_parts_arrive_by_next_tick_and_stale_ones_are_dropped(explorer):
+    import time
+
+    doc = _ServerDoc()
+    page = Page(doc, {"duration": [b"2"]}, explorer, background=True)
+    assert "computing" in page.status.text and "computing" in page.busy.text  # nothing computed on the loop
+    page.widgets["impulse"].value = 0.25  # a newer request before the first one's parts are drawn
+
+    def drain(until):
+        end = time.monotonic() + 600
+        while not until() and time.monotonic() < end:
+            while doc.ticks:
+                doc.ticks.pop(0)()
+            time.sleep(0.05)
+
+    drain(lambda: page.last is not None)
+    assert page.last is not None and page.last.config.impulse == 0.25  # the first request's parts were dropped
+    assert page.busy.text == "" and "recovered" in page.status.text
+    assert np.array(page.sources.traj.data["q1"]).size == page.last.run.t.size
+    # a closed tab: nothing more is posted to its document
+    page._session_destroyed(None)
+    page.widgets["impulse"].value = 0.3
+    from concurrent.futures import wait
+
+    assert not wait(page.futures.values(), timeout=600).not_done
+    time.sleep(0.5)  # a done-callback runs just after its future's waiters wake
+    assert not doc.ticks
+
+
+def test_without_the_policies_the_other_bars_show(explorer):
+    page = _page(explorer, {"duration": [b"2"]})
+    assert page.busy.text == "" and page.message.text == ""
+    assert np.isnan(page.sources.bars.data["forward"][6:8]).all()
+    assert "mpc, capture-point: not computed" in page.bars_note.text

@@ -13,13 +13,23 @@ caches them: moving the push slider recomputes only the 4 s run.
 from __future__ import annotations
 
 import io
+import threading
 import time
 from collections import OrderedDict
+from collections.abc import Callable
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, replace
+from typing import Any, TypeVar
 
 import numpy as np
 
-from biped_balance.control.strategies import LQR_STRATEGIES, POLICY_STRATEGIES, strategy_controller, strategy_law
+from biped_balance.control.strategies import (
+    GAIN_STRATEGIES,
+    POLICY_STRATEGIES,
+    Strategy,
+    strategy_controller,
+    strategy_law,
+)
 from biped_balance.explore.config import ExplorerConfig
 from biped_balance.explore.robots import robot
 from biped_balance.io.designs import design_for, export_text
@@ -30,9 +40,24 @@ from biped_balance.model.nao import NAO_FOOT
 from biped_balance.model.pushes import push_point
 from biped_balance.sim.policy_loop import run_closed_loop
 from biped_balance.studies import basin
+from biped_balance.studies.bound_records import Bound, shipped_bound
 from biped_balance.studies.push import push_limits
 
-__all__ = ["BASIN_GRID", "POLICY_BASIN_GRID", "Explorer", "ExplorerResult", "PushBars", "Run"]
+__all__ = [
+    "BASIN_GRID",
+    "POLICY_BASIN_GRID",
+    "DesignViews",
+    "Explorer",
+    "ExplorerResult",
+    "PushBars",
+    "Run",
+    "design_views",
+    "gain_limits",
+    "policy_limits",
+    "result_of",
+    "simulate_run",
+    "with_policies",
+]
 
 BASIN_GRID = (25, 21)
 """Basin map resolution (impulse x height)."""
@@ -115,21 +140,50 @@ class Run:
 
 @dataclass(frozen=True, eq=False)
 class PushBars:
-    """Largest recovered impulse of every strategy at the page's push height.
+    """Largest recovered impulse of every strategy at the page's push height, and the bound.
 
     Attributes
     ----------
     strategies : tuple of str
+        :data:`~biped_balance.control.strategies.STRATEGIES`, in order.
     forward, backward : ndarray (len(strategies),)
-        N·s (magnitudes).
+        N·s (magnitudes); NaN for a strategy not computed yet (the policies take seconds).
     height : float
         m above the ankle.
+    bound : Bound or None
+        The shipped ``ankle+hip`` bound of this robot, limits and criteria (at the
+        trunk's CoM height, :attr:`Bound.height`), or None where no record matches.
     """
 
     strategies: tuple[str, ...]
     forward: FloatArray
     backward: FloatArray
     height: float
+    bound: Bound | None = None
+
+    @property
+    def pending(self) -> tuple[str, ...]:
+        """The strategies not computed yet."""
+        return tuple(n for n, f in zip(self.strategies, self.forward, strict=True) if np.isnan(f))
+
+
+@dataclass(frozen=True, eq=False)
+class DesignViews:
+    """What depends on the page's design (not on the push or the lean): the basin and the design files.
+
+    Attributes
+    ----------
+    basin : biped_balance.studies.basin.BasinMap
+    design_json, design_c : str
+        The design in the ``export`` formats.
+    seconds : float
+        Compute time, s.
+    """
+
+    basin: basin.BasinMap
+    design_json: str
+    design_c: str
+    seconds: float
 
 
 @dataclass(frozen=True, eq=False)
@@ -168,99 +222,219 @@ class ExplorerResult:
 
 
 def _design_key(config: ExplorerConfig) -> ExplorerConfig:
-    # Fields that do not change the design or its basin / push limits map to one key.
+    # Fields that do not change the design or its basin map to one key.
     return replace(
         config, impulse=1.0, direction="forward", push="impulse", force_duration=0.05, lean_q1=0.0, lean_q2=0.0
     )
 
 
+def _bars_key(config: ExplorerConfig, *, policy: bool) -> tuple[ExplorerConfig, float]:
+    # Every strategy's push limits do not depend on the chosen strategy; a policy's not on Q and R either.
+    key = replace(_design_key(config), strategy="combined")
+    if policy:
+        key = replace(key, q_angle=1.0, q_rate=1.0, r=1.0)
+    return key, config.push_height
+
+
+T = TypeVar("T")
+
+
 class Explorer:
-    """Computes :class:`ExplorerResult` s, caching what depends on the design only.
+    """Computes the explorer's views off the caller's thread, caching what depends on the design only.
+
+    Every method but :meth:`compute` returns a :class:`concurrent.futures.Future`
+    at once: the runs compute on one thread pool, the design views (basin, push
+    limits of the fixed gains) on a second, the policies' push limits (a QP per
+    control step: seconds each) on a third, so a slow part never queues a run.
+    Design views and push limits are cached (and shared: a second request for
+    the same key, from any tab, waits for the same computation).
 
     Parameters
     ----------
     cache_size : int, keyword-only
-        Designs kept (basins, push bars, design files).
+        Results kept per kind (designs, push limits).
+    policies : bool, keyword-only
+        Search the policies' largest pushes (False: they stay NaN; the tests of
+        the other views skip their seconds of QPs this way).
     """
 
-    def __init__(self, *, cache_size: int = 16) -> None:
-        self._cache: OrderedDict[tuple[ExplorerConfig, float], tuple[basin.BasinMap, PushBars, str, str]] = (
-            OrderedDict()
-        )
+    def __init__(self, *, cache_size: int = 16, policies: bool = True) -> None:
         self._size = cache_size
+        self.policies = policies
+        self._lock = threading.Lock()
+        self._cache: OrderedDict[tuple[object, ...], Future[Any]] = OrderedDict()
+        self._runs = ThreadPoolExecutor(2, thread_name_prefix="explorer-run")
+        self._designs = ThreadPoolExecutor(1, thread_name_prefix="explorer-design")
+        self._policies = ThreadPoolExecutor(1, thread_name_prefix="explorer-policy")
+
+    def close(self) -> None:
+        """Stop the worker threads (queued work is dropped; what is running finishes)."""
+        for pool in (self._runs, self._designs, self._policies):
+            pool.shutdown(wait=False, cancel_futures=True)
+
+    def _cached(self, key: tuple[object, ...], pool: ThreadPoolExecutor, fn: Callable[[], T]) -> Future[T]:
+        with self._lock:
+            hit = self._cache.get(key)
+            if hit is not None and not hit.cancelled():
+                self._cache.move_to_end(key)
+                return hit
+            future = pool.submit(fn)
+            self._cache[key] = future
+            kind = key[0]
+            same = [k for k in self._cache if k[0] == kind]
+            for old in same[: max(len(same) - self._size, 0)]:
+                del self._cache[old]
+            return future
+
+    def run(self, config: ExplorerConfig) -> Future[Run]:
+        """The closed-loop run of ``config`` (:func:`simulate_run`)."""
+        return self._runs.submit(simulate_run, config)
+
+    def design(self, config: ExplorerConfig) -> Future[DesignViews]:
+        """The basin and design files of ``config``'s design (cached)."""
+        return self._cached(("design", _design_key(config)), self._designs, lambda: design_views(config))
+
+    def gain_bars(self, config: ExplorerConfig) -> Future[PushBars]:
+        """Every fixed-gain strategy's largest push at ``config``'s height, and the bound (cached; policies NaN)."""
+        return self._cached(("gains", *_bars_key(config, policy=False)), self._designs, lambda: gain_limits(config))
+
+    def policy_bars(self, config: ExplorerConfig) -> Future[tuple[FloatArray, FloatArray]]:
+        """The policies' largest pushes (forward, backward), N·s, in :data:`POLICY_STRATEGIES` order (cached).
+
+        NaN where this explorer computes no policies (``policies=False``).  The
+        future's exception is an ImportError where DAQP (the ``mpc`` extra) is missing.
+        """
+        if not self.policies:
+            skipped: Future[tuple[FloatArray, FloatArray]] = Future()
+            nan = np.full(len(POLICY_STRATEGIES), np.nan)
+            skipped.set_result((nan, nan.copy()))
+            return skipped
+        return self._cached(
+            ("policies", *_bars_key(config, policy=True)), self._policies, lambda: policy_limits(config)
+        )
 
     def compute(self, config: ExplorerConfig) -> ExplorerResult:
-        """All views of ``config`` (see :class:`ExplorerResult`)."""
-        seconds: dict[str, float] = {}
+        """All views of ``config`` (see :class:`ExplorerResult`), waiting for every part."""
         start = time.perf_counter()
-        run = simulate_run(config)
-        seconds["run"] = time.perf_counter() - start
-        key = (_design_key(config), config.push_height)
-        if key in self._cache:
-            self._cache.move_to_end(key)
-            seconds["basin"] = seconds["bars"] = 0.0
-        else:
-            self._cache[key] = self._design_views(config, seconds)
-            while len(self._cache) > self._size:
-                self._cache.popitem(last=False)
-        basin_map, bars, as_json, as_c = self._cache[key]
-        s = config.settings()
-        crit = s.criteria
-        assert crit.joint_range is not None
-        return ExplorerResult(
-            config=config,
-            run=run,
-            basin=basin_map,
-            bars=bars,
-            support=crit.stance.support_interval(crit.foot or NAO_FOOT),
-            torque_limit=s.torque_limit,
-            joint_range=crit.joint_range,
-            design_json=as_json,
-            design_c=as_c,
-            seconds=seconds,
+        run, design, gains, policies = (
+            self.run(config),
+            self.design(config),
+            self.gain_bars(config),
+            self.policy_bars(config),
+        )
+        cached = design.done()
+        views = design.result()
+        try:
+            bars = with_policies(gains.result(), *policies.result())
+        except ImportError:  # no DAQP: no policy limits (the policies' runs need it too)
+            bars = gains.result()
+        return result_of(
+            config,
+            run.result(),
+            views,
+            bars,
+            seconds={"total": time.perf_counter() - start, "basin": 0.0 if cached else views.seconds},
         )
 
-    @staticmethod
-    def _design_views(config: ExplorerConfig, seconds: dict[str, float]) -> tuple[basin.BasinMap, PushBars, str, str]:
-        params, s = config.params(), config.settings()
-        start = time.perf_counter()
-        top = params.l1 + params.l2
-        span = robot(config.robot).impulse_span
-        basin_map = basin.compute(
-            params,
-            config.strategy,
-            axes=("impulse", "height"),
-            ranges=((-span, span), (0.0, top)),
-            grid=POLICY_BASIN_GRID if config.strategy in POLICY_STRATEGIES else BASIN_GRID,
-            settings=s,
-        )
-        seconds["basin"] = time.perf_counter() - start
-        start = time.perf_counter()
-        controllers = [strategy_controller(name, params, s) for name in LQR_STRATEGIES]
-        limits = push_limits(
-            [params] * len(LQR_STRATEGIES),
-            controllers,
-            [config.push_height],
-            settings=s,
-            period=config.controller_period,
-        )
-        bars = PushBars(
-            strategies=LQR_STRATEGIES,
-            forward=np.array([lim[0].impulse for lim in limits]),
-            backward=np.array([lim[1].impulse for lim in limits]),
-            height=config.push_height,
-        )
-        seconds["bars"] = time.perf_counter() - start
-        if config.strategy in POLICY_STRATEGIES:
-            return basin_map, bars, *_policy_note(config)
+
+def result_of(
+    config: ExplorerConfig, run: Run, views: DesignViews, bars: PushBars, *, seconds: dict[str, float]
+) -> ExplorerResult:
+    """The :class:`ExplorerResult` of the parts."""
+    s = config.settings()
+    crit = s.criteria
+    assert crit.joint_range is not None
+    return ExplorerResult(
+        config=config,
+        run=run,
+        basin=views.basin,
+        bars=bars,
+        support=crit.stance.support_interval(crit.foot or NAO_FOOT),
+        torque_limit=s.torque_limit,
+        joint_range=crit.joint_range,
+        design_json=views.design_json,
+        design_c=views.design_c,
+        seconds=seconds,
+    )
+
+
+def design_views(config: ExplorerConfig) -> DesignViews:
+    """The basin of ``config``'s design over (impulse, height) and its design files."""
+    params, s = config.params(), config.settings()
+    start = time.perf_counter()
+    top = params.l1 + params.l2
+    span = robot(config.robot).impulse_span
+    basin_map = basin.compute(
+        params,
+        config.strategy,
+        axes=("impulse", "height"),
+        ranges=((-span, span), (0.0, top)),
+        grid=POLICY_BASIN_GRID if config.strategy in POLICY_STRATEGIES else BASIN_GRID,
+        settings=s,
+    )
+    if config.strategy in POLICY_STRATEGIES:
+        as_json, as_c = _policy_note(config)
+    else:
         design = design_for(config.strategy, params, s, name=f"explorer {config.strategy} on {config.robot}")
         period = config.controller_period
-        return (
-            basin_map,
-            bars,
-            export_text(design, fmt="json", period=period),
-            export_text(design, fmt="c", period=period),
-        )
+        as_json, as_c = export_text(design, fmt="json", period=period), export_text(design, fmt="c", period=period)
+    return DesignViews(basin_map, as_json, as_c, time.perf_counter() - start)
+
+
+def gain_limits(config: ExplorerConfig) -> PushBars:
+    """Every fixed-gain strategy's largest recovered push at ``config``'s height (one batch), and the bound.
+
+    The policies' entries are NaN (:func:`policy_limits` computes them; :func:`with_policies` fills them in).
+    """
+    params, s = config.params(), config.settings()
+    controllers = [strategy_controller(name, params, s) for name in GAIN_STRATEGIES]
+    limits = push_limits(
+        [params] * len(GAIN_STRATEGIES), controllers, [config.push_height], settings=s, period=config.controller_period
+    )
+    pending = [np.nan] * len(POLICY_STRATEGIES)
+    bound = shipped_bound(
+        params,
+        torque_limit=s.torque_limit,
+        velocity_limit=s.velocity_limit,
+        criteria=s.criteria,
+        height=params.l1 + params.lc2,
+    )
+    return PushBars(
+        strategies=(*GAIN_STRATEGIES, *POLICY_STRATEGIES),
+        forward=np.array([lim[0].impulse for lim in limits] + pending),
+        backward=np.array([lim[1].impulse for lim in limits] + pending),
+        height=config.push_height,
+        bound=bound,
+    )
+
+
+def policy_limits(
+    config: ExplorerConfig, *, names: tuple[Strategy, ...] = POLICY_STRATEGIES
+) -> tuple[FloatArray, FloatArray]:
+    """The policies' largest recovered pushes at ``config``'s height, N·s: (forward, backward), one per name.
+
+    Each policy is searched as :func:`~biped_balance.studies.push.push_limits` does
+    (one batch per policy), at the page's controller period (default: the policy's own).
+    """
+    params, s = config.params(), config.settings()
+    period = config.controller_period
+    forward, backward = [], []
+    for name in names:
+        law = strategy_law(name, params, s, period=period)
+        (fwd, bwd), *_ = push_limits([params], [law], [config.push_height], settings=s, period=period)
+        forward.append(fwd.impulse)
+        backward.append(bwd.impulse)
+    return np.array(forward), np.array(backward)
+
+
+def with_policies(bars: PushBars, forward: FloatArray, backward: FloatArray) -> PushBars:
+    """``bars`` with the policies' entries filled in (from :func:`policy_limits`)."""
+    k = len(GAIN_STRATEGIES)
+    return replace(
+        bars,
+        forward=np.concatenate([bars.forward[:k], forward]),
+        backward=np.concatenate([bars.backward[:k], backward]),
+    )
 
 
 def _policy_note(config: ExplorerConfig) -> tuple[str, str]:

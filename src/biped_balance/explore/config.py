@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, fields, replace
-from typing import Literal, get_args
+from typing import Any, Literal, get_args
 
 from biped_balance.control.strategies import STRATEGIES, Strategy, StrategySettings
 from biped_balance.explore.robots import robot
@@ -20,7 +20,7 @@ from biped_balance.model.events import FailureCriteria
 from biped_balance.model.params import ParameterError, TwoLinkParams, add_boots
 from biped_balance.model.pushes import Push
 
-__all__ = ["FIELDS", "ConfigError", "ExplorerConfig", "PushKind", "StanceKind"]
+__all__ = ["FIELDS", "ConfigError", "ExplorerConfig", "PushKind", "Query", "StanceKind"]
 
 PushKind = Literal["impulse", "force"]
 StanceKind = Literal["single", "double", "step"]
@@ -29,6 +29,10 @@ Direction = Literal["forward", "backward"]
 
 DT = StrategySettings().dt
 """Integration step of every run, s."""
+
+
+Query = dict[str, str] | dict[str, list[str]] | dict[str, list[bytes]] | dict[str, Any]
+"""A query string as a mapping: key to a value or a list of values (text or bytes, as web servers give them)."""
 
 
 class ConfigError(ValueError):
@@ -81,7 +85,8 @@ class ExplorerConfig:
     Attributes
     ----------
     robot : str
-        One of :data:`biped_balance.explore.robots.ROBOTS`, or a robot file's path.
+        One of :data:`biped_balance.explore.robots.ROBOTS`, or the name of a robot file
+        the server was started with (:func:`biped_balance.explore.robots.add_robot_file`).
     strategy : str
         A strategy of :data:`biped_balance.control.strategies.STRATEGIES`: the LQR
         designs, the plain ankle PD (``pd``) and the policies ``mpc`` and
@@ -148,7 +153,8 @@ class ExplorerConfig:
     def __post_init__(self) -> None:
         for name, allowed in CHOICES.items():
             if getattr(self, name) not in allowed:
-                raise ConfigError(f"{name} must be one of {', '.join(allowed)} (got {getattr(self, name)!r})")
+                got = _shown(getattr(self, name))
+                raise ConfigError(f"{name} must be one of {', '.join(allowed)} (got {got})")
         try:
             robot(self.robot)
         except ParameterError as exc:
@@ -177,23 +183,38 @@ class ExplorerConfig:
         }
 
     @classmethod
-    def from_query(cls, query: dict[str, str] | dict[str, list[str]] | dict[str, list[bytes]]) -> ExplorerConfig:
-        """Parse a query string mapping (values may be lists, as web servers give them).
+    def from_query(cls, query: Query) -> ExplorerConfig:
+        """Parse a query string mapping (values may be lists, as web servers give them), strictly.
 
         Raises
         ------
         ConfigError
-            An unknown key, a value that is not a number, or one out of range.
+            An unknown key, a value that is not text or not a number, or one out of range.
         """
-        names = {f.name: f for f in fields(cls)}
-        values: dict[str, object] = {}
-        for key, raw in query.items():
-            if key not in names:
-                raise ConfigError(f"unknown setting {key!r} (known: {', '.join(names)})")
-            text = raw[-1] if isinstance(raw, list) else raw
-            text = text.decode() if isinstance(text, bytes) else str(text)
-            values[key] = text if key in CHOICES else _number(key, text)
+        values = {key: _parse(key, raw) for key, raw in query.items()}
         return cls(**values)  # type: ignore[arg-type]
+
+    @classmethod
+    def from_link(cls, query: Query) -> tuple[ExplorerConfig, tuple[str, ...]]:
+        """Parse a page address's query leniently: each bad setting keeps its default and gets a notice.
+
+        Settings apply in the order of the fields (``stance`` before ``step_length``),
+        each validated with those before it; this never raises.
+
+        Returns
+        -------
+        config : ExplorerConfig
+        notices : tuple of str
+            One line per setting ignored (unknown, not text, not a number, out of range).
+        """
+        config, notices = cls(), []
+        order = {f.name: i for i, f in enumerate(fields(cls))}
+        for key in sorted(query, key=lambda k: order.get(str(k), -1)):
+            try:
+                config = config.with_value(str(key), _parse(key, query[key]))
+            except ConfigError as exc:
+                notices.append(f"ignored {_shown(key)}: {exc}")
+        return config, tuple(notices)
 
     def with_value(self, name: str, value: object) -> ExplorerConfig:
         """A copy with one field changed (validated)."""
@@ -258,12 +279,37 @@ class ExplorerConfig:
         return self.period or None
 
 
+_NAMES = tuple(f.name for f in fields(ExplorerConfig))
+_TEXT_FIELDS = frozenset({*CHOICES, "robot"})
+
+
+def _shown(value: object, limit: int = 40) -> str:
+    """``value`` as the notices quote it: repr, cut to ``limit`` characters."""
+    text = repr(value)
+    return text if len(text) <= limit else text[:limit] + "…"
+
+
+def _parse(key: object, raw: object) -> object:
+    """One query setting's value: text for the text fields, a float for the numeric ones."""
+    if not isinstance(key, str) or key not in _NAMES:
+        raise ConfigError(f"unknown setting {_shown(key)} (known: {', '.join(_NAMES)})")
+    text = raw[-1] if isinstance(raw, list) and raw else raw
+    if isinstance(text, bytes):
+        try:
+            text = text.decode("utf-8")
+        except UnicodeDecodeError:
+            raise ConfigError(f"{key} must be UTF-8 text (got {_shown(text)})") from None
+    if not isinstance(text, str):
+        raise ConfigError(f"{key} must be text (got {_shown(text)})")
+    return text if key in _TEXT_FIELDS else _number(key, text)
+
+
 def _number(key: str, text: str) -> float:
     try:
         return float(text)
     except ValueError:
         rng = FIELDS[key]
-        raise ConfigError(f"{key} must be a number in [{rng.lo:g}, {rng.hi:g}] (got {text!r})") from None
+        raise ConfigError(f"{key} must be a number in [{rng.lo:g}, {rng.hi:g}] (got {_shown(text)})") from None
 
 
 def _text(value: object) -> str:

@@ -15,7 +15,7 @@ from bokeh.layouts import column, row
 from bokeh.models import Div, RadioButtonGroup, Select, Slider, TextInput
 
 from biped_balance.explore.config import CHOICES, FIELDS, ExplorerConfig
-from biped_balance.explore.robots import ROBOTS, robot
+from biped_balance.explore.robots import ROBOTS, robot, robot_files
 
 __all__ = ["LABELS", "LIVE", "TEXT", "controls_column", "impulse_span", "make_widgets"]
 
@@ -50,9 +50,7 @@ def make_widgets(config: ExplorerConfig) -> dict[str, Any]:
     preset = robot(c.robot).params
     w: dict[str, Any] = {}
     for name in ("robot", "strategy", "stance"):
-        options = list(ROBOTS) if name == "robot" else list(CHOICES[name])
-        if name == "robot" and c.robot not in options:
-            options.append(c.robot)  # a robot file named in the link
+        options = [*ROBOTS, *robot_files()] if name == "robot" else list(CHOICES[name])
         w[name] = Select(title=name, value=getattr(c, name), options=options, name=name)
     for name in ("push", "direction"):
         w[name] = RadioButtonGroup(labels=list(CHOICES[name]), active=CHOICES[name].index(getattr(c, name)), name=name)
@@ -66,7 +64,7 @@ def make_widgets(config: ExplorerConfig) -> dict[str, Any]:
             end, step = impulse_span(c.robot)
         w[name] = Slider(title=label, start=rng.lo, end=end, step=step, value=min(value, end), name=name)
     for name, label in TEXT.items():
-        w[name] = TextInput(title=label, value=f"{getattr(c, name):g}", name=name)
+        w[name] = TextInput(title=label, value=f"{getattr(c, name):g}", name=name, width=100)
     return w
 
 
@@ -87,7 +85,7 @@ def controls_column(w: dict[str, Any]) -> Any:
         w["lc2_ratio"],
         w["boot_mass"],
         w["boot_height"],
-        row(w["q_angle"], w["q_rate"], w["r"]),
+        row(w["q_angle"], w["q_rate"], w["r"], width=330),
         w["torque_scale"],
         w["period"],
         w["coulomb"],

@@ -3,41 +3,66 @@
 :func:`build` fills one Bokeh document (one browser tab).  A change of any
 control makes a new :class:`~biped_balance.explore.config.ExplorerConfig`;
 a bad value is shown in the message line and nothing else changes.  The
-animation runs in the browser (a frame slider and a play toggle driving
-JavaScript callbacks, :mod:`biped_balance.explore.client`), so playing and
-scrubbing cost no server round trip.  The widgets are built by
+computing runs off the server's event loop (:class:`~biped_balance.explore.compute.Explorer`'s
+thread pools); each part (the run, the basin, the push limits of the fixed
+gains, those of the policies) is drawn when it is ready, from a next-tick
+callback of the document, so other tabs and this tab's controls stay live,
+and a part that a newer change made stale is dropped.  The animation runs
+in the browser (a frame slider and a play toggle driving JavaScript
+callbacks, :mod:`biped_balance.explore.client`), so playing and scrubbing
+cost no server round trip.  The widgets are built by
 :mod:`biped_balance.explore.controls`, the figures and their data sources by
 :mod:`biped_balance.explore.plots`.
 """
 
 from __future__ import annotations
 
+import html
 import math
 import time
+from concurrent.futures import Future
+from functools import partial
 from typing import Any
+from urllib.parse import quote
 
 import numpy as np
 from bokeh.document import Document
 from bokeh.layouts import column, row
 from bokeh.models import Div, RadioButtonGroup, Slider
 
+from biped_balance.control.strategies import POLICY_STRATEGIES
 from biped_balance.explore.client import FRAME_STRIDE, animation_controls, download_controls, url_div
-from biped_balance.explore.compute import Explorer, ExplorerResult
+from biped_balance.explore.compute import (
+    DesignViews,
+    Explorer,
+    ExplorerResult,
+    PushBars,
+    Run,
+    result_of,
+    with_policies,
+)
 from biped_balance.explore.config import CHOICES, FIELDS, ConfigError, ExplorerConfig
 from biped_balance.explore.controls import LIVE, TEXT, controls_column, impulse_span, make_widgets
-from biped_balance.explore.plots import Sources, design_figures, outcome_key, robot_figure, series_figures
+from biped_balance.explore.plots import BOUND, Sources, design_figures, outcome_key, robot_figure, series_figures
 from biped_balance.explore.robots import robot
+from biped_balance.model.nao import NAO_FOOT
 
 __all__ = ["Page", "build"]
 
+_PART_NAMES = {"run": "the run", "design": "the basin", "gains": "the push limits", "policies": "the policies' limits"}
+
 
 def build(doc: Document, *, explorer: Explorer | None = None) -> Page:
-    """Fill ``doc`` with the explorer page (its initial state from the request's query string)."""
+    """Fill ``doc`` with the explorer page (its initial state from the request's query string).
+
+    In a server session (``doc.session_context`` set) the page computes in the
+    background; without one (a bare document) every change computes before it returns.
+    """
     query: dict[str, Any] = {}
     context = getattr(doc, "session_context", None)
     if context is not None and context.request is not None:
         query = dict(context.request.arguments)
-    return Page(doc, query, explorer or Explorer())
+    return Page(doc, query, explorer or Explorer(), background=context is not None)
 
 
 class Page:
@@ -47,21 +72,26 @@ class Page:
     ----------
     doc : bokeh.document.Document
     query : mapping
-        The request's query string (``?impulse=2&strategy=ankle``).
+        The request's query string (``?impulse=2&strategy=ankle``); a bad
+        setting keeps its default and is named in the message line.
     explorer : Explorer
         Shared between tabs (its cache too).
+    background : bool, keyword-only
+        Compute off the caller's thread and draw each part from a next-tick
+        callback of ``doc`` (a server session); False: every change computes
+        before :meth:`change` returns (a bare document, the tests).
     """
 
-    def __init__(self, doc: Document, query: dict[str, Any], explorer: Explorer) -> None:
-        self.explorer = explorer
-        self.message = Div(text="", styles={"color": "#b00020", "font-weight": "bold"}, name="message")
-        link_error = ""
-        try:
-            self.config = ExplorerConfig.from_query(query)
-        except ConfigError as exc:
-            self.config = ExplorerConfig()
-            link_error = f"ignored the link's settings: {exc}"
+    def __init__(self, doc: Document, query: dict[str, Any], explorer: Explorer, *, background: bool = False) -> None:
+        self.doc, self.explorer, self.background = doc, explorer, background
+        self.message = Div(
+            text="", styles={"color": "#b00020", "font-weight": "bold"}, name="message", render_as_text=True
+        )
+        self.config, notices = ExplorerConfig.from_link(query)
+        link_error = "ignored in the link (the defaults are used instead): " + "; ".join(notices) if notices else ""
         self.status = Div(text="", name="status")
+        self.busy = Div(text="", name="busy", styles={"color": "#666666"})
+        self.bars_note = Div(text="", name="bars-note", width=520, styles={"font-size": "85%"})
         self.clock = Div(text="t = 0 s", name="clock")
         self.url = url_div()
         self.sources = Sources()
@@ -74,6 +104,11 @@ class Page:
         # The CSV is made by the library (Run.csv) when asked for, then handed to the browser.
         self.downloads[0].on_click(self._send_csv)
         self.last: ExplorerResult | None = None
+        self._seq = 0  # the latest request; a part of an older one is stale
+        self._parts: dict[str, Any] = {}
+        self.futures: dict[str, Future[Any]] = {}  # the latest request's parts
+        self._closed = False
+        doc.on_session_destroyed(self._session_destroyed)
         self.refresh()
         self.message.text = link_error or self.message.text
         doc.title = "biped-balance explorer"
@@ -102,11 +137,13 @@ class Page:
         anim = column(plots["robot"], row(self.play, self.clock), self.frame, plots["basin"], Div(text=key, width=420))
         right = column(
             self.status,
+            self.busy,
             self.message,
             plots["q"],
             plots["u"],
             plots["m"],
             plots["bars"],
+            self.bars_note,
             row(*self.downloads),
             self.url,
             self.csv,
@@ -114,8 +151,13 @@ class Page:
         return row(controls, anim, right)
 
     def _send_csv(self) -> None:
-        if self.last is not None:
-            self.csv.text = self.last.run.csv()
+        run = self._parts.get("run")
+        if run is not None:
+            self.csv.text = run.csv()
+
+    def _session_destroyed(self, context: Any) -> None:
+        # The tab is closed: parts still computing are dropped instead of posted to a gone document.
+        self._closed = True
 
     def _retarget(self, name: str, end: float, step: float) -> None:
         # A new robot: its push scale, mass centres and size on the figure.
@@ -151,17 +193,81 @@ class Page:
         self.refresh()
 
     def refresh(self) -> None:
-        """Recompute the configuration and push every view to the browser."""
-        start = time.perf_counter()
-        try:
-            result = self.explorer.compute(self.config)
-        except (ConfigError, ValueError) as exc:  # the library's own validation errors, one line
-            self.message.text = str(exc).splitlines()[0]
+        """Recompute the configuration; each view is pushed to the browser when its part is ready."""
+        self._seq += 1
+        seq, config, ex = self._seq, self.config, self.explorer
+        self._started = time.perf_counter()
+        self._parts = {"config": config}
+        self._pending = {"run", "design", "gains", "policies"}
+        self._show_busy()
+        self.futures = {
+            "run": ex.run(config),
+            "design": ex.design(config),
+            "gains": ex.gain_bars(config),
+            "policies": ex.policy_bars(config),
+        }
+        for part, future in self.futures.items():
+            if self.background:
+                future.add_done_callback(partial(self._post, part, seq))
+            else:
+                self._receive(part, seq, future)
+
+    def _post(self, part: str, seq: int, future: Future[Any]) -> None:
+        # On a worker thread: hand the part to the event loop (the one thread-safe Document call).
+        if self._closed or seq != self._seq:
             return
-        self.message.text = ""
-        self.last = result
-        self._show(result)
-        r = result.run
+        try:
+            self.doc.add_next_tick_callback(partial(self._receive, part, seq, future))
+        except Exception:  # the session went away meanwhile: nothing to draw on
+            self._closed = True
+
+    def _receive(self, part: str, seq: int, future: Future[Any]) -> None:
+        """Draw one finished part of request ``seq`` (dropped if a newer request was made meanwhile)."""
+        if seq != self._seq or future.cancelled():
+            return
+        self._pending.discard(part)
+        error = future.exception()
+        if part == "policies" and isinstance(error, ImportError):  # no DAQP: the other bars still show
+            self._parts["policies_missing"] = str(error).splitlines()[0]
+            nan = np.full(len(POLICY_STRATEGIES), np.nan)
+            self._parts[part] = (nan, nan)
+        elif error is not None:
+            # the library's own validation errors are one line; anything else is named with its type
+            first = (str(error).splitlines() or [""])[0]
+            known = isinstance(error, (ConfigError, ValueError)) and first
+            self.message.text = first if known else f"{_PART_NAMES[part]} failed: {type(error).__name__}: {first}"
+            self._pending.clear()
+            self._show_busy()
+            return
+        else:
+            self._parts[part] = future.result()
+        config = self._parts["config"]
+        if part == "run":
+            self.message.text = ""
+            self._show_run(config, self._parts["run"])
+            self._show_frame(self._parts["run"])
+            self._show_status(config)
+        elif part == "design":
+            self._show_design(config, self._parts["design"])
+        if part in ("gains", "policies") and "gains" in self._parts:
+            bars = self._parts["gains"]
+            if "policies" in self._parts:
+                bars = with_policies(bars, *self._parts["policies"])
+            self._show_bars(bars, config)
+        if not self._pending:
+            views, bars = self._parts["design"], with_policies(self._parts["gains"], *self._parts["policies"])
+            seconds = {"total": time.perf_counter() - self._started}
+            self.last = result_of(config, self._parts["run"], views, bars, seconds=seconds)
+        self._show_busy()
+
+    def _show_busy(self) -> None:
+        left = [name for part, name in _PART_NAMES.items() if part in self._pending]
+        self.busy.text = f"computing {', '.join(left)}…" if left else ""
+        if "run" in self._pending:
+            self.status.text = f"<b>{self.config.strategy}</b>: computing…"
+
+    def _show_status(self, config: ExplorerConfig) -> None:
+        r = self._parts["run"]
         verdict = (
             f"recovered in {r.return_time:.2f} s"
             if r.outcome == "recovered"
@@ -171,20 +277,16 @@ class Page:
                 else r.outcome
             )
         )
-        ms = 1e3 * (time.perf_counter() - start)
-        self.status.text = f"<b>{result.config.strategy}</b>: {verdict} &nbsp; (computed in {ms:.0f} ms)"
-        self.url.text = "&".join(f"{k}={v}" for k, v in result.config.to_query().items())
+        ms = 1e3 * (time.perf_counter() - self._started)
+        self.status.text = f"<b>{config.strategy}</b>: {verdict} &nbsp; (computed in {ms:.0f} ms)"
+        self.url.text = "&".join(f"{k}={quote(v, safe='')}" for k, v in config.to_query().items())
 
-    def _show(self, result: ExplorerResult) -> None:
-        self._show_run(result)
-        self._show_design(result)
-        self._show_frame(result)
-
-    def _show_run(self, result: ExplorerResult) -> None:
-        r, c = result.run, result.config
+    def _show_run(self, c: ExplorerConfig, r: Run) -> None:
         body = robot(c.robot)
         top, sole = body.params.l1 + body.params.l2, body.foot.sole_height
-        back, front = result.support
+        s = c.settings()
+        crit = s.criteria
+        back, front = crit.stance.support_interval(crit.foot or NAO_FOOT)
         self.sources.traj.data = {
             "t": r.t,
             "q1": r.x[:, 0],
@@ -204,8 +306,9 @@ class Page:
             "toe_margin": r.toe_margin,
             "heel_margin": r.heel_margin,
         }
-        (lo1, hi1), (lo2, hi2) = result.joint_range
-        tl = result.torque_limit[0]
+        assert crit.joint_range is not None
+        (lo1, hi1), (lo2, hi2) = crit.joint_range
+        tl = s.torque_limit[0]
         ends = np.array([r.t[0], r.t[-1]])
         self.sources.limits.data = {
             "t": ends,
@@ -232,8 +335,8 @@ class Page:
             span.visible = r.event_time is not None
             span.location = r.event_time or 0.0
 
-    def _show_design(self, result: ExplorerResult) -> None:
-        c, b = result.config, result.basin
+    def _show_design(self, c: ExplorerConfig, views: DesignViews) -> None:
+        b = views.basin
         dx = b.x_values[1] - b.x_values[0]
         dy = b.y_values[1] - b.y_values[0]
         self.sources.basin_img.data = {
@@ -244,15 +347,38 @@ class Page:
             "dh": [b.y_values[-1] - b.y_values[0] + dy],
         }
         self.sources.basin_mark.data = {"x": [c.signed_impulse], "y": [c.push_height]}
-        self.sources.bars.data = {
-            "strategy": list(result.bars.strategies),
-            "forward": result.bars.forward,
-            "backward": result.bars.backward,
-        }
-        self.sources.files.data = {"json": [result.design_json], "c": [result.design_c]}
+        self.sources.files.data = {"json": [views.design_json], "c": [views.design_c]}
 
-    def _show_frame(self, result: ExplorerResult) -> None:
-        r, n = result.run, result.run.t.size
+    def _show_bars(self, bars: PushBars, c: ExplorerConfig) -> None:
+        names, forward, backward = list(bars.strategies), list(bars.forward), list(bars.backward)
+        names.append(BOUND)
+        b = bars.bound
+        forward.append(b.forward if b else math.nan)
+        backward.append(b.backward if b else math.nan)
+        self.sources.bars.data = {"strategy": names, "forward": forward, "backward": backward}
+        pending = bars.pending
+        lines = [f"Bars at the push height, {bars.height:.3f} m."]
+        if pending and "policies" in self._pending:
+            lines.append(f"<b>{', '.join(pending)}: computing…</b> (a policy's push search takes seconds)")
+        elif pending:
+            why = self._parts.get("policies_missing", "this server searches no policy limits")
+            lines.append(f"{', '.join(pending)}: not computed ({html.escape(why)}).")
+        if b is None:
+            lines.append(
+                "No bound: no shipped bound record matches this robot with these limits and criteria "
+                "(<code>biped-balance bound</code> computes one)."
+            )
+        else:
+            lines.append(
+                f"The {BOUND} is the largest push any torque history recovers ({b.mode}, trajectory "
+                f"optimisation, {b.source}) at the trunk's CoM height, {b.height:.3f} m "
+                f"(push height / robot height {b.height / _robot_height(c):.3f})"
+                + ("." if abs(b.height - bars.height) <= 1e-6 else ", not at this push height.")
+            )
+        self.bars_note.text = " ".join(lines)
+
+    def _show_frame(self, r: Run) -> None:
+        n = r.t.size
         sole = -self.sources.ground.data["z"][0]
         last = max((n - 1) // FRAME_STRIDE, 1)
         self.frame.end = last
@@ -268,3 +394,8 @@ class Page:
         for cur in self.cursors:
             cur.location = float(r.t[i])
         self.clock.text = f"t = {r.t[i]:.3f} s"
+
+
+def _robot_height(c: ExplorerConfig) -> float:
+    p = robot(c.robot).params
+    return p.l1 + p.l2

@@ -13,16 +13,19 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from bokeh.models import ColumnDataSource, LinearColorMapper, Span
+from bokeh.models import ColumnDataSource, DataRange1d, LinearColorMapper, Span
 from bokeh.plotting import figure
 from bokeh.transform import dodge
 
-from biped_balance.control.strategies import LQR_STRATEGIES
+from biped_balance.control.strategies import STRATEGIES
 from biped_balance.model.events import OUTCOME_LABELS
 from biped_balance.model.params import TwoLinkParams
 from biped_balance.reports.basin import COLORS
 
-__all__ = ["Series", "Sources", "design_figures", "outcome_key", "robot_figure", "series_figures"]
+__all__ = ["BOUND", "Series", "Sources", "design_figures", "outcome_key", "robot_figure", "series_figures"]
+
+BOUND = "bound"
+"""The bar chart's category of the shipped ankle+hip bound (the largest push any torque history recovers)."""
 
 
 class Sources:
@@ -139,28 +142,28 @@ def design_figures(src: Sources) -> dict[str, Any]:
     )
     bars = figure(
         title="largest recovered push at this height (N·s)",
-        x_range=list(LQR_STRATEGIES),
+        x_range=[*STRATEGIES, BOUND],
         width=520,
-        height=260,
+        height=280,
         name="bars",
+        y_range=DataRange1d(start=0.0, range_padding=0.08),
+        toolbar_location=None,
     )
-    bars.vbar(
-        x=dodge("strategy", -0.18, range=bars.x_range),
-        top="forward",
-        width=0.34,
-        source=src.bars,
-        color="#1f77b4",
-        legend_label="forward",
-    )
-    bars.vbar(
-        x=dodge("strategy", 0.18, range=bars.x_range),
-        top="backward",
-        width=0.34,
-        source=src.bars,
-        color="#ff7f0e",
-        legend_label="backward",
-    )
-    bars.legend.location = "top_left"
+    for offset, column_name, color in ((-0.18, "forward", "#1f77b4"), (0.18, "backward", "#ff7f0e")):
+        bars.vbar(
+            x=dodge("strategy", offset, range=bars.x_range),
+            top=column_name,
+            width=0.34,
+            source=src.bars,
+            color=color,
+            legend_label=column_name,
+        )
+    bars.xaxis.major_label_orientation = 0.6
+    bars.xgrid.visible = False
+    # The legend beside the plot, not over the bars (it hid the top of the first bar).
+    legend = bars.legend[0]
+    legend.label_text_font_size = "8pt"
+    bars.add_layout(legend, "right")
     return {"basin": basin_fig, "bars": bars}
 
 

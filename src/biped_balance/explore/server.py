@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import webbrowser
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
+from pathlib import Path
 
 from biped_balance.explore.compute import Explorer
+from biped_balance.explore.robots import add_robot_file
 
 __all__ = ["ExtraMissing", "make_server", "serve"]
 
@@ -21,7 +23,13 @@ def _bokeh() -> None:
         raise ExtraMissing("the explorer needs Bokeh: pip install 'biped-balance[explore]'") from None
 
 
-def make_server(*, port: int = 5006, address: str = "127.0.0.1", explorer: Explorer | None = None):
+def make_server(
+    *,
+    port: int = 5006,
+    address: str = "127.0.0.1",
+    explorer: Explorer | None = None,
+    robot_files: Sequence[str | Path] = (),
+):
     """A Bokeh server (not started) with the page at ``/``.
 
     Parameters
@@ -32,8 +40,22 @@ def make_server(*, port: int = 5006, address: str = "127.0.0.1", explorer: Explo
         Interface to bind (127.0.0.1 by default: only this machine can connect).
     explorer : Explorer, optional
         Shared by all tabs (and its cache).
+    robot_files : sequence of paths, keyword-only
+        Robot files the page offers besides the library (read now, named by
+        their stems: :func:`~biped_balance.explore.robots.add_robot_file`);
+        a request can name only these and the library's robots, never a path.
+
+    Raises
+    ------
+    ValueError
+        ``address`` is empty or not a host name (one line); ParameterError (a
+        ValueError): a robot file is unreadable or its name is taken.
     """
     _bokeh()
+    if not address or any(c.isspace() or c in "/?#@[]" for c in address):
+        raise ValueError(f"--host must name this machine's interface, e.g. 127.0.0.1 or 0.0.0.0 (got {address!r})")
+    for path in robot_files:
+        add_robot_file(path)
     from bokeh.application import Application
     from bokeh.application.handlers.function import FunctionHandler
     from bokeh.server.server import Server
@@ -47,10 +69,20 @@ def make_server(*, port: int = 5006, address: str = "127.0.0.1", explorer: Explo
 
 
 def serve(
-    *, port: int = 5006, address: str = "127.0.0.1", open_browser: bool = True, announce: Callable[[str], None] = print
+    *,
+    port: int = 5006,
+    address: str = "127.0.0.1",
+    open_browser: bool = True,
+    robot_files: Sequence[str | Path] = (),
+    announce: Callable[[str], None] = print,
 ) -> None:
     """Start the server, print its URL, open a browser tab (unless told not to) and run until interrupted."""
-    server = make_server(port=port, address=address)
+    explorer = Explorer()
+    try:
+        server = make_server(port=port, address=address, explorer=explorer, robot_files=robot_files)
+    except BaseException:
+        explorer.close()
+        raise
     server.start()
     url = f"http://{address}:{server.port}/"
     announce(f"biped-balance explorer at {url} (Ctrl+C stops it)")
@@ -62,3 +94,4 @@ def serve(
         announce("stopped")
     finally:
         server.stop()
+        explorer.close()
