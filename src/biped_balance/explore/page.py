@@ -109,8 +109,8 @@ class Page:
         self.futures: dict[str, Future[Any]] = {}  # the latest request's parts
         self._closed = False
         doc.on_session_destroyed(self._session_destroyed)
+        self._notice = self.message.text = link_error  # shown until the first change
         self.refresh()
-        self.message.text = link_error or self.message.text
         doc.title = "biped-balance explorer"
         doc.add_root(self._layout(plots))
 
@@ -189,7 +189,7 @@ class Page:
         except ConfigError as exc:
             self.message.text = str(exc)
             return
-        self.config = config
+        self.config, self._notice = config, ""
         self.refresh()
 
     def refresh(self) -> None:
@@ -243,7 +243,7 @@ class Page:
             self._parts[part] = future.result()
         config = self._parts["config"]
         if part == "run":
-            self.message.text = ""
+            self.message.text = self._notice
             self._show_run(config, self._parts["run"])
             self._show_frame(self._parts["run"])
             self._show_status(config)

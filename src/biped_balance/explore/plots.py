@@ -27,12 +27,18 @@ __all__ = ["BOUND", "Series", "Sources", "design_figures", "outcome_key", "robot
 BOUND = "bound"
 """The bar chart's category of the shipped ankle+hip bound (the largest push any torque history recovers)."""
 
+TRAJ_COLUMNS = (
+    *("t", "q1", "q2", "dq1", "dq2", "tau1", "tau2", "hip_x", "hip_z", "head_x", "head_z", "com_x", "com_z"),
+    *("zmp", "cp", "toe_margin", "heel_margin"),
+)
+"""The run's columns in ``Sources.traj`` (empty until the first run is drawn)."""
+
 
 class Sources:
     """The data sources of one page: what the browser draws, filled by the page on every change."""
 
     def __init__(self) -> None:
-        self.traj = ColumnDataSource(name="traj")
+        self.traj = ColumnDataSource({name: [] for name in TRAJ_COLUMNS}, name="traj")
         self.stick = ColumnDataSource({"x": [], "z": []})
         self.marks = ColumnDataSource({"x": [], "z": [], "name": [], "color": []})
         self.ground = ColumnDataSource({"x": [], "z": []})
@@ -57,7 +63,7 @@ def robot_figure(params: TwoLinkParams, s: Sources) -> Any:
         match_aspect=True,
         x_range=(-0.75 * top, 0.75 * top),
         y_range=(-0.2 * top, 1.2 * top),
-        name="robot",
+        name="robot-figure",
     )
     fig.line("x", "z", source=s.ground, line_width=6, color="#555555", legend_label="support")
     fig.line("x", "z", source=s.stick, line_width=5, color="#1f77b4")
