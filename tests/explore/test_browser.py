@@ -1,6 +1,7 @@
 """The explorer in a real browser: headless Chromium (Debian's package) driven by Selenium."""
 
 import asyncio
+import logging
 import os
 import shutil
 import socket
@@ -57,15 +58,17 @@ def _free_port():
 
 @pytest.fixture(scope="module")
 def server():
+    from biped_balance.explore.compute import Explorer
     from biped_balance.explore.server import make_server
 
     port = _free_port()
     ready = threading.Event()
     box = {}
+    explorer = Explorer()
 
     def serve():
         asyncio.set_event_loop(asyncio.new_event_loop())
-        srv = make_server(port=port)
+        srv = make_server(port=port, explorer=explorer)
         srv.start()
         box["server"] = srv
         ready.set()
@@ -74,10 +77,11 @@ def server():
     thread = threading.Thread(target=serve, daemon=True)
     thread.start()
     assert ready.wait(60)
-    yield f"http://127.0.0.1:{port}/"
+    yield f"http://127.0.0.1:{port}/", explorer
     srv = box["server"]
     srv.io_loop.add_callback(srv.io_loop.stop)
     thread.join(10)
+    explorer.close()
 
 
 @pytest.fixture(scope="module")
@@ -118,8 +122,13 @@ def _wait(predicate, timeout=120.0):
     raise AssertionError("timed out waiting for the page")
 
 
-def test_push_slider_changes_plots_and_outcome(server, browser, tmp_path):
-    browser.get(server + "?duration=2&strategy=ankle&impulse=0.5")
+@pytest.fixture
+def url(server):
+    return server[0]
+
+
+def test_push_slider_changes_plots_and_outcome(url, browser, tmp_path):
+    browser.get(url + "?duration=2&strategy=ankle&impulse=0.5")
     status = _wait(lambda: _done(browser), timeout=600)
     assert "recovered" in status
     q1_before = browser.execute_script(MODEL, "traj", "data")["q1"]
@@ -146,8 +155,8 @@ def test_push_slider_changes_plots_and_outcome(server, browser, tmp_path):
     print(f"slider change to updated plots: {latency:.2f} s (one key press)")
 
 
-def test_a_bad_typed_value_is_shown_on_the_page(server, browser):
-    browser.get(server + "?duration=2")
+def test_a_bad_typed_value_is_shown_on_the_page(url, browser):
+    browser.get(url + "?duration=2")
     _wait(lambda: _done(browser), timeout=600)
     box = _wait(lambda: browser.execute_script(FIND, "input[type='text']"))
     box.clear()
@@ -158,9 +167,9 @@ def test_a_bad_typed_value_is_shown_on_the_page(server, browser):
     assert not errors, errors
 
 
-def test_downloads_give_the_run_and_the_design(server, browser, tmp_path):
+def test_downloads_give_the_run_and_the_design(url, browser, tmp_path):
     browser.execute_cdp_cmd("Page.setDownloadBehavior", {"behavior": "allow", "downloadPath": str(tmp_path)})
-    browser.get(server + "?duration=1")
+    browser.get(url + "?duration=1")
     _wait(lambda: _done(browser), timeout=600)
     for label, fname in (
         ("download run (CSV)", "biped-balance-run.csv"),
@@ -177,9 +186,9 @@ def test_downloads_give_the_run_and_the_design(server, browser, tmp_path):
     assert "#define" in (tmp_path / "design.h").read_text()
 
 
-def test_the_policy_strategies_are_offered_and_run(server, browser):
+def test_the_policy_strategies_are_offered_and_run(url, browser):
     pytest.importorskip("daqp")
-    browser.get(server + "?duration=1&strategy=mpc&impulse=0.5")
+    browser.get(url + "?duration=1&strategy=mpc&impulse=0.5")
     status = _wait(lambda: _done(browser), timeout=600)
     assert "<b>mpc</b>" in status and "recovered" in status
     options = browser.execute_script(MODEL, "strategy", "options")
@@ -188,12 +197,31 @@ def test_the_policy_strategies_are_offered_and_run(server, browser):
     assert not errors, errors
 
 
-def test_a_link_naming_a_library_robot_and_bad_values(server, browser):
+def test_a_link_naming_a_library_robot_and_bad_values(url, browser):
     # once a 500 (robot=) and a UnicodeDecodeError (%ff): now the page, its defaults and a notice
-    browser.get(server + "?duration=1&robot=nao-v5&strategy=%ff")
+    browser.get(url + "?duration=1&robot=nao-v5&strategy=%ff")
     _wait(lambda: _done(browser), timeout=600)
     assert browser.execute_script(MODEL, "robot", "value") == "nao-v5"
     assert "strategy must be UTF-8" in browser.execute_script(MODEL, "message", "text")
     factors = browser.execute_script("return Bokeh.documents[0].get_model_by_name('bars').x_range.factors")
     assert {"pd", "mpc", "capture-point", "bound"} <= set(factors)
     assert "robot=nao-v5" in browser.current_url
+
+
+def test_a_tab_closed_while_computing_logs_nothing(server, browser, caplog):
+    # A compute that blocked the event loop sent its patches to the closed tab's socket once done:
+    # "Failed sending message as connection was closed", a warning per patch.
+    pytest.importorskip("daqp")
+    url, explorer = server
+    keep = browser.current_window_handle
+    browser.switch_to.new_window("tab")
+    browser.get(url + "?duration=1&strategy=ankle&impulse=0.3")
+    _wait(lambda: _done(browser), timeout=600)
+    browser.execute_script("Bokeh.documents[0].get_model_by_name('strategy').value = 'mpc'")
+    _wait(lambda: "computing" in (browser.execute_script(MODEL, "busy", "text") or ""), timeout=60)
+    browser.close()  # while the MPC run and basin compute
+    browser.switch_to.window(keep)
+    for pool in (explorer._runs, explorer._designs, explorer._policies):  # FIFO: after what was queued
+        pool.submit(lambda: None).result(timeout=600)
+    time.sleep(2.0)
+    assert not [r for r in caplog.records if r.levelno >= logging.WARNING], caplog.text
