@@ -136,8 +136,7 @@ class Page:
         key = outcome_key()
         anim = column(plots["robot"], row(self.play, self.clock), self.frame, plots["basin"], Div(text=key, width=420))
         right = column(
-            self.status,
-            self.busy,
+            row(self.status, self.busy),
             self.message,
             plots["q"],
             plots["u"],
