@@ -110,13 +110,17 @@ class _ServerDoc(Document):
         self.ticks.append(callback)
 
 
-def test_background_parts_arrive_by_next_tick_and_stale_ones_are_dropped(explorer):
+def test_background_parts_arrive_by_next_tick_and_stale_ones_are_dropped(explorer, monkeypatch):
     import time
 
+    runs = []
+    real_run = explorer.run
+    monkeypatch.setattr(explorer, "run", lambda config: runs.append(config.impulse) or real_run(config))
     doc = _ServerDoc()
     page = Page(doc, {"duration": [b"2"]}, explorer, background=True)
     assert "computing" in page.status.text and "computing" in page.busy.text  # nothing computed on the loop
-    page.widgets["impulse"].value = 0.25  # a newer request before the first one's parts are drawn
+    for impulse in (0.2, 0.22, 0.25):  # newer requests (a dragged slider) before the first one's run is drawn
+        page.widgets["impulse"].value = impulse
 
     def drain(until):
         end = time.monotonic() + 600
@@ -127,6 +131,7 @@ def test_background_parts_arrive_by_next_tick_and_stale_ones_are_dropped(explore
 
     drain(lambda: page.last is not None)
     assert page.last is not None and page.last.config.impulse == 0.25  # the first request's parts were dropped
+    assert runs == [1.0, 0.25]  # one run at a time per tab: of the changes made meanwhile, the latest
     assert page.busy.text == "" and "recovered" in page.status.text
     assert np.array(page.sources.traj.data["q1"]).size == page.last.run.t.size
     # a closed tab: nothing more is posted to its document

@@ -107,6 +107,7 @@ class Page:
         self._seq = 0  # the latest request; a part of an older one is stale
         self._parts: dict[str, Any] = {}
         self.futures: dict[str, Future[Any]] = {}  # the latest request's parts
+        self._running: Future[Any] | None = None  # this tab's run, until the loop has handled its end
         self._closed = False
         doc.on_session_destroyed(self._session_destroyed)
         self._notice = self.message.text = link_error  # shown until the first change
@@ -192,27 +193,70 @@ class Page:
         self.refresh()
 
     def refresh(self) -> None:
-        """Recompute the configuration; each view is pushed to the browser when its part is ready."""
+        """Recompute the configuration; each view is pushed to the browser when its part is ready.
+
+        The run goes first, alone (the parts share the interpreter: a run computed
+        beside a basin takes about twice as long); the design's parts start when it
+        is done.  One run per tab at a time: changes made meanwhile (a dragged
+        slider) wait, and only the latest of them runs next.
+        """
         self._seq += 1
-        seq, config, ex = self._seq, self.config, self.explorer
         self._started = time.perf_counter()
-        self._parts = {"config": config}
+        self._parts = {"config": self.config}
         self._pending = {"run", "design", "gains", "policies"}
         self._show_busy()
-        self.futures = {
-            "run": ex.run(config),
+        if self.background and self._running is not None:
+            return  # _run_done starts the latest request
+        self._start()
+
+    def _start(self) -> None:
+        seq, config = self._seq, self._parts["config"]
+        run = self._running = self.explorer.run(config)
+        self.futures = {"run": run}
+        if self.background:
+            run.add_done_callback(partial(self._post_run, seq))
+            return
+        self._receive("run", seq, run)
+        self._start_design(seq, config)
+
+    def _start_design(self, seq: int, config: ExplorerConfig) -> None:
+        ex = self.explorer
+        parts: dict[str, Future[Any]] = {
             "design": ex.design(config),
             "gains": ex.gain_bars(config),
             "policies": ex.policy_bars(config),
         }
-        for part, future in self.futures.items():
+        self.futures.update(parts)
+        for part, future in parts.items():
             if self.background:
                 future.add_done_callback(partial(self._post, part, seq))
             else:
                 self._receive(part, seq, future)
 
+    def _post_run(self, seq: int, future: Future[Any]) -> None:
+        # On a worker thread: the run is done; the event loop draws it and starts what comes next.
+        if not self._closed:
+            try:
+                self.doc.add_next_tick_callback(partial(self._run_done, seq, future))
+            except Exception:  # the session went away meanwhile: nothing to draw on
+                self._closed = True
+
+    def _run_done(self, seq: int, future: Future[Any]) -> None:
+        if self._running is future:
+            self._running = None
+        if self._closed:
+            return
+        if seq != self._seq:  # changes came in while it ran: run the latest now
+            if self._running is None:
+                self._start()
+            return
+        self._receive("run", seq, future)
+        if not future.exception():
+            self._start_design(seq, self._parts["config"])
+
     def _post(self, part: str, seq: int, future: Future[Any]) -> None:
-        # On a worker thread: hand the part to the event loop (the one thread-safe Document call).
+        # On a worker thread (or the loop, for a cached part): hand the part to the event loop
+        # (add_next_tick_callback: the one thread-safe Document call).
         if self._closed or seq != self._seq:
             return
         try:
