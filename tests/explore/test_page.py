@@ -38,6 +38,8 @@ def test_a_library_robot_in_the_link(explorer):
     page = _page(explorer, {"robot": [b"nao-v5"], "duration": [b"2"]})
     assert page.config.robot == "nao-v5" and page.widgets["robot"].value == "nao-v5"
     assert page.message.text == "" and "robot=nao-v5" in page.url.text
+    plus = _page(explorer, {"strategy": [b"lqr+pd"], "duration": [b"1"]})
+    assert plus.url.text == "strategy=lqr%2Bpd&duration=1"  # '+' would read back as a space
 
 
 def test_every_strategy_and_the_bound_are_in_the_bars(monkeypatch):

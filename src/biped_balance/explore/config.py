@@ -1,10 +1,12 @@
 """What the explorer page shows: one frozen, validated configuration and its URL form.
 
 Every control of the page is a field of :class:`ExplorerConfig`; the page's
-query string is :meth:`ExplorerConfig.to_query`, and a shared link is read
-back by :meth:`ExplorerConfig.from_query`, which refuses unknown keys and
-out-of-range values with a one-line :class:`ConfigError` naming the field
-and its allowed range (the page shows the message; the server never raises).
+query string is :meth:`ExplorerConfig.to_query`.  :meth:`ExplorerConfig.from_query`
+reads one back strictly: an unknown key, a value that is not UTF-8 text, not a
+number or out of range is a one-line :class:`ConfigError` naming the field and
+its allowed range.  The page reads a shared link with :meth:`ExplorerConfig.from_link`,
+which keeps each bad setting's default and returns one notice per setting (the
+page shows them; no address makes the server raise).
 """
 
 from __future__ import annotations
