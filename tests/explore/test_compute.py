@@ -156,3 +156,22 @@ def test_a_policy_strategy_runs_the_same_policy_as_the_library(explorer, name):
     assert_allclose(r.run.u, ref.u, rtol=0, atol=1e-9)
     assert r.basin.outcome.shape == POLICY_BASIN_GRID[::-1]
     assert json.loads(r.design_json)["kind"] == "policy" and "not fixed gains" in r.design_c
+
+
+def test_the_workers_never_hold_up_exit_and_close_drops_queued_work():
+    import threading
+    import time
+
+    ex = Explorer(policies=False)
+    gate = threading.Event()
+    busy = ex._designs.submit(gate.wait, 30)
+    queued = ex._designs.submit(lambda: 1)
+    end = time.monotonic() + 30
+    while not busy.running() and time.monotonic() < end:
+        time.sleep(0.01)
+    # daemon threads: a Ctrl+C ends the server at once, not after a policy's push search
+    assert all(t.daemon for pool in (ex._runs, ex._designs, ex._policies) for t in pool._threads)
+    ex.close()
+    assert queued.cancelled() and not busy.cancelled()
+    gate.set()
+    assert busy.result(timeout=30) is True

@@ -13,12 +13,14 @@ caches them: moving the push slider recomputes only the 4 s run.
 from __future__ import annotations
 
 import io
+import queue
 import threading
 import time
 from collections import OrderedDict
 from collections.abc import Callable
-from concurrent.futures import Future, ThreadPoolExecutor
+from concurrent.futures import Future
 from dataclasses import dataclass, replace
+from functools import partial
 from typing import Any, TypeVar
 
 import numpy as np
@@ -239,6 +241,51 @@ def _bars_key(config: ExplorerConfig, *, policy: bool) -> tuple[ExplorerConfig, 
 T = TypeVar("T")
 
 
+class _DaemonPool:
+    """A first-in first-out thread pool whose threads never hold up the interpreter's exit.
+
+    ``concurrent.futures.ThreadPoolExecutor`` joins its threads at exit, so a
+    policy's push search (seconds) kept a stopped server alive; these threads are
+    daemons, and a Ctrl+C stops the server at once (the computing holds no files).
+    """
+
+    def __init__(self, workers: int, name: str) -> None:
+        self._queue: queue.SimpleQueue[tuple[Future[Any], Callable[[], Any]] | None] = queue.SimpleQueue()
+        self._threads = [threading.Thread(target=self._work, name=f"{name}-{i}", daemon=True) for i in range(workers)]
+        for thread in self._threads:
+            thread.start()
+
+    def _work(self) -> None:
+        while (item := self._queue.get()) is not None:
+            future, fn = item
+            if not future.set_running_or_notify_cancel():
+                continue
+            try:
+                result = fn()
+            except BaseException as exc:  # handed to whoever waits on the future
+                future.set_exception(exc)
+            else:
+                future.set_result(result)
+
+    def submit(self, fn: Callable[..., T], *args: Any) -> Future[T]:
+        """Queue ``fn(*args)``; its future at once."""
+        future: Future[T] = Future()
+        self._queue.put((future, partial(fn, *args)))
+        return future
+
+    def shutdown(self) -> None:
+        """Cancel the queued work and end the threads once their running work is done."""
+        while True:
+            try:
+                item = self._queue.get_nowait()
+            except queue.Empty:
+                break
+            if item is not None:
+                item[0].cancel()
+        for _ in self._threads:
+            self._queue.put(None)
+
+
 class Explorer:
     """Computes the explorer's views off the caller's thread, caching what depends on the design only.
 
@@ -263,16 +310,16 @@ class Explorer:
         self.policies = policies
         self._lock = threading.Lock()
         self._cache: OrderedDict[tuple[object, ...], Future[Any]] = OrderedDict()
-        self._runs = ThreadPoolExecutor(2, thread_name_prefix="explorer-run")
-        self._designs = ThreadPoolExecutor(1, thread_name_prefix="explorer-design")
-        self._policies = ThreadPoolExecutor(1, thread_name_prefix="explorer-policy")
+        self._runs = _DaemonPool(2, "explorer-run")
+        self._designs = _DaemonPool(1, "explorer-design")
+        self._policies = _DaemonPool(1, "explorer-policy")
 
     def close(self) -> None:
         """Stop the worker threads (queued work is dropped; what is running finishes)."""
         for pool in (self._runs, self._designs, self._policies):
-            pool.shutdown(wait=False, cancel_futures=True)
+            pool.shutdown()
 
-    def _cached(self, key: tuple[object, ...], pool: ThreadPoolExecutor, fn: Callable[[], T]) -> Future[T]:
+    def _cached(self, key: tuple[object, ...], pool: _DaemonPool, fn: Callable[[], T]) -> Future[T]:
         with self._lock:
             hit = self._cache.get(key)
             if hit is not None and not hit.cancelled():
