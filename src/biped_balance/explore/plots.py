@@ -13,23 +13,32 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from bokeh.models import ColumnDataSource, LinearColorMapper, Span
+from bokeh.models import ColumnDataSource, DataRange1d, LinearColorMapper, Span
 from bokeh.plotting import figure
 from bokeh.transform import dodge
 
-from biped_balance.control.strategies import LQR_STRATEGIES
+from biped_balance.control.strategies import STRATEGIES
 from biped_balance.model.events import OUTCOME_LABELS
 from biped_balance.model.params import TwoLinkParams
 from biped_balance.reports.basin import COLORS
 
-__all__ = ["Series", "Sources", "design_figures", "outcome_key", "robot_figure", "series_figures"]
+__all__ = ["BOUND", "Series", "Sources", "design_figures", "outcome_key", "robot_figure", "series_figures"]
+
+BOUND = "bound"
+"""The bar chart's category of the shipped ankle+hip bound (the largest push any torque history recovers)."""
+
+TRAJ_COLUMNS = (
+    *("t", "q1", "q2", "dq1", "dq2", "tau1", "tau2", "hip_x", "hip_z", "head_x", "head_z", "com_x", "com_z"),
+    *("zmp", "cp", "toe_margin", "heel_margin"),
+)
+"""The run's columns in ``Sources.traj`` (empty until the first run is drawn)."""
 
 
 class Sources:
     """The data sources of one page: what the browser draws, filled by the page on every change."""
 
     def __init__(self) -> None:
-        self.traj = ColumnDataSource(name="traj")
+        self.traj = ColumnDataSource({name: [] for name in TRAJ_COLUMNS}, name="traj")
         self.stick = ColumnDataSource({"x": [], "z": []})
         self.marks = ColumnDataSource({"x": [], "z": [], "name": [], "color": []})
         self.ground = ColumnDataSource({"x": [], "z": []})
@@ -54,7 +63,7 @@ def robot_figure(params: TwoLinkParams, s: Sources) -> Any:
         match_aspect=True,
         x_range=(-0.75 * top, 0.75 * top),
         y_range=(-0.2 * top, 1.2 * top),
-        name="robot",
+        name="robot-figure",
     )
     fig.line("x", "z", source=s.ground, line_width=6, color="#555555", legend_label="support")
     fig.line("x", "z", source=s.stick, line_width=5, color="#1f77b4")
@@ -139,28 +148,28 @@ def design_figures(src: Sources) -> dict[str, Any]:
     )
     bars = figure(
         title="largest recovered push at this height (N·s)",
-        x_range=list(LQR_STRATEGIES),
+        x_range=[*STRATEGIES, BOUND],
         width=520,
-        height=260,
+        height=280,
         name="bars",
+        y_range=DataRange1d(start=0.0, range_padding=0.08),
+        toolbar_location=None,
     )
-    bars.vbar(
-        x=dodge("strategy", -0.18, range=bars.x_range),
-        top="forward",
-        width=0.34,
-        source=src.bars,
-        color="#1f77b4",
-        legend_label="forward",
-    )
-    bars.vbar(
-        x=dodge("strategy", 0.18, range=bars.x_range),
-        top="backward",
-        width=0.34,
-        source=src.bars,
-        color="#ff7f0e",
-        legend_label="backward",
-    )
-    bars.legend.location = "top_left"
+    for offset, column_name, color in ((-0.18, "forward", "#1f77b4"), (0.18, "backward", "#ff7f0e")):
+        bars.vbar(
+            x=dodge("strategy", offset, range=bars.x_range),
+            top=column_name,
+            width=0.34,
+            source=src.bars,
+            color=color,
+            legend_label=column_name,
+        )
+    bars.xaxis.major_label_orientation = 0.6
+    bars.xgrid.visible = False
+    # The legend beside the plot, not over the bars (it hid the top of the first bar).
+    legend = bars.legend[0]
+    legend.label_text_font_size = "8pt"
+    bars.add_layout(legend, "right")
     return {"basin": basin_fig, "bars": bars}
 
 
