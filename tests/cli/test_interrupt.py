@@ -91,3 +91,24 @@ def test_ctrl_c_leaves_a_sweep_that_resumes(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["slow.toml", "sw"]
     assert (tmp_path / "sw" / "spec.json").is_file()
     assert not list((tmp_path / "sw" / "chunks").glob(".*"))  # no half-written chunk
+
+
+def test_ctrl_c_stops_the_explorer_server_with_130_and_one_line(tmp_path):
+    pytest.importorskip("bokeh")
+    import socket
+
+    with socket.socket() as probe:  # a free port for the server
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(sys.path))
+    argv = [sys.executable, "-m", "biped_balance", "explore", "--no-browser", "--port", str(port)]
+    proc = subprocess.Popen(argv, cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    assert proc.stdout is not None
+    try:
+        url = proc.stdout.readline()  # the server listens once it has said where
+        assert f":{port}/" in url, url
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=60)  # a hang guard, not a timing
+    finally:
+        proc.kill()
+    _check(proc.returncode, url + out, err)

@@ -76,7 +76,11 @@ def serve(
     robot_files: Sequence[str | Path] = (),
     announce: Callable[[str], None] = print,
 ) -> None:
-    """Start the server, print its URL, open a browser tab (unless told not to) and run until interrupted."""
+    """Start the server, print its URL, open a browser tab (unless told not to) and run until interrupted.
+
+    Ctrl-C stops the server and closes the explorer's worker pools, then raises :class:`KeyboardInterrupt`
+    on to the caller (the command line answers it with one line and exit code 130).
+    """
     explorer = Explorer()
     try:
         server = make_server(port=port, address=address, explorer=explorer, robot_files=robot_files)
@@ -90,8 +94,6 @@ def serve(
         server.io_loop.add_callback(lambda: webbrowser.open_new_tab(url))
     try:
         server.io_loop.start()
-    except KeyboardInterrupt:
-        announce("stopped")
-    finally:
+    finally:  # Ctrl-C goes on to the command line: one line, exit 130, as every command stops
         server.stop()
         explorer.close()
