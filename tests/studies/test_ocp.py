@@ -90,3 +90,34 @@ def test_a_compiled_problem_leaves_no_files_in_the_working_folder(tmp_path, monk
     del problem, sol
     gc.collect()
     assert set(glob.glob(f"{tempfile.gettempdir()}/biped-balance-jit-*")) == before
+
+
+@pytest.fixture(scope="module")
+def ankle_forward_optimum():
+    nao = preset("nao")
+    problem = RecoveryProblem(nao, "ankle", OcpSettings(horizon=1.0, dt=0.02, substeps=2, jit=False))
+    v = unit_push_velocity(nao, "ankle", nao.l1 + nao.lc2)
+    opt = problem.maximize(v, upper=10.0)
+    assert opt.success, opt.status
+    return problem, v, opt
+
+
+def test_an_infeasible_push_stops_early_when_asked(ankle_forward_optimum) -> None:
+    # 30 % above the maximised push: IPOPT takes ~100 iterations to call it infeasible; the watch
+    # sees the multipliers diverge with the violation stalled and ends the solve much earlier.
+    problem, v, opt = ankle_forward_optimum
+    full = problem.solve(1.3 * opt.impulse, v, opt.warm)
+    stopped = problem.solve(1.3 * opt.impulse, v, opt.warm, stop_infeasible=True)
+    assert not full.success and not stopped.success
+    assert stopped.status == "Stopped_Locally_Infeasible"
+    assert stopped.iterations < full.iterations / 2
+    assert stopped.violation > 1e-5
+
+
+def test_the_watch_leaves_a_feasible_solve_unchanged(ankle_forward_optimum) -> None:
+    problem, v, opt = ankle_forward_optimum
+    plain = problem.solve(0.95 * opt.impulse, v, opt.warm)
+    watched = problem.solve(0.95 * opt.impulse, v, opt.warm, stop_infeasible=True)
+    assert plain.success and watched.success and watched.status == plain.status
+    assert watched.iterations == plain.iterations
+    np.testing.assert_array_equal(watched.warm["x"], plain.warm["x"])

@@ -273,9 +273,18 @@ class _Search:
         return False
 
     def check(self, impulse: float, start: dict[str, Any] | None) -> bool:
-        """Solve the fixed push ``impulse`` from ``start`` and verify it."""
+        """Solve the fixed push ``impulse`` from ``start`` and verify it.
+
+        Above the best verified push (stepping up, bisecting) the solve stops once
+        IPOPT's iterates show the push locally infeasible
+        (:meth:`~biped_balance.studies.ocp.RecoveryProblem.solve`'s ``stop_infeasible``)
+        rather than at the iteration limit: a wrong stop there could only end the
+        search early (a lower bracket), and the bound stays one that the
+        re-simulation verified.
+        """
         self.solves += 1
-        return self.verified(impulse, self.problem.solve(impulse, self.v, start))
+        above = self.best is not None and impulse > self.best[0]
+        return self.verified(impulse, self.problem.solve(impulse, self.v, start, stop_infeasible=above))
 
     def bracket(self, opt: OcpSolution) -> tuple[float, float]:
         """(recoverable, no recovery found) around ``P*``, bisected to ``tol``."""

@@ -76,6 +76,73 @@ def _interruptible(solver: Any, **args: Any) -> Any:
     return sol
 
 
+def _watch(ca: Any, nx: int, ng: int) -> Any:
+    """An IPOPT iteration callback that can end a fixed-push solve once it is shown locally infeasible.
+
+    Set ``watch.stop = True`` before a solve to arm it.  Each iterate's primal
+    violation (largest constraint or bound violation, unscaled) and largest
+    constraint multiplier ``|lam_g|`` are noted in ``watch.log``; when armed, the
+    solve stops (IPOPT's ``User_Requested_Stop``, ``watch.stopped`` set) once the
+    last ``window`` (10) iterates all have multipliers above ``ytol`` (1e8, IPOPT's
+    own ``expect_infeasible_problem_ytol``) with the violation above ``ctol`` (1e-5,
+    ten times what :attr:`OcpSolution.success` allows), the violation not falling by
+    more than ``progress`` (10 %) of itself over the window: the iterates approach a
+    Fritz John point of the constraints (multipliers diverging while the violation
+    stays), where no feasible point is near.  Measured on NAO's bound searches
+    (``benchmarks/bound.py``): no converging solve ever had one iterate past both
+    thresholds (largest multiplier 3e7), while the infeasible pushes just above a
+    bound stop after 20-60 iterations instead of IPOPT's limit (300).
+    """
+
+    class Watch(ca.Callback):
+        def __init__(self) -> None:
+            ca.Callback.__init__(self)
+            self.stop, self.stopped = False, False
+            self.bounds: tuple[FloatArray, FloatArray, FloatArray, FloatArray] | None = None
+            self.log: list[tuple[float, float]] = []
+            self.window, self.ytol, self.ctol, self.progress = 10, 1e8, 1e-5, 0.1
+            self.construct("watch", {})
+
+        def get_n_in(self) -> int:
+            return int(ca.nlpsol_n_out())
+
+        def get_n_out(self) -> int:
+            return 1
+
+        def get_name_in(self, i: int) -> str:
+            return str(ca.nlpsol_out(i))
+
+        def get_name_out(self, i: int) -> str:
+            return "ret"
+
+        def get_sparsity_in(self, i: int) -> Any:
+            name = ca.nlpsol_out(i)
+            n = {"f": 1, "x": nx, "lam_x": nx, "g": ng, "lam_g": ng}.get(name, 0)
+            return ca.Sparsity.dense(n, 1) if n else ca.Sparsity(0, 0)
+
+        def eval(self, arg: list[Any]) -> list[Any]:
+            x, g, lam_g = (np.asarray(arg[i]).ravel() for i in (0, 2, 4))
+            lbx, ubx, lbg, ubg = self.bounds  # type: ignore[misc]
+            violation = max(
+                float(np.max(np.maximum(lbg - g, 0.0), initial=0.0)),
+                float(np.max(np.maximum(g - ubg, 0.0), initial=0.0)),
+                float(np.max(np.maximum(lbx - x, 0.0), initial=0.0)),
+                float(np.max(np.maximum(x - ubx, 0.0), initial=0.0)),
+            )
+            self.log.append((violation, float(np.max(np.abs(lam_g), initial=0.0))))
+            if self.stop and len(self.log) >= self.window:
+                last = self.log[-self.window :]
+                if (
+                    all(c > self.ctol and y > self.ytol for c, y in last)
+                    and last[-1][0] > (1 - self.progress) * last[0][0]
+                ):
+                    self.stopped = True
+                    return [1]
+            return [0]
+
+    return Watch()
+
+
 def casadi() -> Any:
     """The casadi module, with numpy mode on; a one-line error naming the extra if it is missing."""
     # IPOPT's linear algebra (CasADi's bundled OpenBLAS) on one thread unless the user says otherwise:
@@ -225,6 +292,8 @@ class RecoveryProblem:
             # The folder goes with this problem, files and all: CasADi itself need not remove them.
             jit = {"flags": ["-O1"], "verbose": False, "directory": scratch + os.sep, "cleanup": False}
             opts.update({"jit": True, "compiler": "shell", "jit_options": jit, "jit_cleanup": False})
+        self.watch = _watch(ca, 4 * (n + 1) + 2 * n + 1, self.n_eq + self.n_path)
+        opts["iteration_callback"] = self.watch
         nlp = {"x": ca.veccat(X, U, P), "p": ca.vertcat(v, weight, smooth), "f": cost, "g": g}
         try:
             with contextlib.nullcontext() if scratch is None else contextlib.chdir(scratch):
@@ -259,9 +328,23 @@ class RecoveryProblem:
         ubx = np.concatenate([xu.ravel("F"), uu.ravel("F"), [impulse[1]]])
         return lbx, ubx
 
-    def solve(self, impulse: float, velocity: FloatArray, warm: dict[str, Any] | None = None) -> OcpSolution:
-        """Recover from the push ``impulse`` (N·s, >= 0) whose unit velocity jump is ``velocity`` (4,)."""
-        return self._run((impulse, impulse), velocity, (0.0, 1.0), warm, impulse)
+    def solve(
+        self,
+        impulse: float,
+        velocity: FloatArray,
+        warm: dict[str, Any] | None = None,
+        *,
+        stop_infeasible: bool = False,
+    ) -> OcpSolution:
+        """Recover from the push ``impulse`` (N·s, >= 0) whose unit velocity jump is ``velocity`` (4,).
+
+        With ``stop_infeasible`` the solve ends, unsuccessful (status
+        ``Stopped_Locally_Infeasible``), as soon as its iterates show the push
+        locally infeasible (constraint multipliers diverging while the violation
+        stays, see :func:`_watch`) rather than at IPOPT's iteration limit: for a
+        search that needs only "feasible or not".
+        """
+        return self._run((impulse, impulse), velocity, (0.0, 1.0), warm, impulse, stop_infeasible)
 
     def maximize(
         self,
@@ -287,6 +370,7 @@ class RecoveryProblem:
         weights: tuple[float, float],
         warm: dict[str, Any] | None,
         start: float,
+        stop_infeasible: bool = False,
     ) -> OcpSolution:
         s, n = self.settings, self.settings.steps
         lbx, ubx = self._bounds(impulse)
@@ -300,6 +384,8 @@ class RecoveryProblem:
             args = {"x0": np.clip(warm["x"], lbx, ubx)}
             if "lam_g" in warm and len(warm["lam_g"]) == len(self.lbg):  # duals only from the same problem
                 args |= {"lam_x0": warm["lam_x"], "lam_g0": warm["lam_g"]}
+        self.watch.bounds, self.watch.log, self.watch.stopped = (lbx, ubx, self.lbg, self.ubg), [], False
+        self.watch.stop = stop_infeasible
         sol = _interruptible(self.solver, lbx=lbx, ubx=ubx, lbg=self.lbg, ubg=self.ubg, p=np.append(v, weights), **args)
         stats = self.solver.stats()
         w, g = np.asarray(sol["x"]).ravel(), np.asarray(sol["g"]).ravel()
@@ -321,7 +407,7 @@ class RecoveryProblem:
         return OcpSolution(
             mode=self.mode,
             success=bool(stats["success"]) and violation <= 1e-6,
-            status=str(stats["return_status"]),
+            status="Stopped_Locally_Infeasible" if self.watch.stopped else str(stats["return_status"]),
             impulse=float(w[-1]),
             t=np.arange(n + 1, dtype=np.float64) * s.dt,
             x=X,
