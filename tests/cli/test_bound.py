@@ -17,6 +17,8 @@ from biped_balance.cli import main
         (["--heights", "2.0"], "--heights"),
         (["--dt", "-0.01"], "--dt"),
         (["--substeps", "0"], "--substeps"),
+        (["--jobs", "3"], "--jobs"),
+        (["--jobs", "0"], "--jobs"),
         (["--horizon", "0.015"], "horizon"),
         (["--torque-limit", "0"], "--torque-limit"),
         (["--mu", "nan"], "--mu"),

@@ -24,6 +24,8 @@ COMMANDS = {
     "validate": (["validate"], ""),
     # in an IPOPT solve (the search's first): CasADi would take the interrupt for a failed solve and go on
     "bound": (["bound", "--no-jit", "--no-animation"], "forward"),
+    # the same in one process, where the interrupt lands in IPOPT rather than in the wait for the workers
+    "bound-jobs-1": (["bound", "--jobs", "1", "--no-jit", "--no-animation"], "forward"),
     "robustness": (["robustness", "--quick"], ""),
 }
 
@@ -62,7 +64,7 @@ def _check(code: int, out: str, err: str) -> None:
 
 @pytest.mark.parametrize("name", sorted(COMMANDS))
 def test_ctrl_c_stops_with_130_one_line_and_no_output(name, tmp_path):
-    pytest.importorskip("casadi") if name == "bound" else None
+    pytest.importorskip("casadi") if name.startswith("bound") else None
     pytest.importorskip("mujoco") if name == "validate" else None
     argv, marker = COMMANDS[name]
     code, out, err = _interrupt([*argv, "--out", "run"], tmp_path, marker)

@@ -50,3 +50,18 @@ def test_render_and_write(result, tmp_path) -> None:
 def test_bad_mode() -> None:
     with pytest.raises(ParameterError, match="mode"):
         bound.run(NAO, modes=("knee",), progress=False)
+
+
+def test_two_processes_give_the_same_records_in_the_same_order(result) -> None:
+    # The directions share no warm start: searched in two processes, every record is bit-identical.
+    two = bound.run(NAO, modes=("ankle",), settings=result.settings, progress=False, jobs=2)
+    assert [(r.mode, r.direction) for r in two.records] == [(r.mode, r.direction) for r in result.records]
+    for a, b in zip(result.records, two.records, strict=True):
+        assert repr((a.impulse, a.bracket, a.optimum, a.solves)) == repr((b.impulse, b.bracket, b.optimum, b.solves))
+        assert a.solution.control.tolist() == b.solution.control.tolist()
+    assert two.decomposition == result.decomposition
+
+
+def test_jobs_is_one_or_two() -> None:
+    with pytest.raises(ParameterError, match="jobs must be 1 or 2"):
+        bound.run(NAO, modes=("ankle",), progress=False, jobs=3)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 from typing import Any
 
 from biped_balance.cli.common import (
@@ -46,6 +47,12 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         default=2,
         help="RK4 steps per hold, also the re-simulation's step dt/substeps (default 2: 5 ms; 10 for 1 ms, far slower)",
     )
+    parser.add_argument(
+        "--jobs",
+        type=integer_in(1, 3),
+        default=min(2, os.cpu_count() or 1),
+        help="processes for the searches, 1 or 2 (default 2 where there are 2 CPUs; same records either way)",
+    )
     parser.add_argument("--no-animation", action="store_true", help="skip the GIF/MP4")
     parser.add_argument("--no-jit", action="store_true", help="interpret the NLP (default: compile it with cc)")
     add_quiet(parser)
@@ -83,7 +90,9 @@ def run(args: argparse.Namespace) -> int:
     )
     # The re-simulation integrates with the optimiser's own step (see studies/bound.py).
     settings = BoundSettings(ocp=ocp, resim_dt=args.dt / args.substeps, upper=search_upper(robot))
-    result = bound.run(robot, modes=modes, heights=heights, settings=settings, owner=owner, progress=not args.quiet)
+    result = bound.run(
+        robot, modes=modes, heights=heights, settings=settings, owner=owner, progress=not args.quiet, jobs=args.jobs
+    )
     with writing(args) as tmp:
         bound.write(result, tmp, animation=not args.no_animation)
     print(bound.render(result))

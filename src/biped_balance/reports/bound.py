@@ -14,6 +14,8 @@ against their limits, CoP against the foot) and ``bound.gif`` / ``bound.mp4``
 
 from __future__ import annotations
 
+import multiprocessing
+import signal
 import time
 from dataclasses import dataclass
 from datetime import UTC, datetime
@@ -113,11 +115,15 @@ def run(
     settings: BoundSettings | None = None,
     owner: str = "NAO's",
     progress: bool = True,
+    jobs: int = 1,
 ) -> BoundResult:
     """Search the bound of each mode, height and direction (``heights`` default: the trunk's CoM).
 
     One NLP per mode serves every height and direction (the push enters as a
-    parameter); each search is warm-started from the previous one of its mode.
+    parameter); each search is warm-started from the previous one of its mode
+    and direction.  With ``jobs`` 2 the searches are shared between two
+    processes (:func:`_in_processes`, each building the NLPs it needs), each with
+    the warm start it has in one: the same records, in the same order.
     """
     s = settings or BoundSettings()
     for m in modes:
@@ -125,26 +131,15 @@ def run(
             raise ParameterError(f"mode must be one of {', '.join(MODES)} (got {m!r})")
     if not modes:
         raise ParameterError("give at least one mode")
+    if jobs not in (1, 2):
+        raise ParameterError(f"jobs must be 1 or 2 (got {jobs})")
     hs = heights if heights else (params.l1 + params.lc2,)
     start = time.perf_counter()
-    records: list[BoundRecord] = []
-    primal: dict[tuple[float, str], dict[str, Any]] = {}
     bar = tqdm(total=len(modes) * len(hs) * 2, desc="bound", unit="search", disable=not progress)
-    for mode in modes:
-        bar.set_postfix_str(f"{mode}: building the NLP")
-        problem = RecoveryProblem(params, mode, s.ocp)
-        previous: dict[str, dict[str, Any]] = {}  # per direction: the last height's solution
-        for h in hs:
-            for direction in DIRECTIONS:
-                bar.set_postfix_str(f"{mode} {direction} {h:.3f} m")
-                # The ankle optimum (hip torque = its holding torque) is a feasible start for ankle+hip.
-                warm = primal.get((h, direction)) if mode == "ankle+hip" else previous.get(direction)
-                rec = bound_search(problem, params, direction=direction, height=float(h), settings=s, warm=warm)
-                records.append(rec)
-                previous[direction] = rec.solution.warm
-                if mode == "ankle":
-                    primal[(h, direction)] = {"x": _with_hold_torque(rec)}
-                bar.update()
+    if jobs == 1:
+        records = _searches(params, tuple((m, d) for m in modes for d in DIRECTIONS), hs, s, bar)
+    else:
+        records = _in_processes(params, modes, hs, s, bar)
     bar.close()
     return BoundResult(
         params=params,
@@ -154,6 +149,77 @@ def run(
         seconds=time.perf_counter() - start,
         owner=owner,
     )
+
+
+def _searches(
+    params: TwoLinkParams,
+    pairs: tuple[tuple[str, str], ...],
+    hs: tuple[float, ...],
+    s: BoundSettings,
+    bar: Any = None,
+) -> list[BoundRecord]:
+    """The searches of ``pairs`` (mode, direction) at every height, in :func:`run`'s order.
+
+    A mode's problem is built once; ankle+hip in a direction starts from the
+    ankle optimum of that direction when ``pairs`` holds it, every other search
+    from the previous height of its mode and direction.
+    """
+    records: list[BoundRecord] = []
+    primal: dict[tuple[float, str], dict[str, Any]] = {}
+    for mode in dict.fromkeys(m for m, _ in pairs):
+        if bar is not None:
+            bar.set_postfix_str(f"{mode}: building the NLP")
+        problem = RecoveryProblem(params, mode, s.ocp)
+        previous: dict[str, dict[str, Any]] = {}  # per direction: the last height's solution
+        for h in hs:
+            for direction in DIRECTIONS:
+                if (mode, direction) not in pairs:
+                    continue
+                if bar is not None:
+                    bar.set_postfix_str(f"{mode} {direction} {h:.3f} m")
+                # The ankle optimum (hip torque = its holding torque) is a feasible start for ankle+hip.
+                warm = primal.get((h, direction)) if mode == "ankle+hip" else previous.get(direction)
+                rec = bound_search(problem, params, direction=direction, height=float(h), settings=s, warm=warm)
+                records.append(rec)
+                previous[direction] = rec.solution.warm
+                if mode == "ankle":
+                    primal[(h, direction)] = {"x": _with_hold_torque(rec)}
+                if bar is not None:
+                    bar.update()
+    return records
+
+
+def _ignore_interrupt() -> None:
+    """A worker's initializer: Ctrl-C is the parent's, which ends the workers."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _in_processes(
+    params: TwoLinkParams, modes: tuple[str, ...], hs: tuple[float, ...], s: BoundSettings, bar: Any
+) -> list[BoundRecord]:
+    """:func:`_searches` in two processes, merged in the order of one process.
+
+    One process takes the backward ankle and ankle+hip searches (ankle+hip starts
+    from the ankle optimum, and backward, on the heel, is the slower direction:
+    on NAO 42 s of CPU against 35 s for all the rest), the other everything else,
+    each search with the warm start it has in one process.  Without those modes,
+    one direction each.
+    """
+    every = [(m, d) for m in modes for d in DIRECTIONS]
+    first = tuple(p for p in every if p[0] != "hip" and p[1] == "backward") or tuple(
+        p for p in every if p[1] == "backward"
+    )
+    groups = [first, tuple(p for p in every if p not in first)]
+    bar.set_postfix_str(f"{', '.join(modes)}: forward and backward in two processes")
+    # A fresh interpreter per worker (spawn): CasADi's state is not forked; the pool's exit ends them all.
+    with multiprocessing.get_context("spawn").Pool(len(groups), initializer=_ignore_interrupt) as pool:
+        pending = [(pool.apply_async(_searches, (params, g, hs, s)), len(g)) for g in groups]
+        found = []
+        for p, n in pending:
+            found += p.get()
+            bar.update(n * len(hs))
+    order = {(m, h, d): i for i, (m, h, d) in enumerate((m, h, d) for m in modes for h in hs for d in DIRECTIONS)}
+    return sorted(found, key=lambda r: order[(r.mode, r.height, r.direction)])
 
 
 def _with_hold_torque(rec: BoundRecord) -> Any:
