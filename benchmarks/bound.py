@@ -14,7 +14,9 @@ in the same conditions).  ``--jobs 2`` then times the same search with the two
 directions in two processes, and checks that its records are identical.  Each record's bound, bracket and optimum
 are compared with the shipped one to the last printed digit (``repr``).
 
-Prints a table and writes ``benchmarks/bound.json`` (``--json`` for another path).
+Prints a table and writes ``benchmarks/bound.json`` (``--json`` for another path;
+``--traces`` adds each solve's per-iterate constraint violation and largest
+multiplier, the data behind :func:`biped_balance.studies.ocp._watch`'s thresholds).
 """
 
 from __future__ import annotations
@@ -57,6 +59,7 @@ def _instrument() -> None:
     def timed_run(self: ocp.RecoveryProblem, impulse: tuple[float, float], *args: Any) -> ocp.OcpSolution:
         wall, cpu = time.perf_counter(), _cpu()
         sol = run(self, impulse, *args)
+        watch = getattr(self, "watch", None)  # None on a toolkit without it (a baseline run)
         _SOLVES.append(
             {
                 "mode": self.mode,
@@ -67,9 +70,9 @@ def _instrument() -> None:
                 "success": sol.success,
                 "wall_s": time.perf_counter() - wall,
                 "cpu_s": _cpu() - cpu,
-                "stopped": bool(self.watch.stopped),
+                "stopped": bool(watch is not None and watch.stopped),
                 # Per iterate: (largest constraint violation, largest |constraint multiplier|).
-                "trace": list(self.watch.log),
+                "trace": list(watch.log) if watch is not None else [],
             }
         )
         return sol
@@ -100,6 +103,9 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--modes", default=",".join(MODES))
     parser.add_argument("--json", default=str(Path(__file__).with_suffix(".json")))
+    parser.add_argument(
+        "--traces", action="store_true", help="also store each solve's per-iterate (violation, largest multiplier)"
+    )
     parser.add_argument("--jobs", type=int, default=1, help="also time run(jobs=JOBS) after the instrumented run")
     args = parser.parse_args(argv)
     modes = tuple(m.strip() for m in args.modes.split(","))
@@ -169,7 +175,7 @@ def main(argv: list[str] | None = None) -> int:
             "parallel": parallel,
             "builds": _BUILDS,
             "searches": _SEARCHES,
-            "solves": _SOLVES,
+            "solves": _SOLVES if args.traces else [{k: v for k, v in s.items() if k != "trace"} for s in _SOLVES],
             "records": records,
             "records_as_shipped": same,
         },
