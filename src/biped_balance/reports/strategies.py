@@ -83,7 +83,7 @@ def default_max_impulse(params: TwoLinkParams) -> float:
     """The default search limit for ``params``, N·s: NAO's 4 N·s scaled by the natural impulse ``m sqrt(g h)``.
 
     ``m = m1 + m2`` and ``h`` the CoM height above the ankle (as
-    :func:`biped_balance.studies.bound.search_upper`), relative to the ``nao``
+    :func:`biped_balance.studies.bound.study.search_upper`), relative to the ``nao``
     preset's, rounded to two significant digits (NAO V5's robot files: 4 N·s;
     the Unitree H1: 82 N·s).
     """
