@@ -62,7 +62,7 @@ def test_an_import_error_that_is_not_a_missing_extra_keeps_its_traceback(monkeyp
     def broken(args):
         raise ImportError("cannot import name 'x'")
 
-    monkeypatch.setattr(cli, "parser", lambda: _Parsed(broken))
+    monkeypatch.setattr(cli, "parser", lambda argv=None: _Parsed(broken))
     with pytest.raises(ImportError, match="cannot import name"):
         cli.main([])
 
@@ -75,3 +75,32 @@ class _Parsed:
         import argparse
 
         return argparse.Namespace(run=self._run)
+
+
+def _options(command_parser):
+    return sorted(s for action in command_parser._actions for s in action.option_strings)
+
+
+@pytest.mark.parametrize("name", [module.__name__.rsplit(".", 1)[1] for module in COMMANDS])
+def test_a_command_line_builds_its_command_as_the_full_parser_does(name):
+    full = parser()._subparsers._group_actions[0].choices  # type: ignore[union-attr]
+    lazy = parser([name, "--help"])._subparsers._group_actions[0].choices  # type: ignore[union-attr]
+    assert set(lazy) == set(full)  # every command listed ...
+    assert _options(lazy[name]) == _options(full[name])  # ... and the chosen one whole
+    others = [n for n in full if n != name]
+    assert all(_options(lazy[n]) == [] for n in others)  # the others by their help line only
+
+
+@pytest.mark.parametrize("argv", [["--version"], ["--help"], ["bound", "--help"], ["strategies", "--help"]])
+def test_version_and_help_import_neither_scipy_nor_numba(argv):
+    probe = (
+        "import sys\n"
+        "from biped_balance.cli import main\n"
+        "try:\n"
+        f"    main({argv!r})\n"
+        "except SystemExit:\n"
+        "    pass\n"
+        "print(sorted(m for m in ('scipy', 'numba', 'matplotlib', 'casadi', 'mujoco') if m in sys.modules))\n"
+    )
+    proc = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True)
+    assert proc.stdout.strip().splitlines()[-1] == "[]", proc.stdout
