@@ -343,6 +343,24 @@ class RecoveryProblem:
         locally infeasible (constraint multipliers diverging while the violation
         stays, see :func:`_watch`) rather than at IPOPT's iteration limit: for a
         search that needs only "feasible or not".
+
+        Parameters
+        ----------
+        impulse : float
+            The push's magnitude, N·s (>= 0), fixed in the NLP.
+        velocity : ndarray, shape (4,)
+            The state jump of a unit (1 N·s) push,
+            :func:`~biped_balance.studies.bound.recovery_model.unit_push_velocity`, rad/s per N·s.
+        warm : dict, optional
+            The ``warm`` of an earlier :class:`OcpSolution` (``x``, and ``lam_x``, ``lam_g`` of
+            the same problem); None: a cold start from a decaying guess.
+        stop_infeasible : bool, keyword-only
+            End the solve as soon as its iterates show the push locally infeasible.
+
+        Returns
+        -------
+        OcpSolution
+            The solve, successful or not (``success`` says which).
         """
         return self._run((impulse, impulse), velocity, (0.0, 1.0), warm, impulse, stop_infeasible)
 
@@ -360,6 +378,25 @@ class RecoveryProblem:
         A cold start begins at ``guess`` N·s (a small push is easy to recover
         from).  The regulariser is scaled by ``smooth`` so that it hardly moves
         the maximum (at the optimum the two balance).
+
+        Parameters
+        ----------
+        velocity : ndarray, shape (4,)
+            The state jump of a unit (1 N·s) push,
+            :func:`~biped_balance.studies.bound.recovery_model.unit_push_velocity`, rad/s per N·s.
+        upper : float, keyword-only
+            Largest impulse the NLP may reach, N·s.
+        guess : float, keyword-only
+            Impulse of a cold start, N·s.
+        warm : dict, optional, keyword-only
+            The ``warm`` of an earlier :class:`OcpSolution`; None: a cold start at ``guess``.
+        smooth : float, keyword-only
+            Weight of the torque regulariser against the impulse (small: it hardly moves the maximum).
+
+        Returns
+        -------
+        OcpSolution
+            The solve; its ``impulse`` is the maximised push, N·s, if ``success``.
         """
         return self._run((0.0, upper), velocity, (1.0, smooth), warm, guess)
 

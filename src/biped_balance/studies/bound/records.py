@@ -66,12 +66,39 @@ class Bound:
     source: str = ""
 
     def of(self, direction: str) -> float:
-        """The bound in ``direction`` ("forward" or "backward"), N·s."""
+        """The bound in ``direction`` ("forward" or "backward"), N·s.
+
+        Parameters
+        ----------
+        direction : {"forward", "backward"}
+            The push's direction (anything but ``"forward"`` reads as backward).
+
+        Returns
+        -------
+        float
+            The bound's magnitude, N·s.
+        """
         return self.forward if direction == "forward" else self.backward
 
 
 def bound_of(data: Any, height: float, *, mode: str = "ankle+hip", source: str = "") -> Bound:
     """The ``mode`` bound at ``height`` (m, to 1e-6 m) from the parsed contents of a ``bound.json``.
+
+    Parameters
+    ----------
+    data : Any
+        The parsed JSON of a ``bound.json`` (a dict with a ``records`` list).
+    height : float
+        Push height above the ankle, m (matched to 1e-6 m).
+    mode : {"ankle", "hip", "ankle+hip"}, keyword-only
+        The actuation mode.
+    source : str, keyword-only
+        Where ``data`` comes from, for the messages and the bound's ``source``.
+
+    Returns
+    -------
+    Bound
+        Both directions' bounds, N·s, verified only if both records are.
 
     Raises
     ------
@@ -117,6 +144,25 @@ def load_bound(path: str | Path, height: float, *, mode: str = "ankle+hip") -> B
     """The ``mode`` bound at ``height`` (m, to 1e-6 m) from a ``bound.json`` file (see :func:`bound_of`).
 
     A file that is not JSON (binary, nested too deep, too large) is a :class:`ValueError` too.
+
+    Parameters
+    ----------
+    path : str or Path
+        The ``bound.json`` file.
+    height : float
+        Push height above the ankle, m (matched to 1e-6 m).
+    mode : {"ankle", "hip", "ankle+hip"}, keyword-only
+        The actuation mode.
+
+    Returns
+    -------
+    Bound
+        Both directions' bounds, N·s, with ``path`` as its source.
+
+    Raises
+    ------
+    ValueError
+        Not a JSON bound file, or no such record in both directions.
     """
     return bound_of(read_json(path, "bound"), height, mode=mode, source=str(path))
 
@@ -136,6 +182,28 @@ def load_matching_bound(
     The check a shipped record passes (:func:`matches`): a bound of another robot, another
     torque limit or another foot would be a wrong denominator.
 
+    Parameters
+    ----------
+    path : str or Path
+        The ``bound.json`` file.
+    params : TwoLinkParams
+        The robot's model constants.
+    torque_limit : tuple of 2 floats, keyword-only
+        The recovery problem's ``|tau|`` bound, N·m, [ankle, hip].
+    velocity_limit : tuple of 2 floats, keyword-only
+        The recovery problem's ``|dq|`` bound, rad/s, [ankle, hip].
+    criteria : FailureCriteria, keyword-only
+        Foot, stance, friction coefficient and joint ranges the bound was computed with.
+    height : float, keyword-only
+        Push height above the ankle, m (matched to 1e-6 m).
+    mode : {"ankle", "hip", "ankle+hip"}, keyword-only
+        The actuation mode.
+
+    Returns
+    -------
+    Bound
+        Both directions' bounds, N·s, with ``path`` as its source.
+
     Raises
     ------
     ValueError
@@ -150,7 +218,19 @@ def load_matching_bound(
 
 
 def settings_dict(settings: BoundSettings) -> dict[str, Any]:
-    """``settings`` as ``bound.json`` stores them: the search's fields, ``ocp`` and ``criteria`` (JSON-ready)."""
+    """``settings`` as ``bound.json`` stores them: the search's fields, ``ocp`` and ``criteria`` (JSON-ready).
+
+    Parameters
+    ----------
+    settings : BoundSettings
+        The bound search's settings.
+
+    Returns
+    -------
+    dict
+        The search's fields, ``ocp`` (the recovery problem's settings less the criteria) and
+        ``criteria``, made JSON-ready (tuples as lists, infinities as null).
+    """
     ocp = {k: v for k, v in settings.ocp.__dict__.items() if k != "criteria"}
     search = {k: v for k, v in settings.__dict__.items() if k != "ocp"}
     return dict(jsonable(search | {"ocp": ocp, "criteria": settings.ocp.criteria.as_dict()}))
@@ -160,6 +240,16 @@ def settings_of(data: dict[str, Any]) -> BoundSettings:
     """The :class:`~biped_balance.studies.bound.study.BoundSettings` a ``bound.json`` was computed with.
 
     JSON has no infinity: a limit written as null (none in the robot's file) reads back as ``inf``.
+
+    Parameters
+    ----------
+    data : dict
+        The parsed JSON of a ``bound.json`` (its ``settings`` as :func:`settings_dict` wrote them).
+
+    Returns
+    -------
+    BoundSettings
+        The search's settings, with the recovery problem's and the failure criteria.
     """
 
     def value(v: Any) -> Any:
@@ -197,7 +287,26 @@ def mismatch(
     velocity_limit: tuple[float, float],
     criteria: FailureCriteria,
 ) -> str | None:
-    """The first way a ``bound.json`` differs from this robot, limits and criteria (None: it matches)."""
+    """The first way a ``bound.json`` differs from this robot, limits and criteria (None: it matches).
+
+    Parameters
+    ----------
+    data : Any
+        The parsed JSON of a ``bound.json``.
+    params : TwoLinkParams
+        The robot's model constants.
+    torque_limit : tuple of 2 floats, keyword-only
+        The recovery problem's ``|tau|`` bound, N·m, [ankle, hip].
+    velocity_limit : tuple of 2 floats, keyword-only
+        The recovery problem's ``|dq|`` bound, rad/s, [ankle, hip].
+    criteria : FailureCriteria, keyword-only
+        Foot, stance, friction coefficient and joint ranges the bound was computed with.
+
+    Returns
+    -------
+    str or None
+        The first difference, one phrase (params, limits, then criteria); None if none.
+    """
     settings = data.get("settings") if isinstance(data, dict) else None
     ocp = settings.get("ocp") if isinstance(settings, dict) else None
     if not isinstance(ocp, dict):
@@ -226,7 +335,26 @@ def matches(
     velocity_limit: tuple[float, float],
     criteria: FailureCriteria,
 ) -> bool:
-    """Whether a ``bound.json`` was computed for exactly this robot, these limits and these criteria."""
+    """Whether a ``bound.json`` was computed for exactly this robot, these limits and these criteria.
+
+    Parameters
+    ----------
+    data : dict
+        The parsed JSON of a ``bound.json``.
+    params : TwoLinkParams
+        The robot's model constants.
+    torque_limit : tuple of 2 floats, keyword-only
+        The recovery problem's ``|tau|`` bound, N·m, [ankle, hip].
+    velocity_limit : tuple of 2 floats, keyword-only
+        The recovery problem's ``|dq|`` bound, rad/s, [ankle, hip].
+    criteria : FailureCriteria, keyword-only
+        Foot, stance, friction coefficient and joint ranges the bound was computed with.
+
+    Returns
+    -------
+    bool
+        True if :func:`mismatch` finds no difference.
+    """
     return mismatch(data, params, torque_limit=torque_limit, velocity_limit=velocity_limit, criteria=criteria) is None
 
 
@@ -239,7 +367,29 @@ def shipped_bound(
     height: float,
     mode: str = "ankle+hip",
 ) -> Bound | None:
-    """The shipped ``mode`` bound at ``height`` for exactly this robot and these limits, else None."""
+    """The shipped ``mode`` bound at ``height`` for exactly this robot and these limits, else None.
+
+    Parameters
+    ----------
+    params : TwoLinkParams
+        The robot's model constants.
+    torque_limit : tuple of 2 floats, keyword-only
+        The recovery problem's ``|tau|`` bound, N·m, [ankle, hip].
+    velocity_limit : tuple of 2 floats, keyword-only
+        The recovery problem's ``|dq|`` bound, rad/s, [ankle, hip].
+    criteria : FailureCriteria, keyword-only
+        Foot, stance, friction coefficient and joint ranges the bound was computed with.
+    height : float, keyword-only
+        Push height above the ankle, m (matched to 1e-6 m).
+    mode : {"ankle", "hip", "ankle+hip"}, keyword-only
+        The actuation mode.
+
+    Returns
+    -------
+    Bound or None
+        The first shipped record's bound (by robot name) that :func:`matches` and has this
+        height and mode in both directions; None if no shipped record does.
+    """
     for name, data in shipped_records().items():
         if matches(data, params, torque_limit=torque_limit, velocity_limit=velocity_limit, criteria=criteria):
             try:

@@ -188,7 +188,23 @@ class OcpSettings:
 
 
 def check_mode(mode: str) -> str:
-    """``mode`` if it is one of :data:`MODES`; else a one-line error naming them."""
+    """``mode`` if it is one of :data:`MODES`; else a one-line error naming them.
+
+    Parameters
+    ----------
+    mode : str
+        The actuation mode to check.
+
+    Returns
+    -------
+    str
+        ``mode`` itself.
+
+    Raises
+    ------
+    ParameterError
+        ``mode`` is not one of :data:`MODES`.
+    """
     if mode not in MODES:
         raise ParameterError(f"mode must be one of {', '.join(MODES)} (got {mode!r})")
     return mode
@@ -201,6 +217,24 @@ def locked_hip_terms(q1: Any, dq1: Any, tau1: Any, p: Any) -> tuple[Any, Any]:
     ``tau2 = M12 ddq1 + b2 + f2(0)`` (``f2(0) = 0``), from the same
     :func:`~biped_balance.model.dynamics.mass_terms` and
     :func:`~biped_balance.model.dynamics.bias_terms` as the free model.
+
+    Parameters
+    ----------
+    q1 : float, ndarray or CasADi symbol
+        Ankle angle, rad.
+    dq1 : float, ndarray or CasADi symbol
+        Ankle rate, rad/s.
+    tau1 : float, ndarray or CasADi symbol
+        Ankle torque, N·m.
+    p : sequence of float
+        The parameter vector, :func:`~biped_balance.model.dynamics.param_vector`.
+
+    Returns
+    -------
+    ddq1 : same type as ``q1``
+        Ankle acceleration, rad/s^2.
+    tau2 : same type as ``q1``
+        Hip torque that holds the lock, N·m.
     """
     zero = 0.0 * q1
     M11, M12, _ = mass_terms(zero, p)
@@ -216,6 +250,26 @@ def unit_push_velocity(params: TwoLinkParams, mode: str, height: float) -> Float
     At upright the jump ``M^-1 J_x^T P`` is linear in ``P``
     (:func:`biped_balance.model.pushes.apply_impulse`); with the hip locked the
     body turns as one, ``dq1 = (J_x^T)_1 P / M11``.
+
+    Parameters
+    ----------
+    params : TwoLinkParams
+        Model constants.
+    mode : {"ankle", "hip", "ankle+hip"}
+        The actuation mode (``"ankle"``: the hip locked).
+    height : float
+        Push height above the ankle, m.
+
+    Returns
+    -------
+    ndarray, shape (4,)
+        ``[q1, q2, dq1, dq2]`` just after the push: zero angles, rad, and the rates, rad/s
+        (per N·s: the jump is linear in the impulse).
+
+    Raises
+    ------
+    ParameterError
+        ``mode`` is not one of :data:`MODES`.
     """
     check_mode(mode)
     if mode == "ankle":
@@ -229,6 +283,26 @@ def mode_dynamics(x: Any, u: Any, p: Any, mode: str) -> tuple[Any, Any]:
 
     ``x`` and ``u`` index like the state and the torques (4 and 2 entries),
     numbers or CasADi symbols; ``p`` is :func:`param_vector` of the parameters.
+
+    Parameters
+    ----------
+    x : sequence of 4
+        State ``[q1, q2, dq1, dq2]``, rad and rad/s (numbers or CasADi symbols).
+    u : sequence of 2
+        Decision torques ``[tau1, tau2]``, N·m (in ``ankle`` mode ``tau2`` is unused; in
+        ``hip`` mode ``tau1``).
+    p : sequence of float
+        The parameter vector, :func:`~biped_balance.model.dynamics.param_vector`.
+    mode : {"ankle", "hip", "ankle+hip"}
+        The actuation mode.
+
+    Returns
+    -------
+    xdot : tuple of 4
+        ``(dq1, dq2, ddq1, ddq2)``, rad/s and rad/s^2.
+    torques : tuple of 2
+        The applied ``(tau1, tau2)``, N·m (``tau2`` the holding torque in ``ankle`` mode,
+        ``tau1 = 0`` in ``hip`` mode).
     """
     q1, q2, dq1, dq2 = x[0], x[1], x[2], x[3]
     if mode == "ankle":
@@ -245,6 +319,25 @@ def constraint_values(x: Any, u: Any, p: Any, mode: str, settings: OcpSettings) 
     Units: N for lift-off and slip (``Fz - F_min``, ``mu' Fz -/+ Fx``), m for
     tipping (CoP distance inside the heel / toe, less the margin), N·m for the
     hip hold (``limit -/+ tau2``, ``ankle`` mode; ``limit`` otherwise).
+
+    Parameters
+    ----------
+    x : sequence of 4
+        State ``[q1, q2, dq1, dq2]``, rad and rad/s (numbers or CasADi symbols).
+    u : sequence of 2
+        Decision torques ``[tau1, tau2]``, N·m.
+    p : sequence of float
+        The parameter vector, :func:`~biped_balance.model.dynamics.param_vector`.
+    mode : {"ankle", "hip", "ankle+hip"}
+        The actuation mode.
+    settings : OcpSettings
+        The limits, margins and failure criteria (a foot needed).
+
+    Returns
+    -------
+    list
+        The 11 values of :data:`CONSTRAINTS`, N, m, N·m or rad by family (joint ranges: rad
+        inside the range, less ``range_margin``), each >= 0 when met.
     """
     crit = settings.criteria
     assert crit.foot is not None

@@ -93,6 +93,22 @@ def open_loop_torque(
     constraint torque at the current state
     (:func:`~biped_balance.studies.bound.recovery_model.locked_hip_terms`), so that the hip
     stays locked in the two-link simulator.
+
+    Parameters
+    ----------
+    params : TwoLinkParams
+        Model constants.
+    mode : {"ankle", "hip", "ankle+hip"}
+        The actuation mode (``hip``: ankle torque 0; ``ankle``: the hip held locked).
+    control : ndarray, shape (N, 2)
+        Torques ``[tau1, tau2]`` held over each interval, N·m (the last one held past the end).
+    dt : float
+        Hold interval, s.
+
+    Returns
+    -------
+    callable
+        ``torque(t, x)``: the torques (2,), N·m, at time ``t`` (s) and state ``x`` (4,).
     """
     control, p = np.asarray(control, dtype=np.float64), param_vector(params)
     n = control.shape[0]
@@ -123,6 +139,26 @@ def resimulate(
 
     The deviation is measured at every RK4 point of the optimiser that the
     re-simulation passes through (at the holds' ends otherwise).
+
+    Parameters
+    ----------
+    params : TwoLinkParams
+        Model constants.
+    mode : {"ankle", "hip", "ankle+hip"}
+        The actuation mode (``hip``: ankle torque 0; ``ankle``: the hip held locked).
+    solution : OcpSolution
+        The optimiser's solution (its ``control`` and states).
+    ocp : OcpSettings
+        The settings the solution was computed with (limits, criteria, hold and horizon).
+    dt : float, keyword-only
+        RK4 step of the re-simulation, s (a divisor of ``ocp.dt``).
+
+    Returns
+    -------
+    trajectory : Trajectory
+        The re-simulated motion over ``ocp.horizon``.
+    margins : Margins
+        Its smallest margins against the limits, and its deviation from ``solution``.
     """
     ratio = ocp.dt / ocp.substeps / dt
     fine = abs(ratio - round(ratio)) < 1e-9 and round(ratio) >= 1
@@ -145,15 +181,30 @@ def replay(
 
     Parameters
     ----------
+    params : TwoLinkParams
+        Model constants.
+    mode : {"ankle", "hip", "ankle+hip"}
+        The actuation mode (``hip``: ankle torque 0; ``ankle``: the hip held locked).
     control : ndarray (N, 2)
         Torques held over each interval of ``ocp.dt``, N·m.
+    x0 : ndarray (4,)
+        State just after the push ``[q1, q2, dq1, dq2]``, rad and rad/s.
     ocp : OcpSettings
         The limits and failure criteria the margins are measured against.
     dt : float, keyword-only
         RK4 step of the simulation, s (a divisor of ``ocp.dt``).
     reference : ndarray (K, 4)
         The states the motion should pass through, every ``every`` simulator
-        steps of ``dt`` (for :attr:`Margins.deviation`).
+        steps of ``dt`` (for ``Margins.deviation``).
+    every : int, keyword-only
+        Simulator steps between two reference states.
+
+    Returns
+    -------
+    trajectory : Trajectory
+        The simulated motion over ``ocp.horizon`` (stopped at a failure event).
+    margins : Margins
+        Its smallest margins against the limits, and its deviation from ``reference``.
     """
     s = ocp
     crit = s.criteria
@@ -182,7 +233,26 @@ def replay(
 def half_step_deviation(
     params: TwoLinkParams, mode: str, solution: OcpSolution, ocp: OcpSettings, *, dt: float
 ) -> float:
-    """Largest |x| difference between ``solution`` and its re-simulation at half the step, rad and rad/s."""
+    """Largest |x| difference between ``solution`` and its re-simulation at half the step, rad and rad/s.
+
+    Parameters
+    ----------
+    params : TwoLinkParams
+        Model constants.
+    mode : {"ankle", "hip", "ankle+hip"}
+        The actuation mode (``hip``: ankle torque 0; ``ankle``: the hip held locked).
+    solution : OcpSolution
+        The optimiser's solution.
+    ocp : OcpSettings
+        The settings the solution was computed with.
+    dt : float, keyword-only
+        The re-simulation's step, s; this one runs at ``dt / 2``.
+
+    Returns
+    -------
+    float
+        Largest ``|x_sim - x_ocp|`` at the holds' ends, rad and rad/s.
+    """
     traj = _open_loop(params, mode, solution.control, solution.x[0], ocp, 0.5 * dt)
     nodes = traj.x[:: round(ocp.dt / (0.5 * dt))]
     k = min(len(nodes), len(solution.x))

@@ -211,6 +211,19 @@ def active_constraints(solution: OcpSolution, *, threshold: float = 1e-4) -> tup
 
     Path constraints from their multipliers; torque, velocity and joint-range
     bounds from the bound multipliers (the initial and terminal nodes excluded).
+
+    Parameters
+    ----------
+    solution : OcpSolution
+        A solve of the recovery problem (its ``multipliers`` and ``warm["lam_x"]`` are read).
+    threshold : float, keyword-only
+        Fraction of the largest multiplier above which a constraint counts as active.
+
+    Returns
+    -------
+    tuple of ActiveConstraint
+        The active constraints and bounds, sorted by the time they first are; empty when
+        every multiplier is 0.
     """
     n = solution.control.shape[0]
     lam_x = np.abs(solution.warm["lam_x"])
@@ -333,7 +346,34 @@ def bound_search(
     settings: BoundSettings,
     warm: dict[str, Any] | None = None,
 ) -> BoundRecord:
-    """The bound of ``problem``'s mode for a push ``direction`` at ``height`` m (see module docstring)."""
+    """The bound of ``problem``'s mode for a push ``direction`` at ``height`` m (see module docstring).
+
+    Parameters
+    ----------
+    problem : RecoveryProblem
+        The NLP of ``params``, the mode and ``settings.ocp``, built once for every search.
+    params : TwoLinkParams
+        Model constants (those ``problem`` was built with).
+    direction : {"forward", "backward"}, keyword-only
+        The push's direction.
+    height : float, keyword-only
+        Push height above the ankle, m, within ``(0, l1 + l2]``.
+    settings : BoundSettings, keyword-only
+        The search's settings (bracket, tolerance, upper limit, re-simulation step).
+    warm : dict, optional, keyword-only
+        The ``warm`` of an earlier :class:`~biped_balance.studies.bound.ocp.OcpSolution`
+        (another height or mode) to start the maximisation from; None: a cold start.
+
+    Returns
+    -------
+    BoundRecord
+        The bound, its bracket, what holds it, and its trajectory and re-simulation.
+
+    Raises
+    ------
+    ParameterError
+        A direction or height out of range, or no recoverable push found at all.
+    """
     if direction not in DIRECTIONS:
         raise ParameterError(f"direction must be one of {', '.join(DIRECTIONS)} (got {direction!r})")
     if not (math.isfinite(height) and 0 < height <= params.l1 + params.l2):
@@ -367,6 +407,16 @@ def search_upper(params: TwoLinkParams) -> float:
     """A search limit for the bound, N·s: twice the robot's natural impulse ``m sqrt(g h)``, 10 N·s at least.
 
     ``m = m1 + m2`` and ``h`` the CoM height above the ankle (NAO: 7.5 N·s, so 15.1 N·s).
+
+    Parameters
+    ----------
+    params : TwoLinkParams
+        Model constants.
+
+    Returns
+    -------
+    float
+        The search's largest impulse, N·s.
     """
     return max(10.0, 2.0 * params.total_mass * math.sqrt(params.g * params.com_height))
 
@@ -385,6 +435,20 @@ def rigid_body_capture_limit(params: TwoLinkParams, foot: Foot, *, height: float
     bounds ``τ``; its divergent component ``θ + θ̇ / ω`` must stay within
     ``τ_max / (M g c)``, so ``θ̇_0 <= ω τ_max / (M g c)`` and ``P = I θ̇_0 / height``.
     Joint friction is ignored.
+
+    Parameters
+    ----------
+    params : TwoLinkParams
+        Model constants (the body's mass, CoM height and inertia with the hip locked upright).
+    foot : Foot
+        The support: its toe (forward) and heel (backward) distances from the ankle, m.
+    height : float, keyword-only
+        Push height above the ankle, m.
+
+    Returns
+    -------
+    forward, backward : float
+        The push limits, N·s (magnitudes).
     """
     from biped_balance.model.contact import cop_ankle_bounds
 
@@ -411,6 +475,25 @@ def rigid_body_cop_limit(params: TwoLinkParams, foot: Foot, *, height: float) ->
 
     and ``P = I θ̇_0 / height``; backward the same with the heel for ``b``.
     The foot's ``sole_height`` and ``mass`` are ignored (the formula's assumptions).
+
+    Parameters
+    ----------
+    params : TwoLinkParams
+        Model constants (the body's mass, CoM height and inertia with the hip locked upright).
+    foot : Foot
+        The support: its toe (forward) and heel (backward) distances from the ankle, m.
+    height : float, keyword-only
+        Push height above the ankle, m.
+
+    Returns
+    -------
+    forward, backward : float
+        The push limits, N·s (magnitudes).
+
+    Raises
+    ------
+    ParameterError
+        The toe or heel is not shorter than the CoM height.
     """
     mass, c, inertia = _rigid_body(params)
     out = []
