@@ -18,7 +18,16 @@ from numpydoc.docscrape import NumpyDocString
 
 ROOT = Path(__file__).resolve().parents[1]
 
-NUMPYDOC_PACKAGES: tuple[str, ...] = ("model", "control", "sim", "io", "mujoco", "robots", "studies.bound")
+NUMPYDOC_PACKAGES: tuple[str, ...] = (
+    "model",
+    "control",
+    "sim",
+    "io",
+    "mujoco",
+    "robots",
+    "studies.bound",
+    "studies.validation",
+)
 """The subpackages of biped_balance held to the numpydoc rule (next: studies, reports, cli, explore)."""
 
 

@@ -70,7 +70,21 @@ def _poles(A: FloatArray) -> list[list[float]]:
 
 
 def errata(params: TwoLinkParams, *, actuation: Actuation = "hip") -> list[Erratum]:
-    """The list of printed errors, with evidence for ``params``."""
+    """The list of printed errors, with evidence for ``params``.
+
+    Parameters
+    ----------
+    params : TwoLinkParams
+        Model constants.
+    actuation : {"hip", "ankle", "ankle+hip"}, keyword-only
+        Which joint torques are actuated (the paper's is the hip alone).
+
+    Returns
+    -------
+    list of Erratum
+        The errors of eq (6) (stiffness), of the friction terms, of the LQR design and of the text,
+        in that order, each with its evidence computed for ``params``.
+    """
     paper = linearize(params, model="paper", actuation=actuation)
     phys = linearize(params, model="physical", actuation=actuation)
     return [
@@ -295,7 +309,21 @@ class AblationStep:
 
 
 def ablation(params: TwoLinkParams, *, actuation: Actuation = "hip") -> list[AblationStep]:
-    """Correct the printed model one error at a time (see module docstring)."""
+    """Correct the printed model one error at a time (see module docstring).
+
+    Parameters
+    ----------
+    params : TwoLinkParams
+        Model constants.
+    actuation : {"hip", "ankle", "ankle+hip"}, keyword-only
+        Which joint torques are actuated (the paper's is the hip alone).
+
+    Returns
+    -------
+    list of AblationStep
+        The five models from as printed to physical: each one's open-loop poles (rad/s), the
+        spectral abscissa (rad/s) of its own LQR and that of the printed model's LQR gain on it.
+    """
     p = params
     g_printed = stiffness_paper(p)
     g_flipped = -g_printed

@@ -70,7 +70,28 @@ class CoulombStudy:
 def coulomb_study(
     params: TwoLinkParams, *, period: float, duration: float, impulses: tuple[float, ...], models: ModelCache
 ) -> CoulombStudy:
-    """Coulomb joint friction as MuJoCo ``frictionloss`` against none, combined LQR over the push grid."""
+    """Coulomb joint friction as MuJoCo ``frictionloss`` against none, combined LQR over the push grid.
+
+    Parameters
+    ----------
+    params : TwoLinkParams
+        Model constants (its ``c1``, ``c2`` the Coulomb friction, N·m).
+    period : float, keyword-only
+        Controller period, s.
+    duration : float, keyword-only
+        Simulated time of each push, s.
+    impulses : tuple of float, keyword-only
+        The pushes at the trunk's CoM, N·s (signed: > 0 forward).
+    models : ModelCache, keyword-only
+        Compiles each MuJoCo model once for every run of the protocol.
+
+    Returns
+    -------
+    CoulombStudy
+        Per push, the differences (rad) and falls with friction on and off on the twin and
+        NAO; the toolkit's tanh law against none; and the twin against the kernel for each
+        Coulomb representation.
+    """
     settings = StrategySettings(duration=duration, dt=DT)
     height = params.l1 + params.lc2
     controller = strategy_controller("combined", params, settings)

@@ -68,7 +68,22 @@ class TrialResult:
 
     @classmethod
     def of(cls, run: Trajectory, band: float, reference: Any = 0.0) -> TrialResult:
-        """The outcome of a recorded run (return time to ``reference``)."""
+        """The outcome of a recorded run (return time to ``reference``).
+
+        Parameters
+        ----------
+        run : Trajectory
+            A recorded run: the toolkit's, the twin's or NAO's (then the knee and foot pitch too).
+        band : float
+            Recovery band on both joint angles, rad.
+        reference : float or array_like, shape (2,)
+            The angles returned to, rad (NAO's standing posture, say).
+
+        Returns
+        -------
+        TrialResult
+            Falls, event and its time (s), return time (s, None if fallen or not back), peak torques (N·m).
+        """
         back = None if run.failed else return_to(run.t, run.q, band, reference)
         knee = float(np.abs(run.knee).max()) if isinstance(run, NaoRun) else None
         foot = float(np.abs(run.foot_pitch).max()) if isinstance(run, NaoRun) else None
@@ -84,7 +99,20 @@ class TrialResult:
 
     @classmethod
     def of_batch(cls, batch: BatchMetrics, i: int) -> TrialResult:
-        """The outcome of member ``i`` of a two-link batch (kernel or policy loop)."""
+        """The outcome of member ``i`` of a two-link batch (kernel or policy loop).
+
+        Parameters
+        ----------
+        batch : BatchMetrics
+            The batch's metrics.
+        i : int
+            The member's index.
+
+        Returns
+        -------
+        TrialResult
+            Falls, event and its time (s), return time (s), peak torques (N·m); no NAO fields.
+        """
         return cls(
             falls=bool(batch.event[i] != 0),
             event=Event(int(batch.event[i])).label,
@@ -119,7 +147,18 @@ class GridRow:
     nao: TrialResult
 
     def source(self, name: str) -> TrialResult:
-        """The outcome of ``name`` (one of :data:`PREDICTIONS` or :data:`MODELS`)."""
+        """The outcome of ``name`` (one of :data:`PREDICTIONS` or :data:`MODELS`).
+
+        Parameters
+        ----------
+        name : {"linear", "nonlinear", "twin", "nao"}
+            The prediction or model.
+
+        Returns
+        -------
+        TrialResult
+            Its outcome of this push.
+        """
         return {"linear": self.linear, "nonlinear": self.nonlinear, "twin": self.twin, "nao": self.nao}[name]
 
     def as_dict(self) -> dict[str, Any]:
@@ -145,7 +184,20 @@ class Confusion:
 
 
 def confusion(rows: tuple[GridRow, ...], a: str, b: str) -> Confusion:
-    """The confusion table of ``a`` against ``b`` (prediction or model names)."""
+    """The confusion table of ``a`` against ``b`` (prediction or model names).
+
+    Parameters
+    ----------
+    rows : tuple of GridRow
+        The push grid (at least one row).
+    a, b : {"linear", "nonlinear", "twin", "nao"}
+        The prediction or model compared, and the one compared with.
+
+    Returns
+    -------
+    Confusion
+        The four fall / stand counts and the fraction of rows on which the two agree.
+    """
     counts = {
         f"{a}_{x}_{b}_{y}": sum(
             1 for r in rows if r.source(a).falls == (x == "falls") and r.source(b).falls == (y == "falls")
@@ -166,7 +218,32 @@ def model_runs(
     delay: int,
     models: ModelCache,
 ) -> tuple[TwinRun, NaoRun]:
-    """One push on the MuJoCo twin and on NAO (each compiled once in ``models``), at ``period`` with ``delay``."""
+    """One push on the MuJoCo twin and on NAO (each compiled once in ``models``), at ``period`` with ``delay``.
+
+    Parameters
+    ----------
+    params : TwoLinkParams
+        Model constants of the twin.
+    law : Controller or Policy
+        The control law, sampled at ``period``.
+    push : Push or None
+        The push (None: none).
+    duration : float
+        Simulated time, s.
+    period : float
+        Controller period, s.
+    delay : int
+        Measurement delay, controller periods.
+    models : ModelCache
+        Compiles the twin and NAO once.
+
+    Returns
+    -------
+    twin : TwinRun
+        The run on the twin, from upright at rest.
+    nao : NaoRun
+        The run on NAO's multi-body model, from its standing posture.
+    """
     twin = run_twin(
         params, law, np.zeros(4), duration=duration, period=period, push=push, delay=delay, model=models.twin(params)
     )
@@ -185,7 +262,33 @@ def push_grid(
     models: ModelCache,
     progress: Any = None,
 ) -> tuple[GridRow, ...]:
-    """Every strategy under every impulse at the trunk's CoM on the predictions, the twin and NAO."""
+    """Every strategy under every impulse at the trunk's CoM on the predictions, the twin and NAO.
+
+    Parameters
+    ----------
+    params : TwoLinkParams
+        Model constants of the predictions, the twin and the controller designs.
+    period : float, keyword-only
+        Controller period, s (a multiple of the 1 ms step).
+    duration : float, keyword-only
+        Simulated time of each push, s.
+    delay : int, keyword-only
+        Measurement delay, controller periods (on the kernel, the twin and NAO).
+    impulses : tuple of float, keyword-only
+        The pushes at the trunk's CoM, N·s (signed: > 0 forward).
+    standing : Mapping of str to NaoRun, keyword-only
+        NAO standing unpushed under each strategy of :data:`VALIDATED_STRATEGIES`: its final
+        posture is what NAO's return time is measured to.
+    models : ModelCache, keyword-only
+        Compiles each MuJoCo model once for every run of the protocol.
+    progress : tqdm-like, optional, keyword-only
+        Its ``update()`` is called once per strategy; None: no progress.
+
+    Returns
+    -------
+    tuple of GridRow
+        One row per (strategy, impulse), strategies in :data:`VALIDATED_STRATEGIES` order.
+    """
     settings = StrategySettings(duration=duration, dt=DT)
     height = params.l1 + params.lc2
     imperfect = Imperfections(delay=delay) if delay else None

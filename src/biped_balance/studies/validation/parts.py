@@ -83,24 +83,84 @@ PINNED = {"floor": False, "joint_range": None, "torque_limit": (1e6, 1e6)}
 
 
 def finite_or_none(v: float | None) -> float | None:
-    """``v`` as a float, None if it is None or not finite."""
+    """``v`` as a float, None if it is None or not finite.
+
+    Parameters
+    ----------
+    v : float or None
+        A value (a NaN return time, say).
+
+    Returns
+    -------
+    float or None
+        ``float(v)``, or None for None, NaN and infinities (JSON has no NaN).
+    """
     return None if v is None or not math.isfinite(v) else float(v)
 
 
 def return_to(t: Any, q: Any, band: float, reference: Any = 0.0) -> float | None:
-    """Return time of ``q`` (n, 2) to ``reference`` within ``band``, s (None: not back)."""
+    """Return time of ``q`` (n, 2) to ``reference`` within ``band``, s (None: not back).
+
+    Parameters
+    ----------
+    t : array_like, shape (n,)
+        Sample times, s.
+    q : array_like, shape (n, 2)
+        Joint angles ``[q1, q2]``, rad.
+    band : float
+        Half-width of the band around ``reference``, rad.
+    reference : float or array_like, shape (2,)
+        The angles returned to, rad (NAO's standing posture, say).
+
+    Returns
+    -------
+    float or None
+        Earliest time after which both angles stay in the band, s; None if the last sample is out.
+    """
     return return_time(t, np.asarray(q) - reference, band)
 
 
 def peak_torque(u: FloatArray) -> list[float]:
-    """max |u| per joint of ``u`` (n, 2), N·m."""
+    """max |u| per joint of ``u`` (n, 2), N·m.
+
+    Parameters
+    ----------
+    u : ndarray, shape (n, 2)
+        Joint torques ``[tau1, tau2]`` over time, N·m.
+
+    Returns
+    -------
+    list of 2 floats
+        ``[max |tau1|, max |tau2|]``, N·m.
+    """
     return [float(v) for v in np.abs(u).max(axis=0)]
 
 
 def kernel_run(
     params: TwoLinkParams, controller: Controller, push: Push, duration: float, period: float, s: StrategySettings
 ) -> BatchMetrics:
-    """One recorded kernel run from upright (its state frozen after an event)."""
+    """One recorded kernel run from upright (its state frozen after an event).
+
+    Parameters
+    ----------
+    params : TwoLinkParams
+        Model constants.
+    controller : Controller
+        The control law.
+    push : Push
+        The push at ``t = 0``.
+    duration : float
+        Simulated time, s.
+    period : float
+        Controller period with zero-order hold, s (a multiple of :data:`DT`).
+    s : StrategySettings
+        The failure criteria and the recovery band (rad) of the run.
+
+    Returns
+    -------
+    BatchMetrics
+        The run's metrics with its record (``t``, ``x``, ``u``), at :data:`DT` steps.
+    """
     return run_batch(
         params,
         controller,
@@ -171,7 +231,30 @@ def overlay(
     standing: NaoRun,
     models: ModelCache,
 ) -> Overlay:
-    """The combined LQR under :data:`OVERLAY_PUSH` at the trunk's CoM on every prediction and model."""
+    """The combined LQR under :data:`OVERLAY_PUSH` at the trunk's CoM on every prediction and model.
+
+    Parameters
+    ----------
+    params : TwoLinkParams
+        Model constants of the toolkit's predictions and the twin.
+    period : float, keyword-only
+        Controller period, s (a multiple of :data:`DT` and of MuJoCo's step).
+    duration : float, keyword-only
+        Simulated time, s.
+    delay : int, keyword-only
+        MuJoCo's measurement delay, periods.
+    standing : NaoRun
+        NAO standing unpushed under the same law: its final posture and CoP are the
+        references of the ``from_standing`` differences.
+    models : ModelCache, keyword-only
+        Compiles each MuJoCo model once for every run of the protocol.
+
+    Returns
+    -------
+    Overlay
+        The differences, return times (s), peak torques (N·m) and CoP gaps (m) of the push,
+        with the runs for the figure.
+    """
     settings = StrategySettings(duration=duration, dt=DT)
     runs, batch = _overlay_runs(params, settings, period=period, duration=duration, delay=delay, models=models)
     linear, nonlinear, twin, nao, locked = runs.linear, runs.nonlinear, runs.twin, runs.nao, runs.locked
@@ -315,7 +398,20 @@ class PaperCases:
 
 
 def paper_r_radius(name: str, period: float) -> float:
-    """Spectral radius of the paper's R = 1e-11 hip LQR on preset ``name`` sampled at ``period`` (ZOH)."""
+    """Spectral radius of the paper's R = 1e-11 hip LQR on preset ``name`` sampled at ``period`` (ZOH).
+
+    Parameters
+    ----------
+    name : str
+        A preset of :func:`~biped_balance.model.params.preset` (``"paper-mid"``, ``"paper-golden"``).
+    period : float
+        Sampling period, s.
+
+    Returns
+    -------
+    float
+        Largest ``|eigenvalue|`` of the sampled closed loop (> 1: unstable when sampled).
+    """
     lin = linearize(preset(name), model="physical", actuation="hip")
     Ad, Bd = zoh(lin.A, lin.B, period)
     K = lqr(lin, Q=np.eye(4), R=PAPER_R_SCALE).K
@@ -323,7 +419,23 @@ def paper_r_radius(name: str, period: float) -> float:
 
 
 def paper_cases(period: float, duration: float, *, models: ModelCache) -> PaperCases:
-    """The paper's four cases with R = 1 on the pinned twin, against the toolkit at the same period."""
+    """The paper's four cases with R = 1 on the pinned twin, against the toolkit at the same period.
+
+    Parameters
+    ----------
+    period : float
+        Controller period, s (a multiple of :data:`DT`).
+    duration : float
+        Simulated time, s.
+    models : ModelCache, keyword-only
+        Compiles each MuJoCo model once for every run of the protocol.
+
+    Returns
+    -------
+    PaperCases
+        One row per case of :data:`PAPER_CASES`, the sampled spectral radii of the paper's
+        R = 1e-11, and the runs for the figure.
+    """
     radius = {name: paper_r_radius(name, period) for name in ("paper-mid", "paper-golden")}
     cases = []
     for name, ctrl, _ in PAPER_CASES:
@@ -391,6 +503,17 @@ def instant_response(models: ModelCache) -> dict[str, dict[str, list[float]]]:
     """Lumped accelerations of NAO at rest per unit lumped torque against the two-link model's M(0)^-1.
 
     ``{joint: {"two_link" | "nao_locked_knee" | "nao_knee_servo": [ddq1, ddq2]}}``, rad/s² per N·m.
+
+    Parameters
+    ----------
+    models : ModelCache
+        Compiles NAO's models (knee locked, knee servo; no Coulomb friction) once.
+
+    Returns
+    -------
+    dict
+        For ``"ankle"`` and ``"hip"`` (a unit torque there), the accelerations ``[ddq1, ddq2]``
+        of each model, rad/s² per N·m.
     """
     nao = preset("nao")
     locked, servo = models.nao(knee="locked", coulomb=False), models.nao(coulomb=False)

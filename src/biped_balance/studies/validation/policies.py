@@ -93,7 +93,28 @@ def policy_grid(
     impulses: tuple[float, ...],
     models: ModelCache,
 ) -> PolicyGrid:
-    """Every policy under every impulse at the trunk's CoM on the nonlinear prediction, the twin and NAO."""
+    """Every policy under every impulse at the trunk's CoM on the nonlinear prediction, the twin and NAO.
+
+    Parameters
+    ----------
+    params : TwoLinkParams
+        Model constants of the predictions, the twin and the controller designs.
+    period : float, keyword-only
+        Controller period, s (a multiple of the 1 ms step).
+    duration : float, keyword-only
+        Simulated time of each push, s.
+    delay : int, keyword-only
+        Measurement delay, controller periods (on the kernel, the twin and NAO).
+    impulses : tuple of float, keyword-only
+        The pushes at the trunk's CoM, N·s (signed: > 0 forward).
+    models : ModelCache, keyword-only
+        Compiles each MuJoCo model once for every run of the protocol.
+
+    Returns
+    -------
+    PolicyGrid
+        One row per (policy, impulse) of :data:`VALIDATED_POLICIES`, with the outcome on each.
+    """
     from biped_balance.mujoco.nao import run_nao
 
     settings = StrategySettings(duration=duration, dt=DT)

@@ -60,6 +60,21 @@ def quick_summary(params: TwoLinkParams, *, period: float = 0.01, duration: floa
     max angle difference to the two-link model (NAO from its standing
     equilibrium), peak torques; and the sampled spectral radius of the
     paper's R = 1e-11 hip design.
+
+    Parameters
+    ----------
+    params : TwoLinkParams
+        Model constants of the two-link model, the twin and the controller design.
+    period : float, keyword-only
+        Controller period, s (a multiple of the 1 ms step).
+    duration : float, keyword-only
+        Simulated time of each push, s.
+
+    Returns
+    -------
+    QuickSummary
+        One row per push (events, max angle differences in rad, peak torques in N·m), NAO's
+        standing offset (rad) and the paper's sampled spectral radius.
     """
     models = ModelCache()
     settings = StrategySettings(duration=duration, dt=DT)

@@ -202,6 +202,13 @@ def run_validation(params: TwoLinkParams, spec: ValidationSpec | None = None, *,
     spec : ValidationSpec, optional
         Period, durations, delay, push grid, and whether to run the policies.
     progress : bool, keyword-only
+        Show a progress bar (on stderr) over the protocol's parts.
+
+    Returns
+    -------
+    Validation
+        Every part's results (push grid, confusion tables, overlay, paper cases, Coulomb
+        study, instant response, policies), with the settings and the run time, s.
     """
     spec = spec or ValidationSpec()
     period, duration, delay, impulses = spec.period, spec.duration, spec.delay, spec.impulses
