@@ -195,7 +195,7 @@ def replay(
         RK4 step of the simulation, s (a divisor of ``ocp.dt``).
     reference : ndarray (K, 4)
         The states the motion should pass through, every ``every`` simulator
-        steps of ``dt`` (for ``Margins.deviation``).
+        steps of ``dt`` (for :attr:`Margins.deviation`).
     every : int, keyword-only
         Simulator steps between two reference states.
 

@@ -277,7 +277,8 @@ def push_grid(
     impulses : tuple of float, keyword-only
         The pushes at the trunk's CoM, N·s (signed: > 0 forward).
     standing : Mapping of str to NaoRun, keyword-only
-        NAO standing unpushed under each strategy of :data:`VALIDATED_STRATEGIES`: its final
+        NAO standing unpushed under each strategy of
+        :data:`~biped_balance.studies.validation.parts.VALIDATED_STRATEGIES`: its final
         posture is what NAO's return time is measured to.
     models : ModelCache, keyword-only
         Compiles each MuJoCo model once for every run of the protocol.
@@ -287,7 +288,8 @@ def push_grid(
     Returns
     -------
     tuple of GridRow
-        One row per (strategy, impulse), strategies in :data:`VALIDATED_STRATEGIES` order.
+        One row per (strategy, impulse), strategies in the order of
+        :data:`~biped_balance.studies.validation.parts.VALIDATED_STRATEGIES`.
     """
     settings = StrategySettings(duration=duration, dt=DT)
     height = params.l1 + params.lc2

@@ -152,14 +152,14 @@ def kernel_run(
     duration : float
         Simulated time, s.
     period : float
-        Controller period with zero-order hold, s (a multiple of :data:`DT`).
+        Controller period with zero-order hold, s (a multiple of the 1 ms step ``DT``).
     s : StrategySettings
         The failure criteria and the recovery band (rad) of the run.
 
     Returns
     -------
     BatchMetrics
-        The run's metrics with its record (``t``, ``x``, ``u``), at :data:`DT` steps.
+        The run's metrics with its record (``t``, ``x``, ``u``), at the 1 ms steps of ``DT``.
     """
     return run_batch(
         params,
@@ -238,7 +238,7 @@ def overlay(
     params : TwoLinkParams
         Model constants of the toolkit's predictions and the twin.
     period : float, keyword-only
-        Controller period, s (a multiple of :data:`DT` and of MuJoCo's step).
+        Controller period, s (a multiple of the 1 ms step ``DT`` and of MuJoCo's step).
     duration : float, keyword-only
         Simulated time, s.
     delay : int, keyword-only
@@ -424,7 +424,7 @@ def paper_cases(period: float, duration: float, *, models: ModelCache) -> PaperC
     Parameters
     ----------
     period : float
-        Controller period, s (a multiple of :data:`DT`).
+        Controller period, s (a multiple of the 1 ms step ``DT``).
     duration : float
         Simulated time, s.
     models : ModelCache, keyword-only
@@ -433,7 +433,7 @@ def paper_cases(period: float, duration: float, *, models: ModelCache) -> PaperC
     Returns
     -------
     PaperCases
-        One row per case of :data:`PAPER_CASES`, the sampled spectral radii of the paper's
+        One row per case of ``PAPER_CASES``, the sampled spectral radii of the paper's
         R = 1e-11, and the runs for the figure.
     """
     radius = {name: paper_r_radius(name, period) for name in ("paper-mid", "paper-golden")}
