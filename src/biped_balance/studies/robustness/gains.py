@@ -33,7 +33,21 @@ def _nominal_limit(controller: Controller) -> float | None:
 
 
 def discrete_design(design: ControllerDesign, period: float) -> Controller | None:
-    """The design with its LQR rows redesigned for ``period`` (None: no LQR part to redesign)."""
+    """The design with its LQR rows redesigned for ``period`` (None: no LQR part to redesign).
+
+    Parameters
+    ----------
+    design : ControllerDesign
+        The fixed-gain design (a plain ``pd`` has nothing to redesign).
+    period : float
+        Controller period, s.
+
+    Returns
+    -------
+    Controller or None
+        The discrete-LQR controller at ``period``, or None when the design is a PD or its K is
+        not the LQR of its own Q and R.
+    """
     from biped_balance.control.analysis import DesignError
     from biped_balance.control.redesign import discrete_controller_of
 
@@ -78,11 +92,38 @@ class GainDesign:
         return self.design.controller
 
     def labelled(self, name: str) -> GainDesign:
-        """The same design under label ``name``."""
+        """The same design under label ``name``.
+
+        Parameters
+        ----------
+        name : str
+            The new label.
+
+        Returns
+        -------
+        GainDesign
+            A copy of the design named ``name``.
+        """
         return GainDesign(replace(self.design, name=name))
 
     def trial_batch(self, spec: RobustnessSpec, family: str, level: float) -> TrialBatch[Controller] | None:
-        """The trials of ``family`` at ``level`` (None: not applicable to this design or engine)."""
+        """The trials of ``family`` at ``level`` (None: not applicable to this design or engine).
+
+        Parameters
+        ----------
+        spec : RobustnessSpec
+            The run's robot, pushes, samples, seed, period and engine.
+        family : str
+            A name from ``FAMILIES``.
+        level : float
+            The family's level, in its unit (see :mod:`biped_balance.studies.robustness.trials`).
+
+        Returns
+        -------
+        TrialBatch or None
+            The trials, or None where the family or level does not apply (on MuJoCo, or a
+            ``period-dlqr`` level with no LQR part to redesign).
+        """
         pushes = spec.pushes()
         robot = spec.robot
         c = self.design.controller
@@ -120,11 +161,38 @@ class GainDesign:
         return TrialBatch(params, c, members, period, imperfections=kernel_imperfections(family, level, spec.seed))
 
     def nominal_batch(self, spec: RobustnessSpec) -> TrialBatch[Controller]:
-        """The unperturbed trials: the design's own controller on the robot at the spec's period."""
+        """The unperturbed trials: the design's own controller on the robot at the spec's period.
+
+        Parameters
+        ----------
+        spec : RobustnessSpec
+            The run's robot, pushes and period.
+
+        Returns
+        -------
+        TrialBatch
+            One trial per push of ``spec``.
+        """
         return TrialBatch([spec.robot] * len(spec.pushes()), self.design.controller, spec.pushes(), spec.period)
 
     def is_nominal(self, spec: RobustnessSpec, family: str, level: float) -> bool:
-        """Whether ``level`` of ``family`` reproduces the unperturbed run of the design."""
+        """Whether ``level`` of ``family`` reproduces the unperturbed run of the design.
+
+        Parameters
+        ----------
+        spec : RobustnessSpec
+            The run's spec (its period).
+        family : str
+            A name from ``FAMILIES``.
+        level : float
+            The family's level, in its unit.
+
+        Returns
+        -------
+        bool
+            True for the spec's own period (``period-zoh``), 0 with no period (``period-dlqr``),
+            the design's own per-joint limit (``torque-limit``), else level 0.
+        """
         if family == "period-zoh":
             return (level if level > 0 else None) == spec.period
         if family == "period-dlqr":
@@ -134,5 +202,18 @@ class GainDesign:
         return level == 0
 
     def run_trials(self, batch: TrialBatch[Controller], spec: RobustnessSpec) -> BatchMetrics:
-        """The trials of ``batch`` on the compiled kernel, one member each."""
+        """The trials of ``batch`` on the compiled kernel, one member each.
+
+        Parameters
+        ----------
+        batch : TrialBatch
+            The trials to run.
+        spec : RobustnessSpec
+            The run's settings.
+
+        Returns
+        -------
+        BatchMetrics
+            The metrics of each trial (:func:`~biped_balance.studies.robustness.trials.run_kernel_trials`).
+        """
         return run_kernel_trials(batch, spec)

@@ -65,7 +65,25 @@ class PolicyDesign:
     settings: StrategySettings = field(default_factory=StrategySettings)
 
     def law(self, *, period: float | None = None, torque_limit: tuple[float, float] | None = None) -> Policy:
-        """A fresh policy (at ``period`` s, default the DCM's; with ``torque_limit`` N·m, default its own)."""
+        """A fresh policy (at ``period`` s, default the DCM's; with ``torque_limit`` N·m, default its own).
+
+        Parameters
+        ----------
+        period : float or None, keyword-only
+            Controller period, s; None: the strategy's default.
+        torque_limit : tuple of float or None, keyword-only
+            (ankle, hip) torque limits, N·m; None: those of ``settings``.
+
+        Returns
+        -------
+        Policy
+            A new policy of the strategy, designed on ``params``.
+
+        Raises
+        ------
+        ParameterError
+            When the strategy is a fixed-gain one.
+        """
         s = self.settings if torque_limit is None else replace(self.settings, torque_limit=torque_limit)
         law = strategy_law(self.strategy, self.params, s, period=period)
         if isinstance(law, Controller):
@@ -73,16 +91,53 @@ class PolicyDesign:
         return law
 
     def labelled(self, name: str) -> PolicyDesign:
-        """The same policy under label ``name``."""
+        """The same policy under label ``name``.
+
+        Parameters
+        ----------
+        name : str
+            The new label.
+
+        Returns
+        -------
+        PolicyDesign
+            A copy named ``name``.
+        """
         return replace(self, name=name)
 
     def nominal_batch(self, spec: RobustnessSpec) -> TrialBatch[Policy]:
-        """The unperturbed trials: the policy at the spec's period (its own when None)."""
+        """The unperturbed trials: the policy at the spec's period (its own when None).
+
+        Parameters
+        ----------
+        spec : RobustnessSpec
+            The run's robot, pushes and period.
+
+        Returns
+        -------
+        TrialBatch
+            One trial per push of ``spec``.
+        """
         pushes = spec.pushes()
         return TrialBatch([spec.robot] * len(pushes), self.law(period=spec.period), pushes, spec.period)
 
     def trial_batch(self, spec: RobustnessSpec, family: str, level: float) -> TrialBatch[Policy] | None:
-        """The trials of ``family`` at ``level`` for a policy (None: not applicable, see the module docstring)."""
+        """The trials of ``family`` at ``level`` for a policy (None: not applicable, see the module docstring).
+
+        Parameters
+        ----------
+        spec : RobustnessSpec
+            The run's robot, pushes, samples, seed, period and engine.
+        family : str
+            A name from ``FAMILIES``.
+        level : float
+            The family's level, in its unit.
+
+        Returns
+        -------
+        TrialBatch or None
+            The trials, or None where the family does not apply to a policy or the engine.
+        """
         if family not in POLICY_FAMILIES or (spec.engine != "two-link" and family not in MUJOCO_FAMILIES[spec.engine]):
             return None
         pushes = spec.pushes()
@@ -112,25 +167,86 @@ class PolicyDesign:
         return TrialBatch(base, self.law(period=spec.period), pushes, spec.period, imperfections=imperfect)
 
     def is_nominal(self, spec: RobustnessSpec, family: str, level: float) -> bool:
-        """Whether ``level`` of ``family`` reproduces the policy's unperturbed run."""
+        """Whether ``level`` of ``family`` reproduces the policy's unperturbed run.
+
+        Parameters
+        ----------
+        spec : RobustnessSpec
+            The run's spec (unused: a policy's nominal level does not depend on it).
+        family : str
+            A name from ``FAMILIES``.
+        level : float
+            The family's level, in its unit.
+
+        Returns
+        -------
+        bool
+            True for the policy's own per-joint limit (``torque-limit``), else level 0.
+        """
         # level 0 of period-dlqr keeps the policy's own period
         lim = self.settings.torque_limit
         return lim[0] == lim[1] and lim[0] / 2 == level if family == "torque-limit" else level == 0
 
     def run_trials(self, batch: TrialBatch[Policy], spec: RobustnessSpec) -> BatchMetrics:
-        """The trials of ``batch`` on the policy loop (:func:`run_policy_trials`)."""
+        """The trials of ``batch`` on the policy loop (:func:`run_policy_trials`).
+
+        Parameters
+        ----------
+        batch : TrialBatch
+            The trials to run.
+        spec : RobustnessSpec
+            The run's settings.
+
+        Returns
+        -------
+        BatchMetrics
+            The metrics of each trial, in the batch's order.
+        """
         return run_policy_trials(batch, spec)
 
 
 def policy_design(name: Strategy, params: TwoLinkParams, settings: StrategySettings | None = None) -> PolicyDesign:
-    """The :class:`PolicyDesign` of policy strategy ``name`` for ``params``."""
+    """The :class:`PolicyDesign` of policy strategy ``name`` for ``params``.
+
+    Parameters
+    ----------
+    name : str
+        A policy strategy (``"mpc"`` or ``"capture-point"``); also the design's label.
+    params : TwoLinkParams
+        The robot it is designed for.
+    settings : StrategySettings or None
+        Its limits and support; None: the defaults.
+
+    Returns
+    -------
+    PolicyDesign
+        The design.
+
+    Raises
+    ------
+    ParameterError
+        When ``name`` is not a policy strategy.
+    """
     if name not in POLICY_STRATEGIES:
         raise ParameterError(f"a policy design is one of {', '.join(POLICY_STRATEGIES)} (got {name!r})")
     return PolicyDesign(name=name, strategy=name, params=params, settings=settings or StrategySettings())
 
 
 def run_policy_trials(batch: TrialBatch[Policy], spec: RobustnessSpec) -> BatchMetrics:
-    """The trials of a policy batch on the policy loop: one run per parameter set, in the batch's order."""
+    """The trials of a policy batch on the policy loop: one run per parameter set, in the batch's order.
+
+    Parameters
+    ----------
+    batch : TrialBatch
+        The robots, policy, pushes, period and imperfections of the trials.
+    spec : RobustnessSpec
+        The run's settings (horizon, integration step, band, failure criteria).
+
+    Returns
+    -------
+    BatchMetrics
+        Event, event time (s), return time (s) and peak torque (N·m, shape (n, 2)) of each trial.
+    """
     s = spec.settings
     groups: dict[TwoLinkParams, list[int]] = {}  # the members of each robot (one per model draw)
     for i, p in enumerate(batch.params):

@@ -210,6 +210,24 @@ def default_spec(
     2 model draws, at NAO's DCM period (0.01 s) unless ``period`` is given.
     ``quick`` keeps the first and last level of each family, 4 pushes and 2
     samples (a smoke test).
+
+    Parameters
+    ----------
+    engine : {"two-link", "mujoco", "mujoco-twin"}
+        The engine the trials run on.
+    robot : TwoLinkParams or None, keyword-only
+        The simulated robot; None: the ``nao`` preset.
+    seed : int, keyword-only
+        Seed of the model draws and the noise (>= 0).
+    period : float or None, keyword-only
+        Controller period, s; None: every integration step on two-link, 0.01 s on MuJoCo.
+    quick : bool, keyword-only
+        The smoke-test spec.
+
+    Returns
+    -------
+    RobustnessSpec
+        The spec.
     """
     robot = robot or preset("nao")
     levels = _default_levels()

@@ -155,7 +155,21 @@ class RobustnessResult:
         ]
 
     def scores(self, design: str, family: str) -> FloatArray:
-        """Scores of one design over the levels of one family, (levels,)."""
+        """Scores of one design over the levels of one family, (levels,).
+
+        Parameters
+        ----------
+        design : str
+            A design's label (one of ``designs``).
+        family : str
+            A family's name.
+
+        Returns
+        -------
+        ndarray, shape (levels,)
+            Fraction of trials recovered at each level, 0 … 1 (NaN: not applicable); empty for
+            an unknown design or family.
+        """
         return np.array([r.score for r in self.rows if r.design == design and r.family == family])
 
 
@@ -231,8 +245,19 @@ def run_robustness(
         ``spec.robot``.  Designs that share a name are labelled apart
         (:func:`unique_labels`).
     spec : RobustnessSpec, optional
+        What to simulate; default ``RobustnessSpec()``.
     progress : bool, keyword-only
         Show a progress bar.
+
+    Returns
+    -------
+    RobustnessResult
+        One score row per design, family and level, each design's nominal score, and notes.
+
+    Raises
+    ------
+    ParameterError
+        When ``designs`` is empty.
     """
     spec = spec or RobustnessSpec()
     if not designs:
@@ -283,7 +308,23 @@ def run_robustness(
 
 
 def unique_labels(names: Sequence[str]) -> tuple[str, ...]:
-    """The names, each repeat labelled apart: ``"a", "a"`` -> ``"a", "a (2)"`` (never an existing name)."""
+    """The names, each repeat labelled apart: ``"a", "a"`` -> ``"a", "a (2)"`` (never an existing name).
+
+    Parameters
+    ----------
+    names : sequence of str
+        The designs' names, in order.
+
+    Returns
+    -------
+    tuple of str
+        One distinct label per name, in order; a name's first use keeps it.
+
+    Examples
+    --------
+    >>> unique_labels(["a", "a", "b", "a (2)"])
+    ('a', 'a (3)', 'b', 'a (2)')
+    """
     taken = set(names)  # a repeat is never labelled as another design's own name
     seen: set[str] = set()
     out = []
@@ -304,6 +345,18 @@ def default_designs(robot: TwoLinkParams, settings: StrategySettings | None = No
     section 5), a plain ankle PD (kp = 20 N·m/rad, kd = 2 N·m·s/rad, hip
     passive) and, as a reference, the toolkit's combined LQR (both torques,
     Q = I, R = 1).
+
+    Parameters
+    ----------
+    robot : TwoLinkParams
+        The robot the designs are for.
+    settings : StrategySettings or None
+        Limits and support of the designs; None: the defaults (NAO's limits).
+
+    Returns
+    -------
+    list of GainDesign
+        The paper's design, ``ankle-pd`` and ``combined``, in that order.
     """
     from biped_balance.io.designs import design_for, paper_design
 

@@ -110,34 +110,127 @@ class TrialDesign(Protocol[LawT]):
         ...
 
     def labelled(self, name: str) -> TrialDesign[LawT]:
-        """The same design under another label."""
+        """The same design under another label.
+
+        Parameters
+        ----------
+        name : str
+            The new label.
+
+        Returns
+        -------
+        TrialDesign
+            A copy of the design labelled ``name``.
+        """
         ...
 
     def trial_batch(self, spec: RobustnessSpec, family: str, level: float) -> TrialBatch[LawT] | None:
-        """The trials of ``family`` at ``level`` (None: not applicable to this design or engine)."""
+        """The trials of ``family`` at ``level`` (None: not applicable to this design or engine).
+
+        Parameters
+        ----------
+        spec : RobustnessSpec
+            The run's robot, pushes, samples, seed, period and engine.
+        family : str
+            A name from ``FAMILIES``.
+        level : float
+            The family's level, in its unit (see the module docstring).
+
+        Returns
+        -------
+        TrialBatch or None
+            The trials, or None where the family does not apply.
+        """
         ...
 
     def nominal_batch(self, spec: RobustnessSpec) -> TrialBatch[LawT]:
-        """The unperturbed trials."""
+        """The unperturbed trials.
+
+        Parameters
+        ----------
+        spec : RobustnessSpec
+            The run's robot, pushes and period.
+
+        Returns
+        -------
+        TrialBatch
+            One trial per push of ``spec``, nothing perturbed.
+        """
         ...
 
     def is_nominal(self, spec: RobustnessSpec, family: str, level: float) -> bool:
-        """Whether ``level`` of ``family`` reproduces the unperturbed run."""
+        """Whether ``level`` of ``family`` reproduces the unperturbed run.
+
+        Parameters
+        ----------
+        spec : RobustnessSpec
+            The run's spec (its period).
+        family : str
+            A name from ``FAMILIES``.
+        level : float
+            The family's level, in its unit.
+
+        Returns
+        -------
+        bool
+            True when the trials at this level are the nominal ones.
+        """
         ...
 
     def run_trials(self, batch: TrialBatch[LawT], spec: RobustnessSpec) -> BatchMetrics:
-        """The trials of ``batch`` on the two-link engine, one member each, in the batch's order."""
+        """The trials of ``batch`` on the two-link engine, one member each, in the batch's order.
+
+        Parameters
+        ----------
+        batch : TrialBatch
+            The trials to run.
+        spec : RobustnessSpec
+            The run's settings (horizon, step, band, criteria).
+
+        Returns
+        -------
+        BatchMetrics
+            Event, event time, return time and peak torque of each trial.
+        """
         ...
 
 
 def model_draws(spec: RobustnessSpec) -> FloatArray:
-    """The model-error draws of ``spec``: u uniform in [-1, 1], shape (samples, 12)."""
+    """The model-error draws of ``spec``: u uniform in [-1, 1], shape (samples, 12).
+
+    Parameters
+    ----------
+    spec : RobustnessSpec
+        Its ``samples`` and ``seed`` fix the draws.
+
+    Returns
+    -------
+    ndarray, shape (samples, 12)
+        One row of draws per sample, the same at every level and design.
+    """
     # One draw per sample, shared by every level and design (common random numbers).
     return np.array(model_error_draws(spec.samples, spec.seed, stream=1))
 
 
 def kernel_imperfections(family: str, level: float, seed: int) -> Imperfections:
-    """The kernel's imperfections of one noise, lag or delay level."""
+    """The kernel's imperfections of one noise, lag or delay level.
+
+    Parameters
+    ----------
+    family : str
+        ``"angle-noise"``, ``"rate-noise"``, ``"torque-noise"``, ``"torque-lag"`` or ``"delay"``
+        (another family gives no imperfection but the seed).
+    level : float
+        The level in the family's unit: rad, rad/s, N·m (standard deviations), s (lag time
+        constant) or control periods (delay, rounded).
+    seed : int
+        The run's seed; each family draws its own noise stream from it.
+
+    Returns
+    -------
+    Imperfections
+        The family's one imperfection at ``level``, the others zero.
+    """
     # Each family its own noise stream, the same at every level (common random numbers).
     stream = seed * 16 + list(FAMILIES).index(family)
     return Imperfections(
@@ -151,7 +244,20 @@ def kernel_imperfections(family: str, level: float, seed: int) -> Imperfections:
 
 
 def run_kernel_trials(batch: TrialBatch[Controller], spec: RobustnessSpec) -> BatchMetrics:
-    """The trials of a fixed-gain ``batch`` on the compiled kernel, one member each."""
+    """The trials of a fixed-gain ``batch`` on the compiled kernel, one member each.
+
+    Parameters
+    ----------
+    batch : TrialBatch
+        The robots, controller, pushes, period and imperfections of the trials.
+    spec : RobustnessSpec
+        The run's settings (horizon, integration step, band, failure criteria).
+
+    Returns
+    -------
+    BatchMetrics
+        Event, event time, return time and peak torque of each trial, in the batch's order.
+    """
     s = spec.settings
     return run_batch(
         batch.params,

@@ -99,6 +99,15 @@ def state_grid(
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Initial states over a grid of two state components (the others zero).
 
+    Parameters
+    ----------
+    axes : (str, str)
+        Two of ``q1, q2, dq1, dq2``: the x and y components.
+    ranges : ((float, float), (float, float))
+        (min, max) of each axis, rad or rad/s.
+    grid : (int, int)
+        (nx, ny): points per axis, ends included.
+
     Returns
     -------
     x_values : ndarray (nx,)
@@ -155,6 +164,26 @@ def compute(
     settings: StrategySettings | None = None,
 ) -> BasinMap:
     """Simulate every grid point of the basin map in one batch.
+
+    Parameters
+    ----------
+    params : TwoLinkParams
+        The robot.
+    strategy : str
+        The strategy whose controller runs (fixed gains on the kernel, a policy on the policy loop).
+    axes : (str, str), keyword-only
+        One of :data:`AXES`: two state components (rad, rad/s) or ``("impulse", "height")``.
+    ranges : ((float, float), (float, float)) or None, keyword-only
+        (min, max) of each axis in its unit (:data:`UNITS`); None: the axes' ``DEFAULT_RANGES``.
+    grid : (int, int), keyword-only
+        (nx, ny): points per axis, each >= 2, at most :data:`MAX_GRID_POINTS` in all.
+    settings : StrategySettings or None, keyword-only
+        Horizon, step, band, failure criteria and the controller's weights; None: the defaults.
+
+    Returns
+    -------
+    BasinMap
+        The outcome, return time and event time of every grid point, shape (ny, nx).
 
     Raises
     ------

@@ -138,6 +138,26 @@ def recoverable_push(
     magnitude recovered below the first failure (recovery is assumed to be
     monotonic in the magnitude below the limit).
 
+    Parameters
+    ----------
+    params : TwoLinkParams
+        The robot.
+    controller : Controller or Policy
+        The controller that recovers.
+    heights : array_like (nh,)
+        Push heights above the ankle, m.
+    settings : StrategySettings or None, keyword-only
+        Horizon, step, band and failure criteria; None: the defaults.
+    max_impulse : float, keyword-only
+        Largest magnitude tried, N·s (> 0).
+    grid : int, keyword-only
+        Magnitudes of the coarse pass (>= 1).
+    refine : int, keyword-only
+        Magnitudes of the refining pass (>= 1).
+    period : float or None, keyword-only
+        Controller period with zero-order hold, s (a multiple of ``settings.dt``); None: the
+        control is updated every step.
+
     Returns
     -------
     list of PushLimit
@@ -203,7 +223,15 @@ def push_limits(
         Design ``i`` is ``controllers[i]`` on ``params[i]`` (a policy: one design only).
     heights : array_like (nh,)
         Push heights above the ankle, m (the same for every design).
-    period : float, optional
+    settings : StrategySettings or None, keyword-only
+        Horizon, step, band and failure criteria; None: the defaults.
+    max_impulse : float, keyword-only
+        Largest magnitude tried, N·s (> 0).
+    grid : int, keyword-only
+        Magnitudes of the coarse pass (>= 1).
+    refine : int, keyword-only
+        Magnitudes of the refining pass (>= 1).
+    period : float, optional, keyword-only
         Controller period with zero-order hold, s (a multiple of ``settings.dt``);
         default: the control is updated every step.
 
@@ -267,6 +295,28 @@ def lip_push_limit(
     rigid body with the hip locked pushed at ``height`` above the ankle,
     ``P h c / I`` with ``c`` the CoM height above the ankle and ``I`` the
     inertia about the ankle.
+
+    Parameters
+    ----------
+    params : TwoLinkParams
+        The robot.
+    foot : Foot
+        The support foot (its toe, heel and sole height, m); default NAO's.
+    stance : Stance or None
+        Where the ankle stands on the foot; None: the default stance.
+    height : float or None, keyword-only
+        Push height above the ankle, m, within (0, l1 + l2]; None: a point mass pushed at its CoM.
+
+    Returns
+    -------
+    forward, backward : float
+        The largest impulse magnitudes, N·s, forward (capture point at the toe) and backward
+        (at the heel).
+
+    Raises
+    ------
+    ParameterError
+        When ``height`` is off the robot.
     """
     back, front = (stance or Stance()).support_interval(foot)
     mass = params.m1 + params.m2

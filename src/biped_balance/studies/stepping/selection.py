@@ -115,6 +115,31 @@ def selection_map(
     :func:`stepping_limits` (the pendulum's closed forms), the in-place limits
     from ``in_place`` (simulated controllers or optimised bounds).  A class's
     region is empty where an earlier one already reaches further.
+
+    Parameters
+    ----------
+    params : TwoLinkParams
+        The robot.
+    in_place : InPlaceLimits
+        The in-place limits of one direction; its heights are the map's.
+    impulses : array_like (ni,)
+        Impulse magnitudes, N·s (>= 0).
+    support : {"point", "foot", "foot+torque"}, keyword-only
+        The stance foot's CoP reach in the stepping limits.
+    steps : StepLimits, keyword-only
+        How far and how fast the robot steps; default NAO's.
+    foot : Foot, keyword-only
+        The support foot; default NAO's.
+
+    Returns
+    -------
+    SelectionMap
+        The class of each (height, impulse), shape (nh, ni), and the thresholds per height.
+
+    Raises
+    ------
+    ParameterError
+        When ``impulses`` is not a non-empty 1-D array of magnitudes >= 0.
     """
     imp = np.asarray(impulses, dtype=np.float64)
     if imp.ndim != 1 or imp.size == 0 or np.any(imp < 0):
@@ -155,6 +180,31 @@ def in_place_limits(
     best of the strategies ``ankle_hip`` (:func:`~biped_balance.control.strategies.strategy_law`;
     ``mpc`` and ``capture-point`` need the ``mpc`` extra, and are left out,
     said in the source, without it).  Each by :func:`biped_balance.studies.search.push.recoverable_push`.
+
+    Parameters
+    ----------
+    params : TwoLinkParams
+        The robot.
+    heights : array_like (nh,)
+        Push heights above the ankle, m, increasing.
+    ankle_hip : tuple of str, keyword-only
+        The ankle+hip strategies whose best limit per height is taken.
+    settings : StrategySettings or None, keyword-only
+        Horizon, step, band, failure criteria and limits; None: the defaults.
+    max_impulse : float, keyword-only
+        Largest magnitude searched, N·s.
+    progress : bool, keyword-only
+        Show a progress bar (one step per strategy).
+
+    Returns
+    -------
+    forward, backward : InPlaceLimits
+        The limits per height pushed forward and pushed backward.
+
+    Raises
+    ------
+    ParameterError
+        When no ankle+hip strategy can run (only policies given, and the ``mpc`` extra missing).
     """
     s = settings or StrategySettings()
     hs = np.asarray(heights, dtype=np.float64)
