@@ -28,6 +28,7 @@ NUMPYDOC_PACKAGES: tuple[str, ...] = (
     "studies.robustness",
     "studies.search",
     "studies.stepping",
+    "studies.sweep",
 )
 """The subpackages of biped_balance held to the numpydoc rule (next: studies, reports, cli, explore)."""
 

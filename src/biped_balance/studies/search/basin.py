@@ -174,7 +174,7 @@ def compute(
     axes : (str, str), keyword-only
         One of :data:`AXES`: two state components (rad, rad/s) or ``("impulse", "height")``.
     ranges : ((float, float), (float, float)) or None, keyword-only
-        (min, max) of each axis in its unit (:data:`UNITS`); None: the axes' ``DEFAULT_RANGES``.
+        (min, max) of each axis in its unit (``UNITS``); None: the axes' ``DEFAULT_RANGES``.
     grid : (int, int), keyword-only
         (nx, ny): points per axis, each >= 2, at most :data:`MAX_GRID_POINTS` in all.
     settings : StrategySettings or None, keyword-only

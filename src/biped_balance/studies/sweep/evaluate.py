@@ -30,7 +30,24 @@ __all__ = ["DESIGN_ERRORS", "evaluate_points", "metric_columns"]
 
 
 def metric_columns(metrics: Sequence[str]) -> list[str]:
-    """Column names the metrics produce, in order."""
+    """Column names the metrics produce, in order.
+
+    Parameters
+    ----------
+    metrics : sequence of str
+        Metric names of a sweep spec (``peak_torque`` gives two columns, ankle and hip;
+        ``basin_area`` gives ``basin_area`` and ``basin_fraction``; any other its own name).
+
+    Returns
+    -------
+    list of str
+        The column names.
+
+    Examples
+    --------
+    >>> metric_columns(["return_time", "peak_torque", "basin_area"])
+    ['return_time', 'peak_ankle_torque', 'peak_hip_torque', 'basin_area', 'basin_fraction']
+    """
     cols: list[str] = []
     for m in metrics:
         if m == "peak_torque":
@@ -209,6 +226,19 @@ def evaluate_points(spec: SweepSpec, pts: Sequence[tuple[int, Mapping[str, Any]]
 
     Columns: ``point`` (index), each axis, the :func:`metric_columns`, and
     ``error`` (empty string, or the reason this point has no metrics).
+
+    Parameters
+    ----------
+    spec : SweepSpec
+        The sweep: its axes, metrics, trial settings and fixed design options.
+    pts : sequence of (int, mapping of str to Any)
+        The points: each its index and its axis values by axis name.
+
+    Returns
+    -------
+    dict of str to list
+        One list per column, one entry per point in the order of ``pts``: the metric columns
+        float (NaN where a point has none; ``event`` a str, "" where none), ``error`` a str.
     """
     cols = metric_columns(spec.metrics)
     rows: dict[int, dict[str, Any]] = {}

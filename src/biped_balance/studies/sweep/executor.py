@@ -129,6 +129,22 @@ class Executor:
 
         ``args`` is consumed lazily (at most :attr:`max_in_flight` ahead of the
         results), and ``shared`` is sent to each worker once.
+
+        Parameters
+        ----------
+        fn : callable
+            The task: ``fn(shared, *a)`` (picklable for ``dask``).
+        shared : object
+            The first argument of every task.
+        args : iterable of tuple
+            The other arguments of each task.
+
+        Yields
+        ------
+        index : int
+            The task's position in ``args``.
+        result : object or Exception
+            What the task returned, or the exception it raised.
         """
         if self._client is None:
             for i, a in enumerate(args):
@@ -178,7 +194,22 @@ class Executor:
             data.release()
 
     def map(self, fn: Callable[..., R], shared: S, args: Iterable[tuple[Any, ...]]) -> list[R]:
-        """``[fn(shared, *a) for a in args]`` on the executor, in order; re-raises the first failure."""
+        """``[fn(shared, *a) for a in args]`` on the executor, in order; re-raises the first failure.
+
+        Parameters
+        ----------
+        fn : callable
+            The task: ``fn(shared, *a)`` (picklable for ``dask``).
+        shared : object
+            The first argument of every task.
+        args : iterable of tuple
+            The other arguments of each task.
+
+        Returns
+        -------
+        list
+            The tasks' results in the order of ``args``.
+        """
         out: dict[int, R] = {}
         for i, result in self.stream(fn, shared, args):
             if isinstance(result, Exception):

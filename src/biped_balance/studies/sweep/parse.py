@@ -230,7 +230,24 @@ def _trial(data: dict[str, Any]) -> TrialSpec:
 
 
 def parse_spec(data: Mapping[str, Any]) -> SweepSpec:
-    """Validate a spec given as a (TOML-decoded) mapping; unknown keys are errors."""
+    """Validate a spec given as a (TOML-decoded) mapping; unknown keys are errors.
+
+    Parameters
+    ----------
+    data : mapping of str to Any
+        The spec's tables and keys, as ``tomllib`` decodes a spec file.
+
+    Returns
+    -------
+    SweepSpec
+        The validated spec, defaults filled in.
+
+    Raises
+    ------
+    SpecError
+        An unknown key, a value of the wrong type or out of range, conflicting knobs, or a sweep
+        over the size caps.
+    """
     top = _table("spec", dict(data), TOP_KEYS)
     name = top.get("name", "sweep")
     if not isinstance(name, str) or not name:
@@ -323,7 +340,23 @@ def _check_conflicts(base: Mapping[str, Any], axes: Sequence[Axis]) -> None:
 
 
 def load_spec(path: str | Path) -> SweepSpec:
-    """Read and validate a TOML spec file."""
+    """Read and validate a TOML spec file.
+
+    Parameters
+    ----------
+    path : str or Path
+        The spec file (UTF-8 TOML).
+
+    Returns
+    -------
+    SweepSpec
+        The validated spec (:func:`parse_spec`).
+
+    Raises
+    ------
+    SpecError
+        An unreadable file, not UTF-8, not valid TOML, or an invalid spec.
+    """
     p = Path(path)
     try:
         text = p.read_text(encoding="utf-8")

@@ -57,7 +57,26 @@ def _model(knobs: Mapping[str, Any]) -> TwoLinkParams:
 
 
 def point_design(spec: SweepSpec, point: Mapping[str, Any]) -> PointDesign:
-    """Build the robot and controller of one point (raises on an invalid design)."""
+    """Build the robot and controller of one point (raises on an invalid design).
+
+    Parameters
+    ----------
+    spec : SweepSpec
+        The sweep: its fixed knobs (``base``) and trial settings.
+    point : mapping of str to Any
+        The swept knobs' values at this point; they override ``spec.base``.
+
+    Returns
+    -------
+    PointDesign
+        The point's robot, strategy, settings, controller, initial state (rad, rad/s), push,
+        push-limit height (m) and model error.
+
+    Raises
+    ------
+    ParameterError
+        A push or limit height off the robot, or invalid model parameters.
+    """
     knobs = {**spec.base, **point}
     params = _model(knobs)
     limit = knobs["torque_limit"]

@@ -57,7 +57,20 @@ def _pyarrow() -> Any:
 
 
 def evaluate_chunk(spec_data: dict[str, Any], chunk: int) -> dict[str, list[Any]]:
-    """One task: evaluate chunk ``chunk`` of the spec (given as :meth:`SweepSpec.as_dict`)."""
+    """One task: evaluate chunk ``chunk`` of the spec (given as :meth:`SweepSpec.as_dict`).
+
+    Parameters
+    ----------
+    spec_data : dict of str to Any
+        The spec as :meth:`SweepSpec.as_dict` gives it (plain data: cheap to send to a worker).
+    chunk : int
+        The chunk's number, 0 … ``n_chunks - 1``.
+
+    Returns
+    -------
+    dict of str to list
+        The chunk's result columns (:func:`~biped_balance.studies.sweep.evaluate.evaluate_points`).
+    """
     spec = SweepSpec.from_dict(spec_data)
     return evaluate_points(spec, chunk_points(spec, chunk))
 
@@ -74,6 +87,17 @@ class SweepStore:
         """Create the folder, or check that it holds this spec (written by this toolkit version).
 
         An existing sweep folder of this spec is refused unless ``resume``.
+
+        Parameters
+        ----------
+        resume : bool, keyword-only
+            Accept an existing folder of this spec (its finished chunks are kept).
+
+        Raises
+        ------
+        SpecError
+            A folder of another spec or toolkit version, one that is not a sweep folder, an
+            existing sweep without ``resume``, or a folder that cannot be written.
         """
         meta = self.folder / "spec.json"
         try:
@@ -123,11 +147,33 @@ class SweepStore:
             )
 
     def path(self, chunk: int) -> Path:
-        """The Parquet file of chunk ``chunk``."""
+        """The Parquet file of chunk ``chunk``.
+
+        Parameters
+        ----------
+        chunk : int
+            The chunk's number.
+
+        Returns
+        -------
+        Path
+            ``<folder>/chunks/chunk-NNNNNN.parquet`` (whether or not it exists).
+        """
         return self.chunks / f"chunk-{chunk:06d}.parquet"
 
     def size(self, chunk: int) -> int:
-        """Points in chunk ``chunk`` (the last may be short)."""
+        """Points in chunk ``chunk`` (the last may be short).
+
+        Parameters
+        ----------
+        chunk : int
+            The chunk's number, 0 … ``n_chunks - 1``.
+
+        Returns
+        -------
+        int
+            The number of points (rows) the chunk holds.
+        """
         return min(self.spec.chunk_size, self.spec.n_points - chunk * self.spec.chunk_size)
 
     def done(self) -> set[int]:
@@ -147,7 +193,20 @@ class SweepStore:
         return out
 
     def write(self, chunk: int, columns: dict[str, list[Any]]) -> Path:
-        """Write chunk ``chunk``'s ``columns`` atomically; return its file."""
+        """Write chunk ``chunk``'s ``columns`` atomically; return its file.
+
+        Parameters
+        ----------
+        chunk : int
+            The chunk's number.
+        columns : dict of str to list
+            The result columns, equal lengths (:func:`evaluate_chunk`).
+
+        Returns
+        -------
+        Path
+            The chunk's Parquet file (``path(chunk)``).
+        """
         pa = _pyarrow()
         table = pa.table(columns)
         sink = _io.BytesIO()
@@ -156,7 +215,23 @@ class SweepStore:
 
 
 def read_sweep(folder: str | Path) -> pd.DataFrame:
-    """All finished points of a sweep folder as one pandas DataFrame, sorted by point."""
+    """All finished points of a sweep folder as one pandas DataFrame, sorted by point.
+
+    Parameters
+    ----------
+    folder : str or Path
+        A sweep's output folder.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per finished point: ``point``, the axes, the metric columns and ``error``.
+
+    Raises
+    ------
+    SpecError
+        No finished chunk, an unreadable chunk file, or duplicate points.
+    """
     pa = _pyarrow()
     chunks = sorted((Path(folder) / "chunks").glob("chunk-*.parquet"))
     if not chunks:
@@ -215,13 +290,15 @@ def run_sweep(
     Parameters
     ----------
     spec : SweepSpec
+        The sweep.
     out : path
         Output folder (created; an existing one must hold the same spec, and needs ``resume``).
-    executor : {"local", "dask"}
-    scheduler : str, optional
+    executor : {"local", "dask"}, keyword-only
+        Where the chunks run (:class:`~biped_balance.studies.sweep.executor.Executor`).
+    scheduler : str, optional, keyword-only
         ``tcp://host:port`` of a running Dask scheduler (``dask`` only);
         default: start a LocalCluster.
-    workers : int, optional
+    workers : int, optional, keyword-only
         LocalCluster worker processes.
     resume : bool
         Continue an existing folder of this spec: its finished chunks are kept, the rest computed.
@@ -229,6 +306,11 @@ def run_sweep(
         Show a tqdm bar (points, points/s, ETA) on stderr.
     on_chunk : callable, optional
         Called with each chunk's index once its file is written (e.g. to report progress elsewhere).
+
+    Returns
+    -------
+    SweepRun
+        The folder, every finished point, and the chunks skipped, computed and failed.
 
     Raises
     ------

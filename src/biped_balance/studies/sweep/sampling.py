@@ -55,7 +55,19 @@ def _draw_samples(spec: SweepSpec) -> list[dict[str, float]]:
 
 
 def points(spec: SweepSpec) -> list[dict[str, Any]]:
-    """Every point of the sweep: the swept knobs' values, in a fixed order."""
+    """Every point of the sweep: the swept knobs' values, in a fixed order.
+
+    Parameters
+    ----------
+    spec : SweepSpec
+        The sweep: its grid axes and sampled axes.
+
+    Returns
+    -------
+    list of dict of str to Any
+        ``n_points`` points, each the swept knobs' values by name: the grid combinations (last
+        axis fastest), each crossed with the same Sobol or random samples.
+    """
     return [point for _, point in _slice(spec, 0, spec.n_points)]
 
 
@@ -75,7 +87,25 @@ def _slice(spec: SweepSpec, lo: int, hi: int) -> list[tuple[int, dict[str, Any]]
 
 
 def chunk_points(spec: SweepSpec, chunk: int) -> list[tuple[int, dict[str, Any]]]:
-    """(point index, point) of chunk number ``chunk``."""
+    """(point index, point) of chunk number ``chunk``.
+
+    Parameters
+    ----------
+    spec : SweepSpec
+        The sweep.
+    chunk : int
+        The chunk's number, 0 … ``n_chunks - 1``.
+
+    Returns
+    -------
+    list of (int, dict of str to Any)
+        The chunk's points (at most ``chunk_size``), each with its index in :func:`points`.
+
+    Raises
+    ------
+    SpecError
+        When ``chunk`` is out of range.
+    """
     if not 0 <= chunk < spec.n_chunks:
         raise SpecError(f"chunk must lie in 0..{spec.n_chunks - 1} (got {chunk})")
     lo = chunk * spec.chunk_size

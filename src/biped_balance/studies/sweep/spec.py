@@ -193,7 +193,18 @@ class SweepSpec:
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> SweepSpec:
-        """Inverse of :meth:`as_dict`."""
+        """Inverse of :meth:`as_dict`.
+
+        Parameters
+        ----------
+        data : mapping of str to Any
+            A spec as :meth:`as_dict` gives it (or as read back from a sweep's ``spec.json``).
+
+        Returns
+        -------
+        SweepSpec
+            The spec.
+        """
         trial = dict(data["trial"])
         trial["basin_axes"] = tuple(trial["basin_axes"])
         trial["basin_ranges"] = tuple(tuple(r) for r in trial["basin_ranges"])
@@ -223,5 +234,16 @@ class SweepSpec:
 
 
 def axis_marks(spec: SweepSpec) -> dict[str, tuple[float, ...]]:
-    """Reference values to draw per axis."""
+    """Reference values to draw per axis.
+
+    Parameters
+    ----------
+    spec : SweepSpec
+        The sweep.
+
+    Returns
+    -------
+    dict of str to tuple of float
+        Each axis that has marks, by name: its marks, in its unit.
+    """
     return {a.name: a.marks for a in spec.axes if a.marks}

@@ -93,7 +93,23 @@ class Variable:
             raise SpecError(f"log bounds of {self.name} must be > 0 (got {self.low})")
 
     def value(self, u: float) -> float:
-        """Knob value of the optimiser's coordinate ``u``."""
+        """Knob value of the optimiser's coordinate ``u``.
+
+        Parameters
+        ----------
+        u : float
+            The optimiser's coordinate: the value, or its log10 for a log variable.
+
+        Returns
+        -------
+        float
+            The knob's value, in the knob's unit.
+
+        Examples
+        --------
+        >>> Variable("r", 1e-3, 1e2, log=True).value(-2.0)
+        0.01
+        """
         return float(10.0**u) if self.log else float(u)
 
     @property
@@ -111,7 +127,21 @@ POLICY_NOT_TUNED = (
 
 
 def default_variables(strategy: str, *, mass_distribution: bool = False) -> tuple[Variable, ...]:
-    """Q diagonal and R in log; the ankle PD gains for ``lqr+pd``; lc ratios and boot mass on request."""
+    """Q diagonal and R in log; the ankle PD gains for ``lqr+pd``; lc ratios and boot mass on request.
+
+    Parameters
+    ----------
+    strategy : str
+        The tuned LQR strategy (``lqr+pd`` adds ``kp``, N·m/rad, and ``kd``, N·m·s/rad).
+    mass_distribution : bool, keyword-only
+        Also search ``lc1_ratio``, ``lc2_ratio`` (CoM position over link length) and
+        ``boot_mass`` (kg).
+
+    Returns
+    -------
+    tuple of Variable
+        ``q1`` … ``q4`` and ``r`` (log), then the optional ones.
+    """
     out = [Variable(f"q{i}", 1e-2, 1e2, log=True) for i in range(1, 5)]
     out.append(Variable("r", 1e-3, 1e2, log=True))
     if strategy == "lqr+pd":
@@ -284,7 +314,25 @@ def _objective_value(objective: str, row: Mapping[str, Any]) -> float:
 
 
 def score(settings: TuneSettings, row: Mapping[str, Any]) -> tuple[float, bool, str]:
-    """(value to minimise, feasible, reason if not) of one evaluated row."""
+    """(value to minimise, feasible, reason if not) of one evaluated row.
+
+    Parameters
+    ----------
+    settings : TuneSettings
+        The objective and the constraints (``max_abscissa``, ``max_peak_torque``).
+    row : mapping of str to Any
+        One point's sweep metrics, with ``error``.
+
+    Returns
+    -------
+    value : float
+        Minus the objective for a feasible design; above 1e3 otherwise (1e3 plus the
+        constraints' excess, 1.5e3 not recovered, 2e3 a failed design).
+    feasible : bool
+        Whether the design meets every constraint.
+    reason : str
+        Why it is not feasible ("" if it is).
+    """
     if row["error"]:
         return _INFEASIBLE * 2, False, row["error"]
     value = _objective_value(settings.objective, row)
@@ -304,14 +352,42 @@ def score(settings: TuneSettings, row: Mapping[str, Any]) -> tuple[float, bool, 
 
 
 def evaluate_task(spec_data: dict[str, Any], pts: list[tuple[int, dict[str, float]]]) -> dict[str, list[Any]]:
-    """One executor task: explicit points (part of a population) under a spec's base and trial."""
+    """One executor task: explicit points (part of a population) under a spec's base and trial.
+
+    Parameters
+    ----------
+    spec_data : dict of str to Any
+        The spec as ``SweepSpec.as_dict`` gives it.
+    pts : list of (int, dict of str to float)
+        The points: each its index and its knob values.
+
+    Returns
+    -------
+    dict of str to list
+        The points' result columns (:func:`~biped_balance.studies.sweep.evaluate.evaluate_points`).
+    """
     return evaluate_points(SweepSpec.from_dict(spec_data), pts)
 
 
 def evaluate_designs(
     settings: TuneSettings, knob_sets: Sequence[Mapping[str, float]], executor: Executor
 ) -> list[Candidate]:
-    """Evaluate designs (knob values over the base) on the executor, in tasks of ``chunk_size`` points."""
+    """Evaluate designs (knob values over the base) on the executor, in tasks of ``chunk_size`` points.
+
+    Parameters
+    ----------
+    settings : TuneSettings
+        The base spec, objective, constraints and ``chunk_size``.
+    knob_sets : sequence of mapping of str to float
+        Each design's values of the searched knobs.
+    executor : Executor
+        An open executor.
+
+    Returns
+    -------
+    list of Candidate
+        One per design, in the order of ``knob_sets``, each with its metrics and score.
+    """
     pts = [(i, dict(k)) for i, k in enumerate(knob_sets)]
     tasks = [(pts[i : i + settings.chunk_size],) for i in range(0, len(pts), settings.chunk_size)]
     tables = executor.map(evaluate_task, settings.spec().as_dict(), tasks)
@@ -352,12 +428,24 @@ def tune(
     Parameters
     ----------
     settings : TuneSettings
-    start : dict, optional
+        What to tune: robot, strategy, objective, variables, constraints and the optimiser's
+        generations, population and seed.
+    start : dict, optional, keyword-only
         A starting design (knob values of the variables) put into the first population.
-    executor : Executor, optional
+    executor : Executor, optional, keyword-only
         An open executor (default: a local one).
-    progress : bool
+    progress : bool, keyword-only
         A tqdm bar over generations with the best objective.
+
+    Returns
+    -------
+    TuneResult
+        The best design found, the starting design evaluated, and the history per generation.
+
+    Raises
+    ------
+    SpecError
+        A starting design that misses a variable or lies outside the bounds.
     """
     from scipy.optimize import differential_evolution
     from tqdm import tqdm
@@ -425,7 +513,22 @@ def paper_knobs() -> dict[str, float]:
 
 
 def design_of(settings: TuneSettings, knobs: Mapping[str, float], *, name: str) -> ControllerDesign:
-    """The :class:`biped_balance.io.designs.ControllerDesign` of a candidate's knobs."""
+    """The :class:`biped_balance.io.designs.ControllerDesign` of a candidate's knobs.
+
+    Parameters
+    ----------
+    settings : TuneSettings
+        The tuning run's base spec and strategy.
+    knobs : mapping of str to float
+        The candidate's values of the searched knobs.
+    name : str, keyword-only
+        The design's name.
+
+    Returns
+    -------
+    ControllerDesign
+        The design of the knobs over the base.
+    """
     from biped_balance.io.designs import design_for
 
     d = point_design(settings.spec(), knobs)
