@@ -62,7 +62,7 @@ def evaluate_chunk(spec_data: dict[str, Any], chunk: int) -> dict[str, list[Any]
     Parameters
     ----------
     spec_data : dict of str to Any
-        The spec as :meth:`SweepSpec.as_dict` gives it (plain data: cheap to send to a worker).
+        The spec as ``SweepSpec.as_dict`` gives it (plain data: cheap to send to a worker).
     chunk : int
         The chunk's number, 0 … ``n_chunks - 1``.
 
