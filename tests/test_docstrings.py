@@ -25,10 +25,9 @@ NUMPYDOC_PACKAGES: tuple[str, ...] = (
     "io",
     "mujoco",
     "robots",
-    "studies.bound",
-    "studies.validation",
+    "studies",
 )
-"""The subpackages of biped_balance held to the numpydoc rule (next: studies, reports, cli, explore)."""
+"""The subpackages of biped_balance held to the numpydoc rule (next: reports, cli, explore)."""
 
 
 def _public_api():
