@@ -37,7 +37,21 @@ PUSH_ARROW_SHOW = 0.15
 
 
 def frame_times(traj: Trajectory, fps: float) -> FloatArray:
-    """Sample indices of ``traj`` for frames at ``fps`` frames per second."""
+    """Sample indices of ``traj`` for frames at ``fps`` frames per second.
+
+    Parameters
+    ----------
+    traj : Trajectory
+        The sampled run (:class:`~biped_balance.sim.result.Trajectory`).
+    fps : float
+        Frame rate, frames per second (> 0).
+
+    Returns
+    -------
+    ndarray of int, shape (frames,)
+        Increasing, unique indices into ``traj.t``: for each frame time (``1 / fps`` s apart
+        from ``traj.t[0]`` to ``traj.t[-1]``) the first sample at or after it.
+    """
     times = np.arange(traj.t[0], traj.t[-1] + 1e-12, 1.0 / fps)
     return np.unique(np.clip(np.searchsorted(traj.t, times), 0, traj.t.size - 1))
 
@@ -50,6 +64,13 @@ def key_frames(traj: Trajectory, count: int) -> NDArray[np.intp]:
     ends early in the record is spread over the strip instead of falling between its
     first two frames (even spacing in time); the first frame is t = 0 and the last the
     end of the motion. Without motion the frames are evenly spaced in time.
+
+    Parameters
+    ----------
+    traj : Trajectory
+        The sampled run (:class:`~biped_balance.sim.result.Trajectory`).
+    count : int
+        Number of key frames (>= 1; one frame is the first sample).
 
     Returns
     -------
@@ -87,7 +108,29 @@ def draw_frame(
     push: Push | None = None,
     quantities: dict[str, FloatArray] | None = None,
 ) -> None:
-    """Draw sample ``k`` of ``traj`` into ``ax`` (x forward, z up, m; ground at the sole)."""
+    """Draw sample ``k`` of ``traj`` into ``ax`` (x forward, z up, m; ground at the sole).
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        Axes to draw into; cleared first.
+    traj : Trajectory
+        The sampled run (:class:`~biped_balance.sim.result.Trajectory`).
+    k : int
+        Sample index into ``traj.t``.
+    params : TwoLinkParams
+        Body parameters (link lengths ``l1``, ``l2``, m) that place the hip and the trunk top.
+    foot : Foot
+        Foot geometry (heel, toe and sole height, m) drawn on the ground.
+    stance : Stance or None
+        Support (one foot or a step); None: the default single-foot ``Stance()``.
+    push : Push or None
+        Push whose arrow is drawn while it acts (an impulse for 0.15 s after it); None: no push.
+    quantities : dict of str to ndarray or None
+        Balance quantities per sample (keys ``com_x``, ``com_z``, ``zmp``, ``capture_point``, m),
+        as ``balance_quantities(...).columns()`` returns them; None: CoM, ZMP and capture point
+        are not drawn.
+    """
     stance = stance or Stance()
     q = quantities or {}
     x = traj.x[k]
@@ -161,7 +204,32 @@ def render_frames(
     size: tuple[float, float] = (5.0, 5.0),
     dpi: int = 80,
 ) -> list[np.ndarray]:
-    """RGB frames (h, w, 3) uint8 of ``traj`` at ``fps``."""
+    """RGB frames (h, w, 3) uint8 of ``traj`` at ``fps``.
+
+    Parameters
+    ----------
+    traj : Trajectory
+        The sampled run (:class:`~biped_balance.sim.result.Trajectory`).
+    params : TwoLinkParams
+        Body parameters of the run.
+    fps : float
+        Frame rate, frames per second.
+    foot : Foot
+        Foot geometry (m).
+    stance : Stance or None
+        Support of the run; None: a single foot.
+    push : Push or None
+        Push of the run (its force enters the ZMP; its arrow is drawn); None: no push.
+    size : tuple of float
+        Figure size (width, height), inches.
+    dpi : int
+        Resolution, dots per inch (a frame is ``size * dpi`` pixels).
+
+    Returns
+    -------
+    list of ndarray
+        One ``uint8`` array of shape (h, w, 3) per frame, in time order.
+    """
     fig = Figure(figsize=size, dpi=dpi, layout="constrained")
     canvas = FigureCanvasAgg(fig)
     ax = fig.subplots()
@@ -177,7 +245,30 @@ def render_frames(
 def write_animation(
     frames: Sequence[np.ndarray], stem: str | Path, *, fps: float = 30.0, formats: Sequence[str] = ("gif", "mp4")
 ) -> list[Path]:
-    """Write ``stem.gif`` / ``stem.mp4`` atomically; return the paths."""
+    """Write ``stem.gif`` / ``stem.mp4`` atomically; return the paths.
+
+    Parameters
+    ----------
+    frames : sequence of ndarray
+        RGB frames, ``uint8`` arrays of shape (h, w, 3) (as :func:`render_frames` returns them);
+        MP4 crops them to even h and w.
+    stem : str or Path
+        Output path without the extension; its folder is created if needed.
+    fps : float
+        Frame rate, frames per second.
+    formats : sequence of str
+        Which files to write: ``"gif"`` and/or ``"mp4"``.
+
+    Returns
+    -------
+    list of Path
+        The files written, in the order of ``formats``.
+
+    Raises
+    ------
+    ValueError
+        A format other than ``gif`` or ``mp4``.
+    """
     import imageio.v2 as imageio
 
     paths = []
@@ -217,7 +308,29 @@ def strip(
     stance: Stance | None = None,
     push: Push | None = None,
 ) -> Figure:
-    """Key frames side by side in one figure, spaced over the motion (see :func:`key_frames`)."""
+    """Key frames side by side in one figure, spaced over the motion (see :func:`key_frames`).
+
+    Parameters
+    ----------
+    traj : Trajectory
+        The sampled run (:class:`~biped_balance.sim.result.Trajectory`).
+    params : TwoLinkParams
+        Body parameters of the run.
+    frames : int
+        Number of key frames (panels).
+    foot : Foot
+        Foot geometry (m).
+    stance : Stance or None
+        Support of the run; None: a single foot.
+    push : Push or None
+        Push of the run; None: no push.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One row of ``frames`` panels, 2.6 in wide each; only the first has the legend and the
+        z label.
+    """
     fig = Figure(figsize=(2.6 * frames, 3.2), layout="constrained")
     axes = fig.subplots(1, frames, sharey=True)
     quantities = _quantities(traj, params, foot, stance, push)

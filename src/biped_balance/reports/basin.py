@@ -52,14 +52,53 @@ def run(
     grid: tuple[int, int] = (41, 41),
     settings: StrategySettings | None = None,
 ) -> BasinReport:
-    """Compute the map (:func:`biped_balance.studies.search.basin.compute`, same arguments) and time it."""
+    """Compute the map (:func:`biped_balance.studies.search.basin.compute`, same arguments) and time it.
+
+    Parameters
+    ----------
+    params : TwoLinkParams
+        Body parameters.
+    strategy : Strategy
+        The balance strategy simulated at every grid point.
+    axes : tuple of str
+        The two grid axes: a pair of states (``q1``, ``q2`` rad; ``dq1``, ``dq2`` rad/s) in
+        state order, or ``("impulse", "height")`` (N·s, m).
+    ranges : tuple of tuple of float or None
+        ``((x_min, x_max), (y_min, y_max))`` in the axes' units; None: the default ranges.
+    grid : tuple of int
+        Points per axis ``(nx, ny)``, each >= 2.
+    settings : StrategySettings or None
+        Simulation and controller settings; None: the defaults.
+
+    Returns
+    -------
+    BasinReport
+        The map and the wall time of its computation, s.
+
+    Raises
+    ------
+    ParameterError
+        Unknown axes, a grid under 2x2 or too large, an empty or non-finite range, a push
+        height off the robot.
+    """
     start = time.perf_counter()
     basin = compute(params, strategy, axes=axes, ranges=ranges, grid=grid, settings=settings)
     return BasinReport(basin, time.perf_counter() - start)
 
 
 def render(report: BasinReport) -> str:
-    """One line: strategy, axes, recovered share and area, grid, time."""
+    """One line: strategy, axes, recovered share and area, grid, time.
+
+    Parameters
+    ----------
+    report : BasinReport
+        A computed map.
+
+    Returns
+    -------
+    str
+        The line, ending in a newline.
+    """
     b = report.map
     nx, ny = b.grid
     return (
@@ -69,7 +108,20 @@ def render(report: BasinReport) -> str:
 
 
 def plot_basin(basin: BasinMap, *, ax: Any = None) -> Figure:
-    """Outcome map: recovered and each failure type by colour."""
+    """Outcome map: recovered and each failure type by colour.
+
+    Parameters
+    ----------
+    basin : BasinMap
+        The map to draw.
+    ax : matplotlib.axes.Axes or None
+        Axes to draw into; None: a new 7 x 5.5 in figure.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure holding the map (that of ``ax`` when given).
+    """
     if ax is None:
         fig = Figure(figsize=(7, 5.5), layout="constrained")
         ax = fig.subplots()
@@ -91,7 +143,21 @@ def plot_basin(basin: BasinMap, *, ax: Any = None) -> Figure:
 
 
 def write(report: BasinReport, out: str | Path) -> list[Path]:
-    """Write ``basin.npz``, ``basin.csv``, ``basin.json`` and the figure (PNG, SVG) into ``out``."""
+    """Write ``basin.npz``, ``basin.csv``, ``basin.json`` and the figure (PNG, SVG) into ``out``.
+
+    Parameters
+    ----------
+    report : BasinReport
+        A computed map.
+    out : str or Path
+        Output folder; created if needed. Each file is written atomically.
+
+    Returns
+    -------
+    list of Path
+        The files written: the arrays, the per-point table, the summary, then ``basin.png``
+        and ``basin.svg``.
+    """
     import io
 
     basin = report.map

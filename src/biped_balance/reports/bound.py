@@ -100,7 +100,27 @@ class BoundResult:
     owner: str = "NAO's"
 
     def record(self, mode: str, direction: str, height: float | None = None) -> BoundRecord:
-        """The record of (mode, direction, height); the first height by default."""
+        """The record of (mode, direction, height); the first height by default.
+
+        Parameters
+        ----------
+        mode : str
+            ``"ankle"``, ``"hip"`` or ``"ankle+hip"``.
+        direction : str
+            ``"forward"`` or ``"backward"``.
+        height : float or None
+            Push height, m (matched exactly); None: the first record of the mode and direction.
+
+        Returns
+        -------
+        BoundRecord
+            The matching record.
+
+        Raises
+        ------
+        KeyError
+            No record matches.
+        """
         for r in self.records:
             if r.mode == mode and r.direction == direction and (height is None or r.height == height):
                 return r
@@ -124,6 +144,34 @@ def run(
     and direction.  With ``jobs`` 2 the searches are shared between two
     processes (:func:`_in_processes`, each building the NLPs it needs), each with
     the warm start it has in one: the same records, in the same order.
+
+    Parameters
+    ----------
+    params : TwoLinkParams
+        Body parameters.
+    modes : tuple of str
+        Actuation modes to search, from ``"ankle"``, ``"hip"``, ``"ankle+hip"`` (at least one).
+    heights : tuple of float or None
+        Push heights above the ankle, m; None or empty: the trunk's CoM height ``l1 + lc2``.
+    settings : BoundSettings or None
+        Optimal-control and search settings; None: the defaults (NAO's limits).
+    owner : str
+        Whose limits these are, written in the report (``"NAO's"``, ``"unitree-g1's"``).
+    progress : bool
+        Show a progress bar (one step per search).
+    jobs : int
+        Processes: 1 (serial) or 2.
+
+    Returns
+    -------
+    BoundResult
+        The records (mode-major, then height, then direction), the capture-point
+        decomposition at the first height and the wall time, s.
+
+    Raises
+    ------
+    ParameterError
+        An unknown mode, no mode, or ``jobs`` other than 1 or 2.
     """
     s = settings or BoundSettings()
     for m in modes:
@@ -256,7 +304,18 @@ def _active_text(rec: BoundRecord) -> str:
 
 
 def render(result: BoundResult) -> str:
-    """bound.md: the bounds, what holds them, the re-simulation margins and the capture-point comparison."""
+    """bound.md: the bounds, what holds them, the re-simulation margins and the capture-point comparison.
+
+    Parameters
+    ----------
+    result : BoundResult
+        A finished search.
+
+    Returns
+    -------
+    str
+        The Markdown text of ``bound.md``.
+    """
     s = result.settings
     o = s.ocp
     lines = [
@@ -367,6 +426,23 @@ def plot_motion(record: BoundRecord, params: TwoLinkParams, settings: BoundSetti
     """Joint angles, torques against their limits and the CoP against the foot, optimiser and re-simulation.
 
     ``ax``: three axes to draw on (default: a new figure).
+
+    Parameters
+    ----------
+    record : BoundRecord
+        One bound record: its optimiser solution and its open-loop re-simulation.
+    params : TwoLinkParams
+        Body parameters of the search.
+    settings : BoundSettings
+        The search's settings (torque limits, N·m; foot and stance for the CoP bounds, m).
+    ax : sequence of matplotlib.axes.Axes or None
+        Three axes (angles rad, torques N·m, ground x m, over time s); None: a new 7.5 x 8 in
+        figure.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure of the three panels.
     """
     if ax is None:
         fig = Figure(figsize=(7.5, 8.0), layout="constrained")
@@ -404,7 +480,24 @@ def plot_motion(record: BoundRecord, params: TwoLinkParams, settings: BoundSetti
 
 
 def write(result: BoundResult, out: str | Path, *, animation: bool = True) -> list[Path]:
-    """Write bound.json, bound.md, the motion figures and the animation into ``out``; return the paths."""
+    """Write bound.json, bound.md, the motion figures and the animation into ``out``; return the paths.
+
+    Parameters
+    ----------
+    result : BoundResult
+        A finished search.
+    out : str or Path
+        Output folder; created if needed. Each file is written atomically.
+    animation : bool
+        Also write ``bound.gif`` and ``bound.mp4`` (the ankle+hip forward optimum, or the
+        first record, at 25 frames per second).
+
+    Returns
+    -------
+    list of Path
+        ``bound.json``, ``bound.md``, ``bound-<mode>-<direction>.png`` / ``.svg`` for each
+        record at the first height, then the animation files.
+    """
     from biped_balance.reports.animation import render_frames, write_animation
 
     out = Path(out)

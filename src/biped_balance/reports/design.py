@@ -45,13 +45,45 @@ class DesignReport:
 def run(
     params: TwoLinkParams, *, model: Model, actuation: Actuation, Q: tuple[float, float, float, float], R: float
 ) -> DesignReport:
-    """Linearise ``params`` and design the LQR with ``Q = diag(Q)`` and ``R = R I``."""
+    """Linearise ``params`` and design the LQR with ``Q = diag(Q)`` and ``R = R I``.
+
+    Parameters
+    ----------
+    params : TwoLinkParams
+        Body parameters.
+    model : str
+        Linearisation: ``"physical"`` (the exact Jacobian) or ``"paper"`` (the printed equations).
+    actuation : str
+        Actuated joints: ``"hip"``, ``"ankle"`` or ``"ankle+hip"``.
+    Q : tuple of float
+        Diagonal of the state weight, one entry per state (q1, q2, dq1, dq2).
+    R : float
+        Torque weight r of ``R = r I`` (> 0).
+
+    Returns
+    -------
+    DesignReport
+        The inputs, the linear model and the LQR design.
+    """
     lin = linearize(params, model=model, actuation=actuation)
     return DesignReport(params, model, actuation, Q, R, lin, lqr(lin, Q=list(Q), R=R))
 
 
 def as_dict(report: DesignReport) -> dict[str, Any]:
-    """The JSON of ``design --json`` (poles as [re, im] pairs, rad/s)."""
+    """The JSON of ``design --json`` (poles as [re, im] pairs, rad/s).
+
+    Parameters
+    ----------
+    report : DesignReport
+        A design.
+
+    Returns
+    -------
+    dict of str to object
+        ``params``, ``model``, ``actuation``, the matrices ``A`` (4, 4), ``B`` (4, m) and the
+        gain ``K`` (m, 4) as arrays, ``closed_loop_poles``, ``spectral_radius`` and
+        ``spectral_abscissa`` (rad/s) and ``controllable``.
+    """
     d = report.design
     return {
         "params": report.params.as_dict(),
@@ -68,7 +100,21 @@ def as_dict(report: DesignReport) -> dict[str, Any]:
 
 
 def render(report: DesignReport, *, label: str) -> str:
-    """The text of ``design``; ``label`` names the robot (e.g. the preset)."""
+    """The text of ``design``; ``label`` names the robot (e.g. the preset).
+
+    Parameters
+    ----------
+    report : DesignReport
+        A design.
+    label : str
+        Name of the robot printed on the first line.
+
+    Returns
+    -------
+    str
+        Several lines: the settings, A, B, K, the closed-loop poles, spectral radius and
+        abscissa (rad/s), damping ratios and controllability; no final newline.
+    """
     d, lin = report.design, report.linear_model
     with np.printoptions(precision=6, suppress=False, linewidth=120):
         q = ",".join(f"{v:g}" for v in report.Q)

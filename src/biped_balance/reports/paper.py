@@ -62,7 +62,26 @@ def _return_time(rows: Sequence[Case], variant: str, name: str, dist: str, plant
 
 
 def evaluate_claims(rows: Sequence[Case], sweep: Sequence[SweepPoint]) -> tuple[Claim, ...]:
-    """The paper's claims, each with its criterion, what was measured and the verdict."""
+    """The paper's claims, each with its criterion, what was measured and the verdict.
+
+    Parameters
+    ----------
+    rows : sequence of Case
+        The simulated cases of figs 2-5 (both design variants, every plant and controller).
+    sweep : sequence of SweepPoint
+        The R sweep (paper-mid, upper-body disturbance), both design variants.
+
+    Returns
+    -------
+    tuple of Claim
+        The return-time claims then the gain claims, for the ``"paper"`` then the
+        ``"physical"`` design variant.
+
+    Raises
+    ------
+    KeyError
+        A case the claims need is missing from ``rows``.
+    """
     claims: list[Claim] = []
     for variant in ("paper", "physical"):
         claims += _return_time_claims(rows, variant)
@@ -191,7 +210,20 @@ def _table(header: list[str], rows: list[list[Any]]) -> list[str]:
 
 
 def render_report(result: ReproduceResult) -> str:
-    """The report.md text of a reproduction."""
+    """The report.md text of a reproduction.
+
+    Parameters
+    ----------
+    result : ReproduceResult
+        A finished reproduction.
+
+    Returns
+    -------
+    str
+        The Markdown of ``report.md``: the model and settings, the claims, the cases, the R sweep,
+        friction and mass studies, the errata, the validation summary, the figures and the run
+        time, s; it ends in a newline.
+    """
     lines = _intro(result)
     for part in (_cases_section, _sweep_section, _friction_section, _mass_section, _errata_section):
         lines += part(result)

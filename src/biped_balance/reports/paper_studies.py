@@ -153,7 +153,25 @@ class MassPoint:
 
 
 def linear_run(cfg: ReproduceConfig, design: LQRDesign, variant: str, x0: tuple[float, ...]) -> Trajectory:
-    """The closed loop of ``design`` on its own linear model from ``x0`` (eq 24)."""
+    """The closed loop of ``design`` on its own linear model from ``x0`` (eq 24).
+
+    Parameters
+    ----------
+    cfg : ReproduceConfig
+        Horizon and output step, s.
+    design : LQRDesign
+        The LQR design; its linear model's parameters are simulated.
+    variant : str
+        Linearisation of the plant: ``"paper"`` (as printed) or ``"physical"``.
+    x0 : tuple of float
+        Initial state (q1, q2, dq1, dq2), rad and rad/s.
+
+    Returns
+    -------
+    Trajectory
+        The run, sampled every ``cfg.dt`` s over ``cfg.duration`` s (no divergence limit: a
+        linear model has no floor to fall on).
+    """
     # Eq (24) exactly (matrix exponential) on the design's own model, with no
     # range limit: a linear model has no floor to fall on.
     return simulate(
@@ -169,7 +187,22 @@ def linear_run(cfg: ReproduceConfig, design: LQRDesign, variant: str, x0: tuple[
 
 
 def r_sweep(cfg: ReproduceConfig, *, progress: bool = False) -> tuple[SweepPoint, ...]:
-    """The hip-only LQR over R on ``paper-mid`` (upper-body disturbance): effort against oscillation."""
+    """The hip-only LQR over R on ``paper-mid`` (upper-body disturbance): effort against oscillation.
+
+    Parameters
+    ----------
+    cfg : ReproduceConfig
+        The R values (``cfg.r_values``), horizon and step, s.
+    progress : bool
+        Show a progress bar (one step per design).
+
+    Returns
+    -------
+    tuple of SweepPoint
+        One point per design variant (``"paper"``, then ``"physical"``) and R, in the order of
+        ``cfg.r_values``: the linear run's effort, peak hip torque, zero crossings and return
+        time, and the same gain on the nonlinear robot.
+    """
     params = preset("paper-mid")
     x0 = DISTURBANCES["upper"]
     out = []
@@ -199,7 +232,18 @@ def r_sweep(cfg: ReproduceConfig, *, progress: bool = False) -> tuple[SweepPoint
 
 
 def friction_sensitivity(cfg: ReproduceConfig) -> tuple[FrictionPoint, ...]:
-    """The physical hip-only LQR on robots that differ only in Coulomb friction."""
+    """The physical hip-only LQR on robots that differ only in Coulomb friction.
+
+    Parameters
+    ----------
+    cfg : ReproduceConfig
+        The Coulomb friction values (``cfg.coulomb_values``, N·m), horizon and step, s.
+
+    Returns
+    -------
+    tuple of FrictionPoint
+        One point per figure of the paper (2-5) and friction value, figure-major.
+    """
     # The physical LQR designed for, and run on, robots that differ only in
     # Coulomb friction: how much the hip-only design leans on the linearised
     # (c alpha) ankle damping, which the saturating tanh cannot deliver.
@@ -224,7 +268,21 @@ def friction_sensitivity(cfg: ReproduceConfig) -> tuple[FrictionPoint, ...]:
 
 
 def mass_distribution(cfg: ReproduceConfig) -> tuple[MassPoint, ...]:
-    """Mid-link against golden-section mass centres as recoverable push and basin area on NAO's limits."""
+    """Mid-link against golden-section mass centres as recoverable push and basin area on NAO's limits.
+
+    Parameters
+    ----------
+    cfg : ReproduceConfig
+        The boots (``boot_mass`` kg, ``boot_height`` m), the strategies and the basin grid of
+        the study.
+
+    Returns
+    -------
+    tuple of MassPoint
+        One point per robot variant (``paper-mid``, ``paper-golden``, ``paper-mid + boots``,
+        ``nao``, ``nao + boots``) and strategy, variant-major: the recoverable pushes (N·s) at
+        the trunk's CoM and the recovered share and area (rad²) of the q1 x q2 basin.
+    """
     # The paper's comparison redone as recoverable push and basin area on NAO's
     # torque, velocity, joint and foot limits (R = 1: cheap control saturates anyway).
     settings = StrategySettings(duration=3.0, dt=4e-3)

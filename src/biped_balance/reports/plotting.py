@@ -38,19 +38,32 @@ def plot_states(
 ) -> Figure:
     """The four states against time, one panel each, trajectories overlaid.
 
+    A trajectory that ends at a failure event is marked × at its last sample, and its
+    legend entry names the event and its time.
+
     Parameters
     ----------
     trajectories : sequence of Trajectory
+        The runs to draw (:class:`~biped_balance.sim.result.Trajectory`; states in rad and rad/s,
+        time in s).
     labels : sequence of str
         Legend entry per trajectory.
     axes : sequence of 4 Axes, optional
-        Panels to draw into; a new 2x2 figure if omitted.
+        Panels to draw into (q1, q2, dq1, dq2); a new 2x2 figure if omitted.
     title : str, optional
+        Figure title; none if omitted or empty.
     styles : sequence of dict, optional
         Extra ``Axes.plot`` keywords per trajectory.
 
-    A trajectory that ends at a failure event is marked × at its last sample, and its
-    legend entry names the event and its time.
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure of the four panels (that of ``axes`` when given).
+
+    Raises
+    ------
+    ValueError
+        ``labels`` and ``trajectories`` differ in length.
     """
     if len(labels) != len(trajectories):
         raise ValueError("one label per trajectory is needed")
@@ -104,6 +117,13 @@ def plot_r_sweep(
     torque_limit : float, optional
         Drawn as a horizontal line on the torque axis, N·m.
     ax : Axes, optional
+        Axes to draw into (a twin axis on the right carries the zero crossings); a new
+        7 x 4.5 in figure if omitted.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure (that of ``ax`` when given).
     """
     if ax is None:
         fig = Figure(figsize=(7, 4.5), layout="constrained")
