@@ -259,7 +259,22 @@ def _simulate_case(
 
 
 def run(*, config: ReproduceConfig | None = None, progress: bool = True) -> ReproduceResult:
-    """Run the reproduction (figs 2-5, R sweep, friction and mass studies, claims); write nothing."""
+    """Run the reproduction (figs 2-5, R sweep, friction and mass studies, claims); write nothing.
+
+    Parameters
+    ----------
+    config : ReproduceConfig or None
+        Horizon, step and study settings; None: the defaults (80 s at 1 ms).
+    progress : bool
+        Show progress bars (one step per case, then per study).
+
+    Returns
+    -------
+    ReproduceResult
+        The cases, the studies, the claims with their verdicts, the errata, the MuJoCo
+        validation summary (None without the [mujoco] extra), the run time (s) and the
+        trajectories of the cases.
+    """
     cfg = config or ReproduceConfig()
     start = time.perf_counter()
     designs = {
@@ -306,12 +321,36 @@ def run(*, config: ReproduceConfig | None = None, progress: bool = True) -> Repr
 
 
 def render(result: ReproduceResult) -> str:
-    """The ``report.md`` text."""
+    """The ``report.md`` text.
+
+    Parameters
+    ----------
+    result : ReproduceResult
+        A finished reproduction.
+
+    Returns
+    -------
+    str
+        The Markdown of ``report.md`` (:func:`biped_balance.reports.paper.render_report`).
+    """
     return render_report(result)
 
 
 def write(result: ReproduceResult, out: str | Path = "reproduce-output") -> list[Path]:
-    """Write the figures, ``results.json``, ``results.csv`` and ``report.md`` into ``out``; return the paths."""
+    """Write the figures, ``results.json``, ``results.csv`` and ``report.md`` into ``out``; return the paths.
+
+    Parameters
+    ----------
+    result : ReproduceResult
+        A finished reproduction.
+    out : str or Path
+        Output folder; created if needed. Each file is written atomically.
+
+    Returns
+    -------
+    list of Path
+        The figure files (PNG, SVG), then ``results.json``, ``results.csv`` and ``report.md``.
+    """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     paths = _write_figures(out, result.trajectories, result.r_sweep)

@@ -94,8 +94,34 @@ def run(
 ) -> RobotCheck:
     """Predictions against the multi-body model of ``robot`` built from ``source`` (see module docstring).
 
-    ``period`` defaults to the robot's DCM period; ``reference`` (default:
-    ``robot`` itself) is the robot whose designs are unscaled.
+    ``period`` defaults to the robot's DCM period; ``reference`` (default: NAO V5,
+    ``robot_preset("nao-v5")``) is the robot whose designs are unscaled.
+
+    Parameters
+    ----------
+    robot : RobotFile
+        The robot: its two-link parameters, foot, limits, joint names and pose.
+    source : str or Path
+        The URDF or MJCF file ``robot`` was imported from (the multi-body model is built from it).
+    grid : tuple of float
+        Pushes at the trunk's CoM in units of ``m sqrt(g h)`` (N·s; + forward).
+    strategies : tuple of str
+        Strategies to check, each with a standing run and one run per push.
+    duration : float
+        Simulated time per run, s.
+    period : float or None
+        Controller period, s (a multiple of the 1 ms physics step); None: ``robot.dcm_period``.
+    reference : RobotFile or None
+        Robot whose designs are used unscaled (the others are scaled by weight); None: NAO V5.
+    progress : bool
+        Show a progress bar (one step per run).
+
+    Returns
+    -------
+    RobotCheck
+        A row per strategy and push, the standing offsets (q1, q2, rad) per strategy, the
+        confusion counts per strategy and over all (``"all"``), the share of pushes where
+        both models agree on a fall, the period (s) and the wall time (s).
     """
     from biped_balance.robots import robot_preset
 
@@ -203,7 +229,18 @@ def _counts(rows: list[CheckRow]) -> dict[str, int]:
 
 
 def render(check: RobotCheck) -> str:
-    """Markdown: confusion per strategy, standing offsets, and the grid."""
+    """Markdown: confusion per strategy, standing offsets, and the grid.
+
+    Parameters
+    ----------
+    check : RobotCheck
+        A finished check.
+
+    Returns
+    -------
+    str
+        The Markdown of ``robot_check.md``, ending in a newline.
+    """
     lines = [
         f"# Multi-body check of {check.robot}",
         "",
@@ -232,7 +269,20 @@ def render(check: RobotCheck) -> str:
 
 
 def write(check: RobotCheck, out: str | Path) -> list[Path]:
-    """``robot_check.json`` and ``robot_check.md`` into ``out``."""
+    """``robot_check.json`` and ``robot_check.md`` into ``out``.
+
+    Parameters
+    ----------
+    check : RobotCheck
+        A finished check.
+    out : str or Path
+        Output folder; each file is written atomically.
+
+    Returns
+    -------
+    list of Path
+        ``robot_check.json`` and ``robot_check.md``.
+    """
     out = Path(out)
     return [
         write_json(out / "robot_check.json", asdict(check)),

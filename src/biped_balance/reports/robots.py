@@ -114,7 +114,19 @@ class RobotsResult:
 
 
 def body_plan(robot: RobotFile) -> tuple[float, float, float]:
-    """(m, h, m g h): moving mass kg, two-link CoM height above the sole m, weight moment N·m."""
+    """(m, h, m g h): moving mass kg, two-link CoM height above the sole m, weight moment N·m.
+
+    Parameters
+    ----------
+    robot : RobotFile
+        The robot (its two-link parameters and foot).
+
+    Returns
+    -------
+    tuple of float
+        ``(m, h, m g h)``: ``m = m1 + m2``, kg; ``h``, the two-link CoM height plus the sole
+        height, m; the weight moment, N·m.
+    """
     p = robot.params
     m = p.total_mass
     h = p.com_height + robot.foot.sole_height
@@ -122,12 +134,39 @@ def body_plan(robot: RobotFile) -> tuple[float, float, float]:
 
 
 def design_scale(robot: RobotFile, reference: RobotFile) -> float:
-    """s = m g h / (m g h)_reference: the factor of the designs scaled to ``robot`` (:func:`body_plan`)."""
+    """s = m g h / (m g h)_reference: the factor of the designs scaled to ``robot`` (:func:`body_plan`).
+
+    Parameters
+    ----------
+    robot : RobotFile
+        The robot the designs are scaled to.
+    reference : RobotFile
+        The robot whose designs are unscaled (NAO V5 in the studies).
+
+    Returns
+    -------
+    float
+        The ratio of the weight moments (dimensionless, > 0).
+    """
     return body_plan(robot)[2] / body_plan(reference)[2]
 
 
 def study_settings(robot: RobotFile, scale: float) -> StrategySettings:
-    """NAO's strategy settings scaled by ``scale`` (gains times s, R over s²) on ``robot``'s limits and foot."""
+    """NAO's strategy settings scaled by ``scale`` (gains times s, R over s²) on ``robot``'s limits and foot.
+
+    Parameters
+    ----------
+    robot : RobotFile
+        Gives the torque limits (N·m), velocity limits (rad/s), joint ranges (rad) and foot.
+    scale : float
+        Design scale s (:func:`design_scale`).
+
+    Returns
+    -------
+    StrategySettings
+        The default settings with ``robot``'s limits and failure criteria, PD gains times s and
+        R divided by s².
+    """
     criteria = FailureCriteria(foot=robot.foot, joint_range=robot.joint_range)
     unscaled = StrategySettings(torque_limit=robot.torque_limit, velocity_limit=robot.velocity_limit, criteria=criteria)
     return scaled_design(unscaled, scale)
@@ -146,12 +185,22 @@ def run(
     Parameters
     ----------
     robots : sequence of RobotFile
+        The robots compared, in the order of the rows.
     reference : RobotFile, keyword-only
         The robot whose designs are the unscaled ones (NAO V5).
     strategies : tuple of str
+        The strategies compared (default: the LQR-based ones).
     max_push : float
         Search limit, in units of m sqrt(g h).
     progress : bool
+        Show a progress bar (one step per robot).
+
+    Returns
+    -------
+    RobotsResult
+        One row per robot (its body plan, push limits in N·s and normalised, the
+        capture-point bound and the shipped ``ankle+hip`` bound), the strategies and the wall
+        time, s.
     """
     start = time.perf_counter()
     rows = []
@@ -201,7 +250,18 @@ def run(
 
 
 def render(result: RobotsResult) -> str:
-    """Markdown: the body plans, then the normalised push limits (forward / backward)."""
+    """Markdown: the body plans, then the normalised push limits (forward / backward).
+
+    Parameters
+    ----------
+    result : RobotsResult
+        A finished comparison.
+
+    Returns
+    -------
+    str
+        The Markdown of ``robots.md``, ending in a newline.
+    """
     lines = [
         "# Push recovery across the robot library",
         "",
@@ -237,7 +297,20 @@ def render(result: RobotsResult) -> str:
 
 
 def plot(result: RobotsResult, *, ax: Any = None) -> Figure:
-    """Grouped bars: normalised forward push limit per robot and strategy; the capture-point bound as a tick."""
+    """Grouped bars: normalised forward push limit per robot and strategy; the capture-point bound as a tick.
+
+    Parameters
+    ----------
+    result : RobotsResult
+        A finished comparison.
+    ax : matplotlib.axes.Axes or None
+        Axes to draw into; None: a new 9 x 4.5 in figure.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure (that of ``ax`` when given).
+    """
     if ax is None:
         fig = Figure(figsize=(9, 4.5), layout="constrained")
         ax = fig.subplots()
@@ -263,7 +336,21 @@ def plot(result: RobotsResult, *, ax: Any = None) -> Figure:
 
 
 def write(result: RobotsResult, out: str | Path) -> list[Path]:
-    """``robots.{json,csv,md,png,svg}`` into ``out``; returns the paths."""
+    """``robots.{json,csv,md,png,svg}`` into ``out``; returns the paths.
+
+    Parameters
+    ----------
+    result : RobotsResult
+        A finished comparison.
+    out : str or Path
+        Output folder; each file is written atomically.
+
+    Returns
+    -------
+    list of Path
+        ``robots.json``, ``robots.csv`` (one row per robot, strategy and direction),
+        ``robots.md``, ``robots.png`` and ``robots.svg``.
+    """
     out = Path(out)
     paths = [write_json(out / "robots.json", {"rows": [asdict(r) for r in result.rows], "elapsed_s": result.elapsed_s})]
     header = ["robot", "strategy", "direction", "impulse", "normalised", "failure"]

@@ -30,7 +30,29 @@ CSV_COLUMNS = ("design", "strategy", "family", "level", "unit", "score", "recove
 def run(
     designs: Sequence[TrialDesign[Any]], spec: RobustnessSpec | None = None, *, progress: bool = False
 ) -> RobustnessResult:
-    """Score the designs (:func:`biped_balance.studies.robustness.study.run_robustness`)."""
+    """Score the designs (:func:`biped_balance.studies.robustness.study.run_robustness`).
+
+    Parameters
+    ----------
+    designs : sequence of TrialDesign
+        The designs compared side by side (fixed gains or a policy), each run on
+        ``spec.robot``; designs that share a name are labelled apart.
+    spec : RobustnessSpec or None
+        Pushes, perturbation families and levels, engine and settings; None: the defaults.
+    progress : bool
+        Show a progress bar.
+
+    Returns
+    -------
+    RobustnessResult
+        One score row per design, family and level (fraction of pushes recovered), the
+        nominal scores and failures, notes and the wall time, s.
+
+    Raises
+    ------
+    ParameterError
+        No design.
+    """
     return run_robustness(designs, spec, progress=progress)
 
 
@@ -44,7 +66,19 @@ def _counts(failures: Mapping[str, int]) -> str:
 
 
 def render(result: RobustnessResult) -> str:
-    """Markdown: one table per family, a column per design."""
+    """Markdown: one table per family, a column per design.
+
+    Parameters
+    ----------
+    result : RobustnessResult
+        A finished study.
+
+    Returns
+    -------
+    str
+        The Markdown of ``robustness.md``: the pushes and settings, the nominal scores, a table
+        per family (the nominal level in bold) and the notes; it ends in a newline.
+    """
     spec = result.spec
     pushes = spec.pushes()
     step = f"dt {spec.settings.dt * 1e3:g} ms" if spec.engine == "two-link" else "MuJoCo timestep 1 ms"
@@ -97,8 +131,19 @@ def plot_robustness(result: RobustnessResult, ax: Any = None) -> Figure:
     Parameters
     ----------
     result : RobustnessResult
+        A finished study.
     ax : sequence of Axes, optional
         One per family of ``result.spec.families``; default a new figure.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure of the panels (that of ``ax`` when given).
+
+    Raises
+    ------
+    ParameterError
+        ``ax`` gives fewer Axes than there are families.
     """
     families = result.spec.families
     if ax is None:
@@ -138,7 +183,21 @@ def plot_robustness(result: RobustnessResult, ax: Any = None) -> Figure:
 
 
 def write(result: RobustnessResult, out: str | Path) -> list[Path]:
-    """Write ``robustness.{json,csv,md,png,svg}`` into ``out``; return the paths."""
+    """Write ``robustness.{json,csv,md,png,svg}`` into ``out``; return the paths.
+
+    Parameters
+    ----------
+    result : RobustnessResult
+        A finished study.
+    out : str or Path
+        Output folder; created if needed. Each file is written atomically.
+
+    Returns
+    -------
+    list of Path
+        ``robustness.json``, ``robustness.csv`` (the columns of ``CSV_COLUMNS``),
+        ``robustness.md``, ``robustness.png`` and ``robustness.svg``.
+    """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     table = result.table()

@@ -108,6 +108,49 @@ def run(
     own saturation is in ``controller``.  A policy (MPC, capture point) runs on
     the nonlinear model by RK4 (:func:`biped_balance.sim.policy_loop.simulate_policy`),
     at its own period unless ``period`` is given.
+
+    Parameters
+    ----------
+    params : TwoLinkParams
+        Body parameters of the plant.
+    controller : Controller or Policy
+        A state-feedback law, or a policy (MPC, capture point) evaluated at its period.
+    x0 : array_like, shape (4,)
+        Initial state (q1, q2, dq1, dq2), rad and rad/s.
+    duration : float
+        Simulated time, s.
+    dt : float
+        Integration step (fixed-step methods) or output sampling interval, s.
+    dynamics : str
+        Plant: ``"nonlinear"`` or ``"linear"``.
+    model : str
+        Linearisation of a linear plant: ``"physical"`` or ``"paper"``.
+    method : str
+        Integrator: ``"auto"``, ``"rk4"``, ``"solve_ivp"`` or ``"expm"``.
+    period : float or None
+        Controller period, s (zero-order hold); None: continuous control (a policy: its own period).
+    push : Push or None
+        Impulse or force pulse applied during the run; None: no push.
+    criteria : FailureCriteria or None
+        Failure criteria checked at every sample; None: only divergence.
+    band : float or None
+        Return band of the metrics, rad; None: 2 % of the initial disturbance.
+    torque_limit : tuple of float
+        The robot's continuous torque limits (ankle, hip), N·m, for the report only.
+    limit_owner : str
+        Whose limits they are, for the text (``"NAO's"``, ``"unitree-h1's"``).
+
+    Returns
+    -------
+    SimulationReport
+        The trajectory, the push, the criteria, the peak torque over ``torque_limit`` per
+        joint and the limits.
+
+    Raises
+    ------
+    SimulationError
+        A policy with ``dynamics`` other than ``"nonlinear"`` or ``method`` other than
+        ``"auto"`` or ``"rk4"``; or any error of the simulator.
     """
     if isinstance(controller, Controller):
         traj = simulate(
@@ -143,7 +186,20 @@ def _event_name(event: Any) -> str:
 
 
 def explain_failure(report: SimulationReport) -> str | None:
-    """Why the run failed, in one sentence or two (None when it did not fail)."""
+    """Why the run failed, in one sentence or two (None when it did not fail).
+
+    Parameters
+    ----------
+    report : SimulationReport
+        A run.
+
+    Returns
+    -------
+    str or None
+        The physical cause of the failure event (see ``EVENT_CAUSES``) and, where the torque
+        asked at the failure exceeds ``report.torque_limit``, by how much (N·m); ends in a full
+        stop. None when the run did not fail.
+    """
     m = report.trajectory.metrics
     if not m.failed:
         return None
@@ -167,7 +223,21 @@ def explain_failure(report: SimulationReport) -> str | None:
 
 
 def describe_push(push: Push | None, params: TwoLinkParams) -> str:
-    """The push applied, in words (``"none"`` without one)."""
+    """The push applied, in words (``"none"`` without one).
+
+    Parameters
+    ----------
+    push : Push or None
+        The push of the run.
+    params : TwoLinkParams
+        Body parameters (to say whether the push acts at the trunk's CoM, ``l1 + lc2``).
+
+    Returns
+    -------
+    str
+        Kind, magnitude (N·s or N), direction, height above the ankle (m) and time (s), or
+        ``"none"``.
+    """
     if push is None:
         return "none"
     direction = "forward" if push.magnitude > 0 else "backward"
@@ -187,6 +257,20 @@ def render(report: SimulationReport, *, label: str) -> str:
     It names the push applied and the outcome (recovered, not back within the band, or
     failed and why); a run that fails at its first sample is said to fail at once, without
     the return time, effort and overshoot, which mean nothing there.
+
+    Parameters
+    ----------
+    report : SimulationReport
+        A run.
+    label : str
+        Name of the controller on the first line.
+
+    Returns
+    -------
+    str
+        Several lines, no final newline: settings, push, outcome and, unless the run failed at
+        once or had nothing to recover from, peak torques (N·m), effort (N²·m²·s) and
+        overshoot (rad).
     """
     traj = report.trajectory
     m = traj.metrics
@@ -216,7 +300,20 @@ def render(report: SimulationReport, *, label: str) -> str:
 
 
 def as_dict(report: SimulationReport) -> dict[str, Any]:
-    """The JSON of ``simulate --json``: metrics, NAO torque feasibility, settings and the failure reason."""
+    """The JSON of ``simulate --json``: metrics, NAO torque feasibility, settings and the failure reason.
+
+    Parameters
+    ----------
+    report : SimulationReport
+        A run.
+
+    Returns
+    -------
+    dict of str to object
+        ``metrics``, ``feasibility_nao``, ``settings`` (plant, model, method, step, horizon,
+        period, fastest pole, push and controller name) and ``failure_reason`` (None without a
+        failure).
+    """
     traj = report.trajectory
     s = traj.settings
     keys = ("dynamics", "model", "method", "dt", "duration", "period", "fastest_pole", "push")
@@ -229,7 +326,22 @@ def as_dict(report: SimulationReport) -> dict[str, Any]:
 
 
 def table(report: SimulationReport) -> tuple[list[str], NDArray[np.float64]]:
-    """Column names and the (n, k) time-series table of :func:`write`."""
+    """Column names and the (n, k) time-series table of :func:`write`.
+
+    Parameters
+    ----------
+    report : SimulationReport
+        A run.
+
+    Returns
+    -------
+    header : list of str
+        ``t``, ``q1``, ``q2``, ``dq1``, ``dq2``, ``tau1``, ``tau2`` (s, rad, rad/s, N·m), then, on
+        the nonlinear model, the balance quantities (CoM, ZMP, CoP, capture point, margins, m;
+        CoM velocity, m/s; ground reaction, N).
+    rows : ndarray, shape (n, k)
+        One row per sample of the trajectory, ``k = len(header)``.
+    """
     traj, push, criteria = report.trajectory, report.push, report.criteria
     header = ["t", "q1", "q2", "dq1", "dq2", "tau1", "tau2"]
     columns: list[NDArray[np.float64]] = [traj.t[:, None], traj.x, traj.u]
@@ -252,6 +364,19 @@ def table(report: SimulationReport) -> tuple[list[str], NDArray[np.float64]]:
 
 
 def write(report: SimulationReport, out: str | os.PathLike[str]) -> Sequence[Path]:
-    """Write the time series of :func:`table` to the CSV file ``out``; return its path."""
+    """Write the time series of :func:`table` to the CSV file ``out``; return its path.
+
+    Parameters
+    ----------
+    report : SimulationReport
+        A run.
+    out : str or path-like
+        The CSV file, written atomically.
+
+    Returns
+    -------
+    sequence of Path
+        The one file written.
+    """
     header, rows = table(report)
     return [write_csv(out, header, rows.tolist())]

@@ -130,7 +130,25 @@ class SteppingResult:
     elapsed_s: float
 
     def limit(self, support: Support, direction: int) -> SteppingLimit:
-        """The trunk-CoM limit of one support model and direction."""
+        """The trunk-CoM limit of one support model and direction.
+
+        Parameters
+        ----------
+        support : str
+            Support model: ``"point"``, ``"foot"`` or ``"foot+torque"``.
+        direction : int
+            > 0: forward; otherwise backward.
+
+        Returns
+        -------
+        SteppingLimit
+            The limits with 0, 1, 2 and unlimited steps at the trunk's CoM height.
+
+        Raises
+        ------
+        ValueError
+            An unknown support model.
+        """
         i = SUPPORTS.index(support)
         return self.limits[2 * i + (0 if direction > 0 else 1)]
 
@@ -200,6 +218,39 @@ def run(
     ankle+hip limit (:func:`~biped_balance.studies.stepping.selection.in_place_limits`);
     ``mujoco``: run the MuJoCo one-step check (NAO; needs the ``mujoco``
     extra), ``mujoco_iterations`` bisection steps in each direction.
+
+    Parameters
+    ----------
+    params : TwoLinkParams
+        Body parameters.
+    steps : StepLimits
+        Step length (m) and step time (s) limits; default NAO's.
+    heights : int
+        Number of push heights of the map (>= 2), besides the trunk's CoM.
+    impulses : int
+        Impulse resolution of the map (>= 10).
+    max_impulse : float
+        Limit of the in-place search, N·s.
+    ankle_hip : tuple of str
+        Strategies of the map's ankle+hip limit.
+    mujoco : bool
+        Run the MuJoCo one-step check (skipped, with a note, when MuJoCo is not installed).
+    mujoco_iterations : int
+        Bisection steps of the MuJoCo check in each direction.
+    progress : bool
+        Show progress bars.
+
+    Returns
+    -------
+    SteppingResult
+        Capture regions, limits, the step-limit sensitivity, the in-place limits, the
+        selection maps (forward, backward), the MuJoCo checks or why they did not run, and the
+        wall time, s.
+
+    Raises
+    ------
+    ParameterError
+        ``heights`` under 2 or ``impulses`` under 10.
     """
     if heights < 2 or impulses < 10:
         raise ParameterError(f"heights must be >= 2 and impulses >= 10 (got {heights}, {impulses})")
@@ -241,7 +292,20 @@ def run(
 
 
 def write(result: SteppingResult, out: str | Path = "stepping-output") -> list[Path]:
-    """Write ``stepping.json``, ``stepping.md`` and ``stepping-map.{png,svg}`` into ``out``; return the paths."""
+    """Write ``stepping.json``, ``stepping.md`` and ``stepping-map.{png,svg}`` into ``out``; return the paths.
+
+    Parameters
+    ----------
+    result : SteppingResult
+        A finished study.
+    out : str or Path
+        Output folder; created if needed. Each file is written atomically.
+
+    Returns
+    -------
+    list of Path
+        ``stepping.json``, ``stepping.md``, ``stepping-map.png`` and ``stepping-map.svg``.
+    """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     paths = [
@@ -257,7 +321,18 @@ def _fmt(values: tuple[float, ...]) -> str:
 
 
 def render(result: SteppingResult) -> str:
-    """stepping.md: the limits, the sensitivity, the map's thresholds, the MuJoCo check."""
+    """stepping.md: the limits, the sensitivity, the map's thresholds, the MuJoCo check.
+
+    Parameters
+    ----------
+    result : SteppingResult
+        A finished study.
+
+    Returns
+    -------
+    str
+        The Markdown of ``stepping.md``.
+    """
     st = result.steps
     r0 = result.regions[0]
     lines = [

@@ -21,7 +21,21 @@ COLORS = ("#2c7bb6", "#abd9e9", "#ffffbf", "#fdae61", "#f4a582", "#d7191c")
 
 
 def map_section(maps: Sequence[SelectionMap], in_place: Sequence[InPlaceLimits]) -> list[str]:
-    """The map's section of ``stepping.md``: how it is made, and each region's upper impulse per height (lines)."""
+    """The map's section of ``stepping.md``: how it is made, and each region's upper impulse per height (lines).
+
+    Parameters
+    ----------
+    maps : sequence of SelectionMap
+        The selection maps, forward and backward.
+    in_place : sequence of InPlaceLimits
+        The in-place limits the maps were made from (the first names their source).
+
+    Returns
+    -------
+    list of str
+        Markdown lines, starting with an empty line: the heading, the method, a table row per
+        direction and height (upper impulse of each region, N·s; height, m) and the caveats.
+    """
     lines = [
         "",
         "## Strategy-selection map (stepping-map.png)",
@@ -54,6 +68,20 @@ def plot_selection_map(maps: Sequence[SelectionMap], *, trunk_height: float | No
     Each region lies between the upper limits of the class below and its own,
     drawn through the computed heights (markers) and linear between them;
     ``trunk_height`` (m) is marked when given.
+
+    Parameters
+    ----------
+    maps : sequence of SelectionMap
+        The selection maps (a backward map is drawn at negative impulse).
+    trunk_height : float or None
+        Height of the trunk's CoM above the ankle, m, drawn as a dotted line; None: not drawn.
+    ax : matplotlib.axes.Axes or None
+        Axes to draw into; None: a new 9 x 5.5 in figure.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure (that of ``ax`` when given).
     """
     if ax is None:
         fig = Figure(figsize=(9, 5.5), layout="constrained")

@@ -25,7 +25,27 @@ __all__ = ["mujoco_check", "mujoco_section"]
 def mujoco_check(
     params: TwoLinkParams, steps: StepLimits, height: float, iterations: int, progress: bool
 ) -> tuple[OneStepCheck, ...]:
-    """The one-step limit on the planar MuJoCo NAO forward and backward, ``iterations`` bisection steps each."""
+    """The one-step limit on the planar MuJoCo NAO forward and backward, ``iterations`` bisection steps each.
+
+    Parameters
+    ----------
+    params : TwoLinkParams
+        Body parameters of the pendulum prediction.
+    steps : StepLimits
+        Step length (m) and step time (s) limits.
+    height : float
+        Push height above the ankle, m.
+    iterations : int
+        Bisection steps on the impulse in each direction.
+    progress : bool
+        Show a progress bar (one step per direction).
+
+    Returns
+    -------
+    tuple of OneStepCheck
+        The forward then the backward check: predicted and simulated one-step limits (N·s) and
+        the trials.
+    """
     from biped_balance.mujoco.step.check import one_step_limit
     from biped_balance.mujoco.step.planar import planar_nao_model
 
@@ -37,7 +57,21 @@ def mujoco_check(
 
 
 def mujoco_section(checks: Sequence[OneStepCheck], note: str) -> list[str]:
-    """The MuJoCo check's section of ``stepping.md`` (lines); ``note``: why it did not run, when ``checks`` is empty."""
+    """The MuJoCo check's section of ``stepping.md`` (lines); ``note``: why it did not run, when ``checks`` is empty.
+
+    Parameters
+    ----------
+    checks : sequence of OneStepCheck
+        The checks of :func:`mujoco_check`, or empty.
+    note : str
+        Why the check did not run (used only when ``checks`` is empty).
+
+    Returns
+    -------
+    list of str
+        Markdown lines, starting with an empty line: the heading, then either the note or the
+        limits table (N·s), the trials table (impulses N·s, positions m) and the comparison.
+    """
     lines = ["", "## MuJoCo check of the one-step prediction", ""]
     if not checks:
         return [*lines, f"The MuJoCo check was {note}."]
