@@ -64,6 +64,15 @@ def run(
     -------
     DesignReport
         The inputs, the linear model and the LQR design.
+
+    Examples
+    --------
+    >>> from biped_balance.model.params import preset
+    >>> report = run(preset("nao"), model="physical", actuation="ankle+hip", Q=(1.0, 1.0, 1.0, 1.0), R=1.0)
+    >>> report.design.K.shape, report.design.controllable, report.design.spectral_abscissa < 0
+    ((2, 4), True, True)
+    >>> render(report, label="nao").splitlines()[0]
+    'preset nao, model physical, actuation ankle+hip, Q = diag(1,1,1,1), R = 1 I'
     """
     lin = linearize(params, model=model, actuation=actuation)
     return DesignReport(params, model, actuation, Q, R, lin, lqr(lin, Q=list(Q), R=R))

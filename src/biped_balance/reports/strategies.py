@@ -86,6 +86,16 @@ def default_max_impulse(params: TwoLinkParams) -> float:
     :func:`biped_balance.studies.bound.study.search_upper`), relative to the ``nao``
     preset's, rounded to two significant digits (NAO V5's robot files: 4 N·s;
     the Unitree H1: 82 N·s).
+
+    Parameters
+    ----------
+    params : TwoLinkParams
+        Body parameters (masses kg, CoM height m, gravity m/s²).
+
+    Returns
+    -------
+    float
+        The search limit, N·s.
     """
     nao = preset("nao")
     ratio = (params.total_mass * math.sqrt(params.g * params.com_height)) / (
@@ -130,7 +140,21 @@ class StrategyRow:
 
 
 def percent_of_bound(row: StrategyRow, bound: Bound | None) -> float | None:
-    """``row``'s impulse as % of ``bound`` where the row is at the bound's height (else None)."""
+    """``row``'s impulse as % of ``bound`` where the row is at the bound's height (else None).
+
+    Parameters
+    ----------
+    row : StrategyRow
+        One row of the comparison.
+    bound : Bound or None
+        The ``ankle+hip`` bound; None: no bound.
+
+    Returns
+    -------
+    float or None
+        ``100 * row.impulse / bound`` in the row's direction, %; None without a bound, at
+        another height (more than 1e-6 m off) or where the bound is not positive.
+    """
     if bound is None or abs(row.height - bound.height) > 1e-6 or not bound.of(row.direction) > 0:
         return None
     return 100.0 * row.impulse / bound.of(row.direction)
@@ -217,6 +241,34 @@ def run(
     height is then also given as a percentage of it.  ``"shipped"`` (the default) takes the record
     shipped for exactly this robot, limits and criteria if there is one
     (:func:`~biped_balance.studies.bound.records.shipped_bound`); None: no bound.
+
+    Parameters
+    ----------
+    params : TwoLinkParams
+        Body parameters.
+    height : float or None
+        The second push height above the ankle, m; None: the hip, ``l1``.
+    settings : StrategySettings or None
+        Limits, failure criteria, weights and gains; None: the defaults (NAO's).
+    strategies : tuple of str
+        Strategies compared; with ``"hip"`` on a robot with Coulomb friction, a row
+        ``"hip, no Coulomb friction"`` is added.
+    max_impulse : float or None
+        Search limit, N·s; None: :func:`default_max_impulse`.
+    bound : Bound or "shipped" or None
+        The ``ankle+hip`` bound the rows are compared with.
+    progress : bool
+        Show a progress bar (one step per strategy).
+    robot : str
+        Whose limits these are, for the text.
+    design_scale : float
+        Factor s the design is scaled by (1: as given).
+
+    Returns
+    -------
+    StrategiesResult
+        A row per strategy, direction and height, the capture-point estimates (N·s), the
+        bound, the search limit (N·s) and the wall time, s.
     """
     s = settings or StrategySettings()
     if design_scale != 1.0:
@@ -269,7 +321,21 @@ def run(
 
 
 def write(result: StrategiesResult, out: str | Path = "strategies-output") -> list[Path]:
-    """Write ``strategies.{json,csv,md,png,svg}`` into ``out``; return the paths."""
+    """Write ``strategies.{json,csv,md,png,svg}`` into ``out``; return the paths.
+
+    Parameters
+    ----------
+    result : StrategiesResult
+        A finished comparison.
+    out : str or Path
+        Output folder; created if needed. Each file is written atomically.
+
+    Returns
+    -------
+    list of Path
+        ``strategies.json``, ``strategies.csv`` (the ``COLUMNS`` and ``percent_of_bound``),
+        ``strategies.md``, ``strategies.png`` and ``strategies.svg``.
+    """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     paths = [
@@ -288,7 +354,18 @@ def write(result: StrategiesResult, out: str | Path = "strategies-output") -> li
 
 
 def render(result: StrategiesResult) -> str:
-    """Markdown table and the capture-point comparison."""
+    """Markdown table and the capture-point comparison.
+
+    Parameters
+    ----------
+    result : StrategiesResult
+        A finished comparison.
+
+    Returns
+    -------
+    str
+        The Markdown of ``strategies.md``.
+    """
     lip, rigid = result.lip_estimate, result.rigid_estimate
     lines = [
         f"# Largest recoverable push per strategy on {result.robot}'s limits",
@@ -370,6 +447,17 @@ def weakest_strategy(rows: Sequence[StrategyRow]) -> tuple[str, float, float] | 
     """(strategy, forward, backward N·s) of the smallest forward + backward push recovered at the trunk's CoM.
 
     The frictionless variant of the hip strategy (a different robot) is left out; None without rows.
+
+    Parameters
+    ----------
+    rows : sequence of StrategyRow
+        The rows of a comparison.
+
+    Returns
+    -------
+    tuple of (str, float, float) or None
+        The strategy's name and its forward and backward limits, N·s; None when no strategy has
+        both directions at the trunk's CoM.
     """
     pairs: dict[str, dict[str, float]] = {}
     for r in rows:
@@ -423,7 +511,18 @@ def _render_bound(result: StrategiesResult) -> list[str]:
 
 
 def where_labels(result: StrategiesResult) -> dict[str, str]:
-    """The heights' names for a figure: the trunk's CoM and the hip (or the ``--height`` given), with metres."""
+    """The heights' names for a figure: the trunk's CoM and the hip (or the ``--height`` given), with metres.
+
+    Parameters
+    ----------
+    result : StrategiesResult
+        A finished comparison.
+
+    Returns
+    -------
+    dict of str to str
+        ``{"trunk CoM": ..., "chosen": ...}``: the label of each height, with its value in m.
+    """
     p, chosen = result.params, result.heights["chosen"]
     other = f"hip, {chosen:.3f} m" if chosen == p.l1 else f"{chosen:.3f} m"
     return {"trunk CoM": f"trunk CoM, {result.heights['trunk CoM']:.3f} m", "chosen": other}
@@ -442,6 +541,26 @@ def plot_push_limits(
 
     ``bound`` (N·s, at the trunk's CoM) and the capture-point estimate ``lip`` are drawn
     as horizontal lines; ``where`` names the heights in the legend (default: as in the rows).
+
+    Parameters
+    ----------
+    rows : sequence of StrategyRow
+        The rows to draw (a missing one is drawn as 0).
+    lip : tuple of float or None
+        Capture-point estimate (forward, backward), N·s; None: not drawn.
+    ax : matplotlib.axes.Axes or None
+        Axes to draw into; None: a new 9 x 5.4 in figure.
+    bound : Bound or None
+        The ``ankle+hip`` bound, drawn forward and backward; None: not drawn.
+    where : mapping of str to str or None
+        Legend names of ``"trunk CoM"`` and ``"chosen"`` (:func:`where_labels`); None: those keys.
+    robot : str
+        Whose limits, for the title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure (that of ``ax`` when given).
     """
     if ax is None:
         fig = Figure(figsize=(9, 5.4), layout="constrained")

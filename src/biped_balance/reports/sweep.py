@@ -86,7 +86,36 @@ def run(
     resume: bool = False,
     progress: bool = True,
 ) -> SweepReport:
-    """Run the sweep into the folder ``out`` (see :func:`biped_balance.studies.sweep.runner.run_sweep`)."""
+    """Run the sweep into the folder ``out`` (see :func:`biped_balance.studies.sweep.runner.run_sweep`).
+
+    Parameters
+    ----------
+    spec : SweepSpec
+        The sweep: axes, metrics, settings.
+    out : str or Path
+        Output folder (created; an existing one must hold the same spec, and needs ``resume``).
+    executor : str
+        ``"local"`` (processes on this machine) or ``"dask"``.
+    scheduler : str or None
+        ``tcp://host:port`` of a running Dask scheduler (``dask`` only); None: start a LocalCluster.
+    workers : int or None
+        LocalCluster worker processes; None: the executor's default.
+    resume : bool
+        Continue an existing folder of this spec: its finished chunks are kept, the rest computed.
+    progress : bool
+        Show a progress bar on stderr.
+
+    Returns
+    -------
+    SweepReport
+        The spec, what the runner did (its table of finished points, or None) and the best
+        point per numeric metric.
+
+    Raises
+    ------
+    SpecError
+        A bad executor choice, or an output folder that cannot be used.
+    """
     result = run_sweep(
         spec, out, executor=executor, scheduler=scheduler, workers=workers, resume=resume, progress=progress
     )
@@ -95,12 +124,37 @@ def run(
 
 
 def numeric_columns(spec: SweepSpec) -> list[str]:
-    """The metric columns holding numbers (all but ``event``)."""
+    """The metric columns holding numbers (all but ``event``).
+
+    Parameters
+    ----------
+    spec : SweepSpec
+        The sweep (its metrics).
+
+    Returns
+    -------
+    list of str
+        Column names of the results table, in the metrics' order.
+    """
     return [c for c in metric_columns(spec.metrics) if c != "event"]
 
 
 def best_points(spec: SweepSpec, frame: pd.DataFrame) -> tuple[BestPoint, ...]:
-    """Per numeric metric, the point that does best (lowest or highest as the metric says)."""
+    """Per numeric metric, the point that does best (lowest or highest as the metric says).
+
+    Parameters
+    ----------
+    spec : SweepSpec
+        The sweep (its axes and metrics).
+    frame : pandas.DataFrame
+        The results table: a column per axis and per metric column, a row per point.
+
+    Returns
+    -------
+    tuple of BestPoint
+        One per numeric metric with a finite value: the lowest return time, torque and
+        spectral values, the highest of the others, with the axes' values there.
+    """
     out = []
     axes = [a.name for a in spec.axes]
     for col in numeric_columns(spec):
@@ -113,7 +167,18 @@ def best_points(spec: SweepSpec, frame: pd.DataFrame) -> tuple[BestPoint, ...]:
 
 
 def render(report: SweepReport) -> str:
-    """A short Markdown summary: counts, ranges and the best point per metric."""
+    """A short Markdown summary: counts, ranges and the best point per metric.
+
+    Parameters
+    ----------
+    report : SweepReport
+        A finished (or partly finished) sweep.
+
+    Returns
+    -------
+    str
+        The Markdown of ``summary.md``, ending in a newline (a short note when no chunk finished).
+    """
     spec, run, frame = report.spec, report.run, report.run.frame
     if frame is None:
         return f"# Sweep `{spec.name}`\n\nNo chunk finished; failures: {run.failed}\n"
@@ -162,7 +227,25 @@ def _grid_axes(spec: SweepSpec) -> tuple[list[Axis], list[Axis]]:
 
 
 def plot_metric(spec: SweepSpec, frame: pd.DataFrame, metric: str, *, ax: Any = None) -> Figure:
-    """One figure of ``metric`` over the sweep's axes (see the module docstring)."""
+    """One figure of ``metric`` over the sweep's axes (see the module docstring).
+
+    Parameters
+    ----------
+    spec : SweepSpec
+        The sweep (its axes and their marks).
+    frame : pandas.DataFrame
+        The results table.
+    metric : str
+        A numeric metric column of ``frame``.
+    ax : matplotlib.axes.Axes or None
+        Axes to draw into (maps: only the first panel); None: a new pyplot figure (the caller
+        closes it).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure (that of ``ax`` when given).
+    """
     import matplotlib.pyplot as plt
 
     _, numeric = _grid_axes(spec)
@@ -253,6 +336,20 @@ def write(report: SweepReport, out: str | Path | None = None, *, figures: bool =
 
     Nothing is written when no chunk finished; no figure for a spec without axes (one point)
     or while points are missing.
+
+    Parameters
+    ----------
+    report : SweepReport
+        A finished (or partly finished) sweep.
+    out : str or Path or None
+        Output folder; None: the sweep's own folder. Each file is written atomically.
+    figures : bool
+        Also write the figures (``<metric>.png``, one per numeric metric with a finite value).
+
+    Returns
+    -------
+    list of Path
+        The files written (empty when no chunk finished).
     """
     import matplotlib.pyplot as plt
 

@@ -85,7 +85,23 @@ def _objective(c: Candidate) -> float | None:
 
 
 def run(settings: TuneSettings, *, executor: Executor, progress: bool = True) -> TuneReport:
-    """Tune, then evaluate the paper's design on the same objective (on the executor, opened here)."""
+    """Tune, then evaluate the paper's design on the same objective (on the executor, opened here).
+
+    Parameters
+    ----------
+    settings : TuneSettings
+        The search: objective, strategy, preset, variables, trial and budget.
+    executor : Executor
+        Where the designs are evaluated; opened and closed by this call.
+    progress : bool
+        Show a progress bar.
+
+    Returns
+    -------
+    TuneReport
+        The search, the paper's design (Q = I, R = 1e-11, hip LQR + ankle PD) scored on the
+        golden-section robot and on the preset's own, and both designs as export records.
+    """
     with executor:
         result = tune(settings, executor=executor, progress=progress)
         # The paper's design: Q = I, R = 1e-11, hip LQR + ankle PD, on the golden-section robot
@@ -104,7 +120,22 @@ def run(settings: TuneSettings, *, executor: Executor, progress: bool = True) ->
 
 
 def plot_convergence(result: TuneResult, *, paper: float | None = None, ax: Any = None) -> Figure:
-    """Best objective per generation (and the paper design's as a line)."""
+    """Best objective per generation (and the paper design's as a line).
+
+    Parameters
+    ----------
+    result : TuneResult
+        The search (its history per generation).
+    paper : float or None
+        The paper design's objective (higher is better), drawn as a dashed line; None: not drawn.
+    ax : matplotlib.axes.Axes or None
+        Axes to draw into; None: a new pyplot figure (the caller closes it).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure (that of ``ax`` when given).
+    """
     import matplotlib.pyplot as plt
 
     if ax is None:
@@ -157,7 +188,21 @@ def _summary(report: TuneReport) -> dict[str, Any]:
 
 
 def write(report: TuneReport, out: str | Path) -> list[Path]:
-    """``tune.json``, ``tune.md``, both designs as JSON and the convergence figure, into ``out``."""
+    """``tune.json``, ``tune.md``, both designs as JSON and the convergence figure, into ``out``.
+
+    Parameters
+    ----------
+    report : TuneReport
+        A finished tuning.
+    out : str or Path
+        Output folder; created if needed. Each file is written atomically.
+
+    Returns
+    -------
+    list of Path
+        ``best-design.json``, ``paper-design.json``, ``tune.json``, ``tune.md``,
+        ``convergence.png`` and ``convergence.svg``.
+    """
     import matplotlib.pyplot as plt
 
     from biped_balance.io.designs import save_design
@@ -177,7 +222,18 @@ def write(report: TuneReport, out: str | Path) -> list[Path]:
 
 
 def render(report: TuneReport) -> str:
-    """Markdown: the tuned design against the paper's, metric by metric."""
+    """Markdown: the tuned design against the paper's, metric by metric.
+
+    Parameters
+    ----------
+    report : TuneReport
+        A finished tuning.
+
+    Returns
+    -------
+    str
+        The Markdown of ``tune.md``, ending in a newline.
+    """
     s, result = report.settings, report.result
     cols = [("tuned", result.best), ("paper (golden)", report.paper_golden), ("paper on robot", report.paper_on_robot)]
     lines = [

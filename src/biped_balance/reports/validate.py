@@ -45,6 +45,36 @@ def run(
 
     ``paper_duration`` None: :data:`PAPER_DURATION`.  The other options are
     :class:`~biped_balance.studies.validation.study.ValidationSpec`'s (checked there).
+
+    Parameters
+    ----------
+    params : TwoLinkParams
+        Body parameters of the two-link predictions.
+    period : float
+        Controller period, s: a whole number of the 1 ms steps (0.01: NAO V5's DCM).
+    duration : float
+        Simulated time per push trial, s.
+    delay : int
+        Measurement delay in controller periods, >= 0.
+    impulses : tuple of float
+        The push grid, N·s at the trunk's CoM height (finite, at least one).
+    paper_duration : float or None
+        Simulated time per run of the paper's cases, s; None: :data:`PAPER_DURATION`.
+    policies : bool
+        Also run the policy strategies (MPC, capture point).
+    progress : bool
+        Show progress bars.
+
+    Returns
+    -------
+    Validation
+        The overlay, the paper's cases, the Coulomb-friction runs, the push grid and the
+        policies of the two predictions and the MuJoCo models, with the run time, s.
+
+    Raises
+    ------
+    ParameterError
+        An option out of range (see ``ValidationSpec``).
     """
     spec = ValidationSpec(
         period=period,
@@ -58,7 +88,18 @@ def run(
 
 
 def document(result: Validation) -> dict[str, Any]:
-    """The ``validation.json`` document: the result's numbers, the findings and the run time."""
+    """The ``validation.json`` document: the result's numbers, the findings and the run time.
+
+    Parameters
+    ----------
+    result : Validation
+        A finished comparison.
+
+    Returns
+    -------
+    dict of str to object
+        ``result.as_dict()`` with ``findings`` (list of str) and ``elapsed_s`` (s) added.
+    """
     doc = result.as_dict()
     doc["findings"] = findings(result)
     doc["elapsed_s"] = result.elapsed_s
@@ -66,7 +107,21 @@ def document(result: Validation) -> dict[str, Any]:
 
 
 def write(result: Validation, out: str | Path) -> list[Path]:
-    """Write ``validation.{json,md}`` and the figures (PNG, SVG) into ``out``; return the paths."""
+    """Write ``validation.{json,md}`` and the figures (PNG, SVG) into ``out``; return the paths.
+
+    Parameters
+    ----------
+    result : Validation
+        A finished comparison.
+    out : str or Path
+        Output folder; created if needed. Each file is written atomically.
+
+    Returns
+    -------
+    list of Path
+        ``validation.json``, ``validation_overlay``, ``validation_paper_cases`` and
+        ``validation_outcomes`` (``.png`` and ``.svg`` each), then ``validation.md``.
+    """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     paths = [write_json(out / "validation.json", document(result))]
@@ -81,6 +136,18 @@ def render_summary(summary: QuickSummary | None) -> list[str]:
     """Markdown lines of the report's validation section from a :class:`QuickSummary`.
 
     ``None``: the extra is not installed.
+
+    Parameters
+    ----------
+    summary : QuickSummary or None
+        The quick MuJoCo check; None when the ``[mujoco]`` extra is not installed.
+
+    Returns
+    -------
+    list of str
+        The heading, the setting (period ms, push height m, standing offset rad) and a table
+        row per impulse (N·s; differences rad; peak torques N·m), or the note that it did not
+        run; the last line is empty.
     """
     lines = ["## Validation in MuJoCo (summary; `biped-balance validate` runs the full comparison)", ""]
     if summary is None:
@@ -106,7 +173,18 @@ def render_summary(summary: QuickSummary | None) -> list[str]:
 
 
 def findings(result: Validation) -> list[str]:
-    """Where and why the two-link model fails to predict the robot, with the numbers of ``result``."""
+    """Where and why the two-link model fails to predict the robot, with the numbers of ``result``.
+
+    Parameters
+    ----------
+    result : Validation
+        A finished comparison.
+
+    Returns
+    -------
+    list of str
+        One Markdown paragraph per finding: the body's differences first, then the predictions'.
+    """
     return _body_findings(result) + _prediction_findings(result)
 
 
@@ -217,7 +295,18 @@ def _prediction_findings(result: Validation) -> list[str]:
 
 
 def render(result: Validation) -> str:
-    """Markdown summary (also the validation section of the report)."""
+    """Markdown summary (also the validation section of the report).
+
+    Parameters
+    ----------
+    result : Validation
+        A finished comparison.
+
+    Returns
+    -------
+    str
+        The Markdown of ``validation.md``, ending in a newline.
+    """
     lines = _render_intro(result)
     for part in (_render_overlay, _render_paper_cases, _render_coulomb, _render_grid):
         lines += part(result)

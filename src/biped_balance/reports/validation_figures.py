@@ -22,7 +22,21 @@ __all__ = ["plot_outcomes", "plot_overlay", "plot_paper_cases"]
 
 
 def plot_overlay(overlay: Overlay, period: float) -> Figure:
-    """Angles, torques and CoP of the overlay push on the predictions and both models (``period`` in s)."""
+    """Angles, torques and CoP of the overlay push on the predictions and both models (``period`` in s).
+
+    Parameters
+    ----------
+    overlay : Overlay
+        The runs of the overlay push: the toolkit's linear and nonlinear predictions, the
+        MuJoCo twin, NAO and NAO with welded knees.
+    period : float
+        Controller period, s (for the title).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Five panels over time (s): q1, q2 (rad), ankle and hip torque (N·m), CoP and ZMP (m).
+    """
     r = overlay.runs
     s = r.stride
     fig = Figure(figsize=(9, 9), layout="constrained")
@@ -54,7 +68,21 @@ def plot_overlay(overlay: Overlay, period: float) -> Figure:
 
 
 def plot_paper_cases(paper: PaperCases, period: float) -> Figure:
-    """Toolkit (sampled at ``period``, s) and pinned twin angles of each of the paper's cases."""
+    """Toolkit (sampled at ``period``, s) and pinned twin angles of each of the paper's cases.
+
+    Parameters
+    ----------
+    paper : PaperCases
+        The paper's cases on the toolkit (a batch) and on the pinned MuJoCo twin.
+    period : float
+        Controller period, s: the toolkit's 1 ms samples are thinned to it.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        A 3 x 4 grid: one row per controller, one column per preset and disturbance; q1 and q2
+        (rad) against time (s).
+    """
     fig = Figure(figsize=(11, 9), layout="constrained")
     grid = fig.subplots(3, 4, sharex=True)
     stride = round(period / DT)
@@ -80,7 +108,20 @@ def plot_paper_cases(paper: PaperCases, period: float) -> Figure:
 
 
 def plot_outcomes(rows: tuple[GridRow, ...], *, ax: Any = None) -> Figure:
-    """Fall (x) / no fall (o) per strategy and impulse for each prediction and model."""
+    """Fall (x) / no fall (o) per strategy and impulse for each prediction and model.
+
+    Parameters
+    ----------
+    rows : tuple of GridRow
+        The push grid: one row per strategy and impulse (N·s), with each source's outcome.
+    ax : matplotlib.axes.Axes or None
+        Axes to draw into; None: a new 9 x 4 in figure.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure (that of ``ax`` when given).
+    """
     if ax is None:
         fig = Figure(figsize=(9, 4), layout="constrained")
         ax = fig.subplots()
