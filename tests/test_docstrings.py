@@ -26,8 +26,9 @@ NUMPYDOC_PACKAGES: tuple[str, ...] = (
     "mujoco",
     "robots",
     "studies",
+    "reports",
 )
-"""The subpackages of biped_balance held to the numpydoc rule (next: reports, cli, explore)."""
+"""The subpackages of biped_balance held to the numpydoc rule (next: cli, explore)."""
 
 
 def _public_api():
