@@ -100,7 +100,19 @@ def _errors() -> tuple[type[Exception], ...]:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``biped-balance`` console script; returns the exit code."""
+    """Entry point of the ``biped-balance`` console script; returns the exit code.
+
+    Parameters
+    ----------
+    argv : sequence of str or None
+        The arguments after the program name; None reads ``sys.argv[1:]``.
+
+    Returns
+    -------
+    int
+        The exit code: the subcommand's (0 on success), 2 for bad input (one line on stderr,
+        ``biped-balance: error: ...``), 130 after Ctrl-C (``biped-balance: interrupted``).
+    """
     try:
         argv = sys.argv[1:] if argv is None else list(argv)
         args = parser(argv).parse_args(argv)

@@ -22,7 +22,19 @@ MAX_FRAMES = 3000
 
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
-    """Add the ``animate`` subcommand and its options to ``subparsers``."""
+    """Add the ``animate`` subcommand and its options to ``subparsers``.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        The subcommand group of the ``biped-balance`` parser (what
+        ``ArgumentParser.add_subparsers`` returns).
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The ``animate`` parser; the caller sets its ``run`` default to ``run``.
+    """
     parser: argparse.ArgumentParser = subparsers.add_parser(
         "animate",
         parents=[design_options(), run_options()],
@@ -46,7 +58,18 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run ``biped-balance animate`` with the parsed ``args``; return the exit code."""
+    """Run ``biped-balance animate`` with the parsed ``args``; return the exit code.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line: the options ``add_parser`` defines.
+
+    Returns
+    -------
+    int
+        The exit code: 0 on success.
+    """
     from biped_balance.io.files import save_figure
     from biped_balance.model.nao import NAO_FOOT
     from biped_balance.reports import animation, simulation

@@ -21,7 +21,19 @@ HELP = "recoverable region over a 2-D grid"
 
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
-    """Add the ``basin`` subcommand and its options to ``subparsers``."""
+    """Add the ``basin`` subcommand and its options to ``subparsers``.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        The subcommand group of the ``biped-balance`` parser (what
+        ``ArgumentParser.add_subparsers`` returns).
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The ``basin`` parser; the caller sets its ``run`` default to ``run``.
+    """
     from biped_balance.control.strategies import STRATEGIES
     from biped_balance.studies.search.basin import MAX_GRID_POINTS
 
@@ -60,7 +72,18 @@ def _grid(text: str) -> tuple[int, int]:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run ``biped-balance basin`` with the parsed ``args``; return the exit code."""
+    """Run ``biped-balance basin`` with the parsed ``args``; return the exit code.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line: the options ``add_parser`` defines.
+
+    Returns
+    -------
+    int
+        The exit code: 0 on success.
+    """
     from biped_balance.reports import basin
 
     grid = _grid(args.grid)  # sizes first: nothing is built for a grid beyond the cap

@@ -32,7 +32,19 @@ HELP = "largest push any torque history recovers (trajectory optimisation, extra
 
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
-    """Add the ``bound`` subcommand and its options to ``subparsers``."""
+    """Add the ``bound`` subcommand and its options to ``subparsers``.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        The subcommand group of the ``biped-balance`` parser (what
+        ``ArgumentParser.add_subparsers`` returns).
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The ``bound`` parser; the caller sets its ``run`` default to ``run``.
+    """
     parser: argparse.ArgumentParser = subparsers.add_parser("bound", help=HELP)
     add_source_options(parser)
     add_support_options(parser)
@@ -66,7 +78,18 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run ``biped-balance bound`` with the parsed ``args``; return the exit code."""
+    """Run ``biped-balance bound`` with the parsed ``args``; return the exit code.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line: the options ``add_parser`` defines.
+
+    Returns
+    -------
+    int
+        The exit code: 0 on success.
+    """
     from biped_balance.reports import bound
     from biped_balance.studies.bound.recovery_model import MODES, OcpSettings
     from biped_balance.studies.bound.study import BoundSettings, search_upper

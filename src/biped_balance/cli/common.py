@@ -40,7 +40,23 @@ class Parser(argparse.ArgumentParser):
     """An argument parser whose errors are one :class:`UsageError` line (no usage block)."""
 
     def error(self, message: str) -> NoReturn:
-        """Raise :class:`UsageError` with ``message`` (argparse would print usage and exit)."""
+        """Raise :class:`UsageError` with ``message`` (argparse would print usage and exit).
+
+        Parameters
+        ----------
+        message : str
+            argparse's description of the problem, e.g. ``the following arguments are required: --x``.
+
+        Returns
+        -------
+        NoReturn
+            Never returns.
+
+        Raises
+        ------
+        UsageError
+            Always: ``message``, printed as one line, exit code 2.
+        """
         # One line, no usage block: the message already names the problem.
         raise UsageError(message)
 
@@ -57,7 +73,18 @@ class Parser(argparse.ArgumentParser):
 
 
 def positive(text: str) -> float:
-    """Argparse type: a finite float > 0."""
+    """Argparse type: a finite float > 0.
+
+    Parameters
+    ----------
+    text : str
+        The option's value as typed.
+
+    Returns
+    -------
+    float
+        The number, finite and > 0.
+    """
     value = finite(text)
     if not value > 0:
         raise argparse.ArgumentTypeError(f"must be finite and > 0 (got {text})")
@@ -65,7 +92,18 @@ def positive(text: str) -> float:
 
 
 def finite(text: str) -> float:
-    """Argparse type: a finite float."""
+    """Argparse type: a finite float.
+
+    Parameters
+    ----------
+    text : str
+        The option's value as typed.
+
+    Returns
+    -------
+    float
+        The number (not nan, not ±inf).
+    """
     try:
         value = float(text)
     except ValueError:
@@ -76,7 +114,22 @@ def finite(text: str) -> float:
 
 
 def float_in(low: float, high: float, unit: str = "", *, open_low: bool = False) -> Callable[[str], float]:
-    """Argparse type: a finite float with ``low <= value <= high`` (``low < value`` with ``open_low``)."""
+    """Argparse type: a finite float with ``low <= value <= high`` (``low < value`` with ``open_low``).
+
+    Parameters
+    ----------
+    low, high : float
+        The bounds of the value, in ``unit``.
+    unit : str
+        The unit named in the error message (e.g. ``"m"``); empty for none.
+    open_low : bool
+        Exclude ``low`` itself.
+
+    Returns
+    -------
+    callable
+        ``parse(text) -> float``: the type to give ``add_argument``.
+    """
     span = f"({low:g}, {high:g}]" if open_low else f"[{low:g}, {high:g}]"
     span = f"{span} {unit}" if unit else span
 
@@ -86,7 +139,18 @@ def float_in(low: float, high: float, unit: str = "", *, open_low: bool = False)
             raise argparse.ArgumentTypeError(f"must be within {span} (got {text})")
         return value
 
-    parse.__doc__ = f"Argparse type: a finite float within {span}."
+    parse.__doc__ = f"""Argparse type: a finite float within {span}.
+
+    Parameters
+    ----------
+    text : str
+        The option's value as typed.
+
+    Returns
+    -------
+    float
+        The number, within {span}.
+    """
     return parse
 
 
@@ -102,7 +166,18 @@ MIN_PERIOD, MAX_PERIOD = 1e-4, 1.0
 
 
 def controller_period(text: str) -> float:
-    """Argparse type: a controller period within :data:`MIN_PERIOD` … :data:`MAX_PERIOD` s."""
+    """Argparse type: a controller period within :data:`MIN_PERIOD` … :data:`MAX_PERIOD` s.
+
+    Parameters
+    ----------
+    text : str
+        The option's value as typed, s.
+
+    Returns
+    -------
+    float
+        The period, s.
+    """
     value = finite(text)
     if not MIN_PERIOD <= value <= MAX_PERIOD:
         raise argparse.ArgumentTypeError(f"must be within {MIN_PERIOD:g} … {MAX_PERIOD:g} s (got {text})")
@@ -115,13 +190,43 @@ pd_gain = float_in(-1e6, 1e6)
 
 
 def size_within(name: str, size: float, cap: float, unit: str) -> None:
-    """Refuse a problem ``size`` beyond ``cap`` before anything is allocated."""
+    """Refuse a problem ``size`` beyond ``cap`` before anything is allocated.
+
+    Parameters
+    ----------
+    name : str
+        The option the size comes from (e.g. ``--grid``), named in the message.
+    size : float
+        The size asked for, in ``unit``.
+    cap : float
+        The largest size allowed, in ``unit``.
+    unit : str
+        What ``size`` counts (e.g. ``"grid points"``).
+
+    Raises
+    ------
+    UsageError
+        ``size`` is beyond ``cap`` (or nan).
+    """
     if not size <= cap:
         raise UsageError(f"{name} asks for {size:.4g} {unit}; the cap is {cap:.4g} {unit}")
 
 
 def integer_in(low: int, high: int | None = None) -> Callable[[str], int]:
-    """Argparse type: an integer with ``low <= value`` (``< high`` when given)."""
+    """Argparse type: an integer with ``low <= value`` (``< high`` when given).
+
+    Parameters
+    ----------
+    low : int
+        The smallest value allowed.
+    high : int or None
+        One past the largest value allowed; None for no upper bound.
+
+    Returns
+    -------
+    callable
+        ``parse(text) -> int``: the type to give ``add_argument``.
+    """
 
     def parse(text: str) -> int:
         try:
@@ -133,7 +238,18 @@ def integer_in(low: int, high: int | None = None) -> Callable[[str], int]:
             raise argparse.ArgumentTypeError(f"must {'be ' if high is None else ''}{allowed} (got {text})")
         return value
 
-    parse.__doc__ = f"Argparse type: an integer {low} <= value{'' if high is None else f' < {high}'}."
+    parse.__doc__ = f"""Argparse type: an integer {low} <= value{"" if high is None else f" < {high}"}.
+
+    Parameters
+    ----------
+    text : str
+        The option's value as typed.
+
+    Returns
+    -------
+    int
+        The integer.
+    """
     return parse
 
 
@@ -142,7 +258,27 @@ seed = integer_in(0, 2**32)
 
 
 def floats(text: str, n: int | None, name: str) -> list[float]:
-    """Comma-separated finite numbers (exactly ``n`` when given) of option ``name``."""
+    """Comma-separated finite numbers (exactly ``n`` when given) of option ``name``.
+
+    Parameters
+    ----------
+    text : str
+        The option's value, e.g. ``"1,2.5,3"``.
+    n : int or None
+        How many numbers it must hold; None for any number (at least one).
+    name : str
+        The option, named in the message (e.g. ``--q``).
+
+    Returns
+    -------
+    list of float
+        The numbers, in order.
+
+    Raises
+    ------
+    UsageError
+        A value is not a finite number, or the count is not ``n``.
+    """
     try:
         values = [float(v) for v in text.split(",")]
     except ValueError:
@@ -154,7 +290,27 @@ def floats(text: str, n: int | None, name: str) -> list[float]:
 
 
 def pair(text: str, sep: str, name: str) -> tuple[str, str]:
-    """``A<sep>B`` of option ``name`` as two stripped strings."""
+    """``A<sep>B`` of option ``name`` as two stripped strings.
+
+    Parameters
+    ----------
+    text : str
+        The option's value, e.g. ``"q1,q2"``.
+    sep : str
+        The separator between the two parts (e.g. ``","``, ``":"``, ``"x"``).
+    name : str
+        The option, named in the message (e.g. ``--axes``).
+
+    Returns
+    -------
+    tuple of str
+        ``(A, B)``, each stripped of surrounding white space.
+
+    Raises
+    ------
+    UsageError
+        ``text`` does not split into two non-empty parts.
+    """
     parts = text.split(sep)
     if len(parts) != 2 or not all(parts):
         raise UsageError(f"{name} must look like A{sep}B (got {text!r})")
@@ -162,14 +318,31 @@ def pair(text: str, sep: str, name: str) -> tuple[str, str]:
 
 
 def add_force(parser: argparse.ArgumentParser) -> None:
-    """--force: replace an existing output (see :func:`output_dir`)."""
+    """--force: replace an existing output (see :func:`output_dir`).
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The subcommand's parser, given the option.
+    """
     parser.add_argument(
         "--force", action="store_true", help="replace an existing output (a file, or an earlier run's folder)"
     )
 
 
 def robot_inputs(args: argparse.Namespace) -> list[str]:
-    """The robot files ``--robot`` names (not the library's robots): inputs no output may replace."""
+    """The robot files ``--robot`` names (not the library's robots): inputs no output may replace.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line; its ``robot`` (absent, None, one text or a list of them) is read.
+
+    Returns
+    -------
+    list of str
+        The ``--robot`` texts that are not names of :data:`biped_balance.robots.ROBOT_NAMES`.
+    """
     from biped_balance.robots import ROBOT_NAMES
 
     given = getattr(args, "robot", None)
@@ -183,6 +356,18 @@ def output_dir(args: argparse.Namespace, *inputs: str | Path | None) -> Path:
     Refused (one line, exit 2): an empty name or ``-``, a path under a regular file, a folder
     that is or holds an input (``--robot FILE`` and ``inputs``), a folder holding an earlier
     run's files unless ``--force``. Write into it with :func:`writing`.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line: its ``out``, ``force`` and (when the command has it) ``robot``.
+    *inputs : str, Path or None
+        Further input files the output may neither be nor hold (None entries are skipped).
+
+    Returns
+    -------
+    Path
+        ``Path(args.out)``, not yet created.
     """
     from biped_balance.io.files import check_output
 
@@ -190,7 +375,19 @@ def output_dir(args: argparse.Namespace, *inputs: str | Path | None) -> Path:
 
 
 def writing(args: argparse.Namespace) -> AbstractContextManager[Path]:
-    """The temporary folder a run writes into, moved to ``--out`` when the block ends without an error."""
+    """The temporary folder a run writes into, moved to ``--out`` when the block ends without an error.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line: its ``out`` (checked by :func:`output_dir` first) and ``force``.
+
+    Returns
+    -------
+    contextlib.AbstractContextManager of Path
+        A context manager (:func:`biped_balance.io.files.output_folder`) giving the temporary folder;
+        on an exception the folder is removed and ``--out`` is left as it was.
+    """
     from biped_balance.io.files import output_folder
 
     return output_folder(args.out, force=args.force)
@@ -210,7 +407,25 @@ def require_mujoco() -> None:
 
 
 def robot_file(text: str, option: str = "--robot") -> RobotFile:
-    """A robot by name (:data:`biped_balance.robots.NAMES`: the presets and the library) or a robot file by path."""
+    """A robot by name (:data:`biped_balance.robots.NAMES`: the presets and the library) or a robot file by path.
+
+    Parameters
+    ----------
+    text : str
+        A name of :data:`biped_balance.robots.NAMES`, or the path of a robot file.
+    option : str
+        The option the text comes from, named in the message.
+
+    Returns
+    -------
+    RobotFile
+        The named robot, or the file's robot as :func:`biped_balance.io.robot_file.read_robot` reads it.
+
+    Raises
+    ------
+    UsageError
+        ``text`` is neither a name nor an existing file.
+    """
     from biped_balance.io.robot_file import read_robot
     from biped_balance.robots import NAMES, named_robot
 
@@ -228,6 +443,16 @@ def chosen_robot(args: argparse.Namespace) -> RobotFile | None:
     (beside the ``--robot`` text it came from), and the translators that each
     need it (:func:`params`, :func:`failure_criteria`, :func:`actuator_limits`,
     the controller) share that one read.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line; its ``robot`` is read (and its ``_robot_read`` set).
+
+    Returns
+    -------
+    RobotFile or None
+        The robot; None when ``--robot`` is not given (or the command has no such option).
     """
     text = getattr(args, "robot", None)
     if text is None:
@@ -239,7 +464,23 @@ def chosen_robot(args: argparse.Namespace) -> RobotFile | None:
 
 
 def params(args: argparse.Namespace) -> TwoLinkParams:
-    """The robot of ``--robot`` or ``--preset`` with every ``--param KEY=VALUE`` applied."""
+    """The robot of ``--robot`` or ``--preset`` with every ``--param KEY=VALUE`` applied.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line: its ``robot``, ``preset`` and ``param`` (a list of ``KEY=VALUE``).
+
+    Returns
+    -------
+    TwoLinkParams
+        The parameters, SI units, with g >= :data:`MIN_GRAVITY` m/s².
+
+    Raises
+    ------
+    UsageError
+        A ``--param`` that is malformed, names no field, is not a number or is out of range.
+    """
     chosen = chosen_robot(args)
     robot = preset(args.preset) if chosen is None else chosen.params
     changes: dict[str, float] = {}
@@ -268,7 +509,26 @@ def params(args: argparse.Namespace) -> TwoLinkParams:
 
 
 def weights(q_text: str, r: float) -> tuple[tuple[float, float, float, float], float]:
-    """The diagonal of Q (``--q``: one scalar or four entries, each >= 0) and the scalar R (> 0)."""
+    """The diagonal of Q (``--q``: one scalar or four entries, each >= 0) and the scalar R (> 0).
+
+    Parameters
+    ----------
+    q_text : str
+        ``--q``: one number (for all four entries) or four comma-separated numbers, each
+        within [0, :data:`MAX_Q`].
+    r : float
+        ``--r``: the torque weight, within [``MIN_R``, ``MAX_R``].
+
+    Returns
+    -------
+    tuple
+        ``(q, r)``: the four diagonal entries of Q (state order q1, q2, dq1, dq2) and R.
+
+    Raises
+    ------
+    UsageError
+        A count or a value out of range.
+    """
     q = floats(q_text, None, "--q")
     if len(q) not in (1, 4):
         raise UsageError(f"--q must be one number or 4 comma-separated numbers (got {q_text!r})")
@@ -282,7 +542,30 @@ def weights(q_text: str, r: float) -> tuple[tuple[float, float, float, float], f
 
 
 def joint_limit(text: str | None, name: str, nao: tuple[float, float], unit: str) -> tuple[float, float] | None:
-    """``'nao'``, one number for both joints or ``ankle,hip`` (> 0); None when not given or ``'none'``."""
+    """``'nao'``, one number for both joints or ``ankle,hip`` (> 0); None when not given or ``'none'``.
+
+    Parameters
+    ----------
+    text : str or None
+        The option's value: ``nao``, ``none``, ``X`` or ``ANKLE,HIP``.
+    name : str
+        The option (``--torque-limit...`` for a torque, anything else for a velocity), named in the
+        message; it picks the allowed range of :data:`biped_balance.model.params.ACTUATOR_RANGES`.
+    nao : tuple of float
+        NAO's ``(ankle, hip)`` limits, what ``nao`` means, in ``unit``.
+    unit : str
+        The limit's unit (N·m or rad/s), named in the message.
+
+    Returns
+    -------
+    tuple of float or None
+        ``(ankle, hip)`` limits, in ``unit``; None for no limit.
+
+    Raises
+    ------
+    UsageError
+        Not one or two numbers within the allowed range.
+    """
     if text is None or text == "none":
         return None
     if text == "nao":
@@ -297,7 +580,18 @@ def joint_limit(text: str | None, name: str, nao: tuple[float, float], unit: str
 
 
 def failure_criteria(args: argparse.Namespace) -> FailureCriteria:
-    """FailureCriteria from the support options (--stance, --step-length, --mu) and ``--robot``'s foot and ranges."""
+    """FailureCriteria from the support options (--stance, --step-length, --mu) and ``--robot``'s foot and ranges.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line: its ``stance``, ``step_length`` (m), ``mu`` and ``robot``.
+
+    Returns
+    -------
+    FailureCriteria
+        The criteria; with ``--robot``, its foot and joint ranges.
+    """
     from biped_balance.model.contact import Stance
     from biped_balance.model.events import FailureCriteria
 
@@ -312,6 +606,17 @@ def actuator_limits(args: argparse.Namespace) -> tuple[str, tuple[float, float],
     """Whose limits ``'nao'``-style defaults mean, and the torque (N·m) and velocity (rad/s) limits.
 
     NAO's, or ``--robot``'s when one is given (its file's limits).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line; its ``robot`` is read.
+
+    Returns
+    -------
+    tuple
+        ``(whose, torque, velocity)``: ``"NAO's"`` or ``"<robot name>'s"``, the ``(ankle, hip)``
+        torque limits (N·m) and the ``(ankle, hip)`` velocity limits (rad/s).
     """
     from biped_balance.model.nao import NAO_TORQUE_LIMIT, NAO_VELOCITY_LIMIT
 
@@ -322,7 +627,19 @@ def actuator_limits(args: argparse.Namespace) -> tuple[str, tuple[float, float],
 
 
 def trial_settings(args: argparse.Namespace) -> StrategySettings:
-    """StrategySettings of the trial options (strategies, basin)."""
+    """StrategySettings of the trial options (strategies, basin).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line: the options of :func:`trial_options` (``q``, ``r``, ``duration``
+        in s, ``dt`` in s, ``band`` in rad, the support options and ``robot``).
+
+    Returns
+    -------
+    StrategySettings
+        The settings; with ``--robot``, its torque (N·m) and velocity (rad/s) limits.
+    """
     from biped_balance.control.strategies import StrategySettings
 
     q, r = weights(args.q, args.r)
@@ -338,7 +655,15 @@ def trial_settings(args: argparse.Namespace) -> StrategySettings:
 
 
 def add_source_options(parser: argparse.ArgumentParser, *, default: str | None = "nao") -> None:
-    """--preset, --robot and --param (see :func:`params`)."""
+    """--preset, --robot and --param (see :func:`params`).
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The parser given the options.
+    default : str or None
+        The default ``--preset``; None for none (the help then names ``nao``).
+    """
     shown = "nao" if default is None else default
     parser.add_argument(
         "--robot",
@@ -357,7 +682,13 @@ def add_source_options(parser: argparse.ArgumentParser, *, default: str | None =
 
 
 def add_support_options(parser: argparse.ArgumentParser) -> None:
-    """--stance, --step-length, --mu (see :func:`failure_criteria`)."""
+    """--stance, --step-length, --mu (see :func:`failure_criteria`).
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The parser given the options.
+    """
     parser.add_argument("--stance", choices=("single", "double", "step"), default="double")
     parser.add_argument(
         "--step-length",
@@ -374,7 +705,13 @@ def add_support_options(parser: argparse.ArgumentParser) -> None:
 
 
 def add_quiet(parser: argparse.ArgumentParser) -> None:
-    """--quiet: no progress bar."""
+    """--quiet: no progress bar.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The parser given the option.
+    """
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
@@ -385,7 +722,18 @@ ACTUATION_ALIASES = {"both": "ankle+hip"}
 
 
 def actuation_name(text: str) -> str:
-    """An ``--actuation`` value in the toolkit's vocabulary: ``both`` (its older name) is ``ankle+hip``."""
+    """An ``--actuation`` value in the toolkit's vocabulary: ``both`` (its older name) is ``ankle+hip``.
+
+    Parameters
+    ----------
+    text : str
+        The option's value as typed.
+
+    Returns
+    -------
+    str
+        ``text``, or its current name when it is one of :data:`ACTUATION_ALIASES`.
+    """
     return ACTUATION_ALIASES.get(text, text)
 
 
@@ -415,7 +763,24 @@ def design_options() -> Parser:
 
 
 def design_choice(args: argparse.Namespace) -> tuple[Actuation, tuple[float, float, float, float], float]:
-    """(actuation, diag Q, R) of the design options: the defaults, or the paper's with --paper."""
+    """(actuation, diag Q, R) of the design options: the defaults, or the paper's with --paper.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line: the options of :func:`design_options` (``paper``, ``actuation``,
+        ``q``, ``r``).
+
+    Returns
+    -------
+    tuple
+        ``(actuation, q, r)``: the actuated joints, the four diagonal entries of Q and R.
+
+    Raises
+    ------
+    UsageError
+        ``--paper`` given with ``--actuation``, ``--q`` or ``--r``, or a weight out of range.
+    """
     from biped_balance.control.lqr import PAPER_R_SCALE  # scipy: only once a design is made
 
     # The paper's design: hip only, Q = I, R = 1e-11 I (eq 23).

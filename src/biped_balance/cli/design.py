@@ -12,14 +12,37 @@ HELP = "linearise and design an LQR (default: the combined LQR; --paper: the pap
 
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
-    """Add the ``design`` subcommand and its options to ``subparsers``."""
+    """Add the ``design`` subcommand and its options to ``subparsers``.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        The subcommand group of the ``biped-balance`` parser (what
+        ``ArgumentParser.add_subparsers`` returns).
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The ``design`` parser; the caller sets its ``run`` default to ``run``.
+    """
     parser: argparse.ArgumentParser = subparsers.add_parser("design", parents=[design_options()], help=HELP)
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     return parser
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run ``biped-balance design`` with the parsed ``args``; return the exit code."""
+    """Run ``biped-balance design`` with the parsed ``args``; return the exit code.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line: the options ``add_parser`` defines.
+
+    Returns
+    -------
+    int
+        The exit code: 0 on success.
+    """
     from biped_balance.io.files import jsonable
     from biped_balance.reports import design
 

@@ -11,7 +11,19 @@ HELP = "push the robot and watch it recover, live in the browser (extra [explore
 
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
-    """Add the ``explore`` subcommand and its options to ``subparsers``."""
+    """Add the ``explore`` subcommand and its options to ``subparsers``.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        The subcommand group of the ``biped-balance`` parser (what
+        ``ArgumentParser.add_subparsers`` returns).
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The ``explore`` parser; the caller sets its ``run`` default to ``run``.
+    """
     parser: argparse.ArgumentParser = subparsers.add_parser(
         "explore",
         help=HELP,
@@ -33,7 +45,18 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run ``biped-balance explore`` with the parsed ``args``; return the exit code."""
+    """Run ``biped-balance explore`` with the parsed ``args``; return the exit code.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line: the options ``add_parser`` defines.
+
+    Returns
+    -------
+    int
+        The exit code: 0 on success.
+    """
     from biped_balance.explore.server import ExtraMissing, serve
     from biped_balance.model.params import ParameterError
 

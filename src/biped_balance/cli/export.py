@@ -31,7 +31,19 @@ _DESIGN_ONLY = ("--strategy", "--q", "--r", "--kp", "--kd", "--name", "--torque-
 
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
-    """Add the ``export`` subcommand and its options to ``subparsers``."""
+    """Add the ``export`` subcommand and its options to ``subparsers``.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        The subcommand group of the ``biped-balance`` parser (what
+        ``ArgumentParser.add_subparsers`` returns).
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The ``export`` parser; the caller sets its ``run`` default to ``run``.
+    """
     from biped_balance.control.strategies import GAIN_STRATEGIES
     from biped_balance.io.designs import EXPORT_FORMATS
 
@@ -128,7 +140,18 @@ def _design(args: argparse.Namespace) -> Any:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run ``biped-balance export`` with the parsed ``args``; return the exit code."""
+    """Run ``biped-balance export`` with the parsed ``args``; return the exit code.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line: the options ``add_parser`` defines.
+
+    Returns
+    -------
+    int
+        The exit code: 0 on success.
+    """
     from biped_balance.io.designs import ExportError, export_text
     from biped_balance.io.files import atomic_write_text, check_output
 

@@ -130,7 +130,28 @@ def _policy(args: argparse.Namespace, robot: TwoLinkParams, torque: Limit, veloc
 
 
 def controller(args: argparse.Namespace, robot: TwoLinkParams) -> Controller | Policy:
-    """The control law of --controller with its gains and actuator limits (NAO's, or --robot's)."""
+    """The control law of --controller with its gains and actuator limits (NAO's, or --robot's).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line: the options of :func:`run_options` and
+        :func:`biped_balance.cli.common.design_options` (``controller``, ``kp`` in N·m/rad, ``kd`` in
+        N·m·s/rad, ``pd_setpoint`` in rad, ``torque_limit``, ``velocity_limit``, ``period`` in s, ...).
+    robot : TwoLinkParams
+        The robot the law is designed for.
+
+    Returns
+    -------
+    Controller or Policy
+        A fixed-gain law (``lqr``, ``lqr+pd``, ``pd``, ``none``), or the policy of ``mpc`` or
+        ``capture-point``.
+
+    Raises
+    ------
+    UsageError
+        A limit out of range, or a policy given design options or no finite limits.
+    """
     from biped_balance.control.law import ankle_pd, lqr_controller, lqr_plus_pd, no_control
     from biped_balance.control.lqr import lqr
     from biped_balance.control.strategies import POLICY_STRATEGIES
@@ -161,7 +182,28 @@ def controller(args: argparse.Namespace, robot: TwoLinkParams) -> Controller | P
 
 
 def push(args: argparse.Namespace, robot: TwoLinkParams) -> Push | None:
-    """The push of --push-impulse or --push-force (None without either)."""
+    """The push of --push-impulse or --push-force (None without either).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line: ``push_impulse`` (N·s), ``push_force`` (N), ``push_duration`` (s),
+        ``push_height`` (m above the ankle; default the trunk's CoM, ``l1 + lc2``), ``push_start`` (s)
+        and ``duration`` (s).
+    robot : TwoLinkParams
+        The robot pushed (its height to the trunk's CoM and its search limit on the impulse).
+
+    Returns
+    -------
+    Push or None
+        The push: the default 1 N·s impulse when neither option is given; None for an impulse of 0.
+
+    Raises
+    ------
+    UsageError
+        Both options given, a start outside the run, a pulse longer than the run, a force without a
+        duration, or an impulse beyond the bound's search limit ``max(10, 2 m sqrt(g h))`` N·s.
+    """
     from biped_balance.model.pushes import Push
 
     if args.push_impulse is not None and args.push_force is not None:
@@ -191,7 +233,24 @@ def push(args: argparse.Namespace, robot: TwoLinkParams) -> Push | None:
 
 
 def run_simulation(args: argparse.Namespace) -> SimulationReport:
-    """Simulate the closed loop the run options describe (sizes checked before anything is allocated)."""
+    """Simulate the closed loop the run options describe (sizes checked before anything is allocated).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line: the options of :func:`run_options` and
+        :func:`biped_balance.cli.common.design_options`.
+
+    Returns
+    -------
+    SimulationReport
+        The run (:func:`biped_balance.reports.simulation.run`): trajectory, robot, push and criteria.
+
+    Raises
+    ------
+    UsageError
+        Bad input: more than :data:`MAX_SAMPLES` samples, an ``--x0`` out of range, a bad limit or push.
+    """
     from biped_balance.reports import simulation
 
     size_within("--duration", args.duration / args.dt, MAX_SAMPLES, "samples (duration / dt)")

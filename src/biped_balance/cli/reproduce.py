@@ -11,7 +11,19 @@ HELP = "reproduce the paper's experiments (figs 2-5, claims, report)"
 
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
-    """Add the ``reproduce`` subcommand and its options to ``subparsers``."""
+    """Add the ``reproduce`` subcommand and its options to ``subparsers``.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        The subcommand group of the ``biped-balance`` parser (what
+        ``ArgumentParser.add_subparsers`` returns).
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The ``reproduce`` parser; the caller sets its ``run`` default to ``run``.
+    """
     parser: argparse.ArgumentParser = subparsers.add_parser("reproduce", help=HELP)
     parser.add_argument("--out", default="reproduce-output", help="output directory (default ./reproduce-output)")
     add_force(parser)
@@ -20,7 +32,18 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run ``biped-balance reproduce`` with the parsed ``args``; return the exit code."""
+    """Run ``biped-balance reproduce`` with the parsed ``args``; return the exit code.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line: the options ``add_parser`` defines.
+
+    Returns
+    -------
+    int
+        The exit code: 0 on success.
+    """
     from biped_balance.reports import reproduce
 
     output_dir(args)

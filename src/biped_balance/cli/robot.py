@@ -47,7 +47,19 @@ def _pair(text: str | None, option: str, unit: str) -> tuple[float, float] | Non
 
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
-    """Add the ``robot`` subcommand and its options to ``subparsers``."""
+    """Add the ``robot`` subcommand and its options to ``subparsers``.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        The subcommand group of the ``biped-balance`` parser (what
+        ``ArgumentParser.add_subparsers`` returns).
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The ``robot`` parser; the caller sets its ``run`` default to ``run``.
+    """
     parser: argparse.ArgumentParser = subparsers.add_parser("robot", help=HELP, description=HELP)
     sub = parser.add_subparsers(dest="robot_command", required=True, parser_class=Parser)
     imp = sub.add_parser("import", help="two-link equivalent of a URDF or MJCF file (extra [mujoco])")
@@ -164,5 +176,16 @@ def _show(args: argparse.Namespace) -> int:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run ``biped-balance robot`` with the parsed ``args``; return the exit code."""
+    """Run ``biped-balance robot`` with the parsed ``args``; return the exit code.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line: the options ``add_parser`` defines.
+
+    Returns
+    -------
+    int
+        The exit code: 0 on success.
+    """
     return _import(args) if args.robot_command == "import" else _show(args)

@@ -11,7 +11,19 @@ HELP = "largest recoverable push per strategy across the robot library, normalis
 
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
-    """Add the ``robots`` subcommand and its options to ``subparsers``."""
+    """Add the ``robots`` subcommand and its options to ``subparsers``.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        The subcommand group of the ``biped-balance`` parser (what
+        ``ArgumentParser.add_subparsers`` returns).
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The ``robots`` parser; the caller sets its ``run`` default to ``run``.
+    """
     parser: argparse.ArgumentParser = subparsers.add_parser("robots", help=HELP, description=HELP)
     parser.add_argument(
         "--robot",
@@ -33,7 +45,18 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run ``biped-balance robots`` with the parsed ``args``; return the exit code."""
+    """Run ``biped-balance robots`` with the parsed ``args``; return the exit code.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line: the options ``add_parser`` defines.
+
+    Returns
+    -------
+    int
+        The exit code: 0 on success.
+    """
     from biped_balance.reports import robots as study
     from biped_balance.robots import STUDY_NAMES, robot_preset
 

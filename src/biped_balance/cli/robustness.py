@@ -27,7 +27,19 @@ HELP = "push recovery under model error, noise, lag, delay, period, limits"
 
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
-    """Add the ``robustness`` subcommand and its options to ``subparsers``."""
+    """Add the ``robustness`` subcommand and its options to ``subparsers``.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        The subcommand group of the ``biped-balance`` parser (what
+        ``ArgumentParser.add_subparsers`` returns).
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The ``robustness`` parser; the caller sets its ``run`` default to ``run``.
+    """
     from biped_balance.control.strategies import STRATEGIES
     from biped_balance.studies.robustness.spec import ENGINES
 
@@ -63,7 +75,18 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run ``biped-balance robustness`` with the parsed ``args``; return the exit code."""
+    """Run ``biped-balance robustness`` with the parsed ``args``; return the exit code.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line: the options ``add_parser`` defines.
+
+    Returns
+    -------
+    int
+        The exit code: 0 on success.
+    """
     from biped_balance.control.strategies import POLICY_STRATEGIES
     from biped_balance.io.designs import design_for, load_design
     from biped_balance.reports import robustness

@@ -17,7 +17,19 @@ DEFAULT_NAME = "simulation.csv"
 
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
-    """Add the ``simulate`` subcommand and its options to ``subparsers``."""
+    """Add the ``simulate`` subcommand and its options to ``subparsers``.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        The subcommand group of the ``biped-balance`` parser (what
+        ``ArgumentParser.add_subparsers`` returns).
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The ``simulate`` parser; the caller sets its ``run`` default to ``run``.
+    """
     parser: argparse.ArgumentParser = subparsers.add_parser(
         "simulate", parents=[design_options(), run_options()], help=HELP
     )
@@ -38,6 +50,25 @@ def output_file(text: str, default_name: str, args: argparse.Namespace) -> Path:
 
     Checked by :func:`biped_balance.io.files.check_output` (not an input, not an existing file
     unless ``--force``) before anything is computed.
+
+    Parameters
+    ----------
+    text : str
+        The ``--out`` text: a file path, or a folder path ending in a separator.
+    default_name : str
+        The file's name inside a folder ``--out`` (``simulation.csv``).
+    args : argparse.Namespace
+        The parsed command line: its ``force`` and ``robot`` (inputs the file may not be).
+
+    Returns
+    -------
+    Path
+        The output file, not yet written.
+
+    Raises
+    ------
+    UsageError
+        ``text`` names an existing folder without a trailing separator, or a folder that is a file.
     """
     from biped_balance.io.files import check_output
 
@@ -55,7 +86,18 @@ def output_file(text: str, default_name: str, args: argparse.Namespace) -> Path:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run ``biped-balance simulate`` with the parsed ``args``; return the exit code."""
+    """Run ``biped-balance simulate`` with the parsed ``args``; return the exit code.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line: the options ``add_parser`` defines.
+
+    Returns
+    -------
+    int
+        The exit code: 0 on success.
+    """
     from biped_balance.io.files import jsonable
     from biped_balance.reports import simulation
 

@@ -14,7 +14,19 @@ HELP = "how far stepping extends recovery: N-step capture limits, strategy-selec
 
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
-    """Add the ``stepping`` subcommand and its options to ``subparsers``."""
+    """Add the ``stepping`` subcommand and its options to ``subparsers``.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        The subcommand group of the ``biped-balance`` parser (what
+        ``ArgumentParser.add_subparsers`` returns).
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The ``stepping`` parser; the caller sets its ``run`` default to ``run``.
+    """
     from biped_balance.model.lip import NAO_STEPS
 
     parser: argparse.ArgumentParser = subparsers.add_parser("stepping", help=HELP)
@@ -49,7 +61,18 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run ``biped-balance stepping`` with the parsed ``args``; return the exit code."""
+    """Run ``biped-balance stepping`` with the parsed ``args``; return the exit code.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line: the options ``add_parser`` defines.
+
+    Returns
+    -------
+    int
+        The exit code: 0 on success.
+    """
     from dataclasses import replace
 
     from biped_balance.cli.common import UsageError

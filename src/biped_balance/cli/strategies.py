@@ -22,7 +22,19 @@ HELP = "largest recoverable push per strategy"
 
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
-    """Add the ``strategies`` subcommand and its options to ``subparsers``."""
+    """Add the ``strategies`` subcommand and its options to ``subparsers``.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        The subcommand group of the ``biped-balance`` parser (what
+        ``ArgumentParser.add_subparsers`` returns).
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The ``strategies`` parser; the caller sets its ``run`` default to ``run``.
+    """
     parser: argparse.ArgumentParser = subparsers.add_parser("strategies", parents=[trial_options()], help=HELP)
     parser.add_argument("--height", type=float, default=None, help="the chosen push height, m (default: hip, l1)")
     parser.add_argument(
@@ -44,7 +56,18 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run ``biped-balance strategies`` with the parsed ``args``; return the exit code."""
+    """Run ``biped-balance strategies`` with the parsed ``args``; return the exit code.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line: the options ``add_parser`` defines.
+
+    Returns
+    -------
+    int
+        The exit code: 0 on success.
+    """
     from biped_balance.reports import strategies
     from biped_balance.studies.bound.study import search_upper
 

@@ -14,7 +14,19 @@ HELP = "design-space sweep from a TOML spec (resumable Parquet output)"
 
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
-    """Add the ``sweep`` subcommand and its options to ``subparsers``."""
+    """Add the ``sweep`` subcommand and its options to ``subparsers``.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        The subcommand group of the ``biped-balance`` parser (what
+        ``ArgumentParser.add_subparsers`` returns).
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The ``sweep`` parser; the caller sets its ``run`` default to ``run``.
+    """
     parser: argparse.ArgumentParser = subparsers.add_parser("sweep", parents=[executor_options()], help=HELP)
     parser.add_argument("spec", help="TOML spec file (see examples/)")
     parser.add_argument("--out", default=None, help="output folder (default ./sweep-output/<spec file stem>)")
@@ -35,7 +47,19 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run ``biped-balance sweep`` with the parsed ``args``; return the exit code."""
+    """Run ``biped-balance sweep`` with the parsed ``args``; return the exit code.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line: the options ``add_parser`` defines.
+
+    Returns
+    -------
+    int
+        The exit code: 0 when every chunk finished; 1 when none finished
+        or some failed (the failed chunks are named on stderr; ``--resume`` retries them).
+    """
     from biped_balance.io.files import check_output
     from biped_balance.reports import sweep as sweeps
     from biped_balance.studies.sweep.executor import ExecutorError, ExtraMissing

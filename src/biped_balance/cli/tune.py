@@ -25,7 +25,19 @@ HELP = "search LQR weights, PD gains (and mass distribution) for the best design
 
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
-    """Add the ``tune`` subcommand and its options to ``subparsers``."""
+    """Add the ``tune`` subcommand and its options to ``subparsers``.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        The subcommand group of the ``biped-balance`` parser (what
+        ``ArgumentParser.add_subparsers`` returns).
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The ``tune`` parser; the caller sets its ``run`` default to ``run``.
+    """
     from biped_balance.control.strategies import LQR_STRATEGIES, POLICY_STRATEGIES
     from biped_balance.model.params import PRESETS
     from biped_balance.studies.sweep.tune import OBJECTIVES
@@ -71,7 +83,19 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 
 
 def tune_trial(period: float | None) -> Any:
-    """The default tune trial, at ``period`` (s) when given."""
+    """The default tune trial, at ``period`` (s) when given.
+
+    Parameters
+    ----------
+    period : float or None
+        The controller period (zero-order hold), s; None keeps the default trial's.
+
+    Returns
+    -------
+    TrialSpec
+        The trial of ``TuneSettings()``; with a ``period``, its RK4 step ``dt`` (s) the largest
+        of at most the default's that divides the period.
+    """
     from biped_balance.studies.sweep.tune import TuneSettings
 
     trial = TuneSettings().trial
@@ -82,7 +106,18 @@ def tune_trial(period: float | None) -> Any:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run ``biped-balance tune`` with the parsed ``args``; return the exit code."""
+    """Run ``biped-balance tune`` with the parsed ``args``; return the exit code.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line: the options ``add_parser`` defines.
+
+    Returns
+    -------
+    int
+        The exit code: 0 on success.
+    """
     from biped_balance.reports import tune as tuning
     from biped_balance.studies.sweep.executor import Executor, ExecutorError, ExtraMissing
     from biped_balance.studies.sweep.spec import SpecError

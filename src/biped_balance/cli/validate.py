@@ -33,7 +33,19 @@ HELP = "two-link predictions against the MuJoCo twin and NAO (extra [mujoco])"
 
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
-    """Add the ``validate`` subcommand and its options to ``subparsers``."""
+    """Add the ``validate`` subcommand and its options to ``subparsers``.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        The subcommand group of the ``biped-balance`` parser (what
+        ``ArgumentParser.add_subparsers`` returns).
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The ``validate`` parser; the caller sets its ``run`` default to ``run``.
+    """
     parser: argparse.ArgumentParser = subparsers.add_parser("validate", help=HELP)
     add_source_options(parser)
     parser.add_argument(
@@ -134,7 +146,18 @@ def _robot_check(args: argparse.Namespace) -> int:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run ``biped-balance validate`` with the parsed ``args``; return the exit code."""
+    """Run ``biped-balance validate`` with the parsed ``args``; return the exit code.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line: the options ``add_parser`` defines.
+
+    Returns
+    -------
+    int
+        The exit code: 0 on success.
+    """
     from biped_balance.reports import validate
     from biped_balance.studies.bound.study import search_upper
 
