@@ -18,7 +18,7 @@ from numpydoc.docscrape import NumpyDocString
 
 ROOT = Path(__file__).resolve().parents[1]
 
-NUMPYDOC_PACKAGES: tuple[str, ...] = ("model", "control", "sim", "io", "mujoco", "robots")
+NUMPYDOC_PACKAGES: tuple[str, ...] = ("model", "control", "sim", "io", "mujoco", "robots", "cli", "explore")
 """The subpackages of biped_balance held to the numpydoc rule (next: studies, reports, cli, explore)."""
 
 

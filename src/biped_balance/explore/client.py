@@ -82,7 +82,24 @@ def url_div() -> Div:
 
 
 def animation_controls(src: Sources, cursors: list[Any], clock: Div) -> tuple[Slider, Toggle, CustomJS]:
-    """The frame slider, the play toggle and the frame-drawing callback (on the browser's copy of ``src``)."""
+    """The frame slider, the play toggle and the frame-drawing callback (on the browser's copy of ``src``).
+
+    Parameters
+    ----------
+    src : Sources
+        The page's data sources: the callback reads ``traj`` and ``ground`` and redraws ``stick``
+        and ``marks``.
+    cursors : list of Span
+        The time cursors the callback moves to the frame's time, s (one per time-series figure).
+    clock : Div
+        The div that shows the frame's time (``t = 0.000 s``).
+
+    Returns
+    -------
+    tuple
+        ``(frame, play, animate_js)``: the slider (one step per :data:`FRAME_STRIDE` samples; the
+        page sets its end), the toggle and the ``CustomJS`` that draws frame ``frame.value``.
+    """
     frame = Slider(title="frame", start=0, end=1, step=1, value=0, name="frame")
     play = Toggle(label="▶ play", active=False, name="play", width=100)
     animate_js = CustomJS(
@@ -108,6 +125,18 @@ def download_controls(src: Sources) -> tuple[list[Button], Div]:
 
     The design files download from ``src.files``; the CSV button's server-side
     handler (which fills the div) is the page's.
+
+    Parameters
+    ----------
+    src : Sources
+        The page's data sources; the design buttons download ``src.files`` (``json``, ``c``).
+
+    Returns
+    -------
+    tuple
+        ``(buttons, csv)``: the three buttons (run CSV, design JSON, design C header) and the
+        hidden div whose text, once the server fills it, the browser saves as
+        ``biped-balance-run.csv``.
     """
     downloads = [
         Button(label="download run (CSV)", name="download-csv"),

@@ -334,15 +334,48 @@ class Explorer:
             return future
 
     def run(self, config: ExplorerConfig) -> Future[Run]:
-        """The closed-loop run of ``config`` (:func:`simulate_run`)."""
+        """The closed-loop run of ``config`` (:func:`simulate_run`).
+
+        Parameters
+        ----------
+        config : ExplorerConfig
+            The page's state.
+
+        Returns
+        -------
+        concurrent.futures.Future of Run
+            The run, computed on the run pool (not cached: every request runs).
+        """
         return self._runs.submit(simulate_run, config)
 
     def design(self, config: ExplorerConfig) -> Future[DesignViews]:
-        """The basin and design files of ``config``'s design (cached)."""
+        """The basin and design files of ``config``'s design (cached).
+
+        Parameters
+        ----------
+        config : ExplorerConfig
+            The page's state; the push and the lean do not change the key.
+
+        Returns
+        -------
+        concurrent.futures.Future of DesignViews
+            The views (:func:`design_views`), on the design pool; the same future for the same design.
+        """
         return self._cached(("design", _design_key(config)), self._designs, lambda: design_views(config))
 
     def gain_bars(self, config: ExplorerConfig) -> Future[PushBars]:
-        """Every fixed-gain strategy's largest push at ``config``'s height, and the bound (cached; policies NaN)."""
+        """Every fixed-gain strategy's largest push at ``config``'s height, and the bound (cached; policies NaN).
+
+        Parameters
+        ----------
+        config : ExplorerConfig
+            The page's state; the chosen strategy does not change the key, the push height does.
+
+        Returns
+        -------
+        concurrent.futures.Future of PushBars
+            The limits (:func:`gain_limits`), N·s, on the design pool.
+        """
         return self._cached(("gains", *_bars_key(config, policy=False)), self._designs, lambda: gain_limits(config))
 
     def policy_bars(self, config: ExplorerConfig) -> Future[tuple[FloatArray, FloatArray]]:
@@ -350,6 +383,17 @@ class Explorer:
 
         NaN where this explorer computes no policies (``policies=False``).  The
         future's exception is an ImportError where DAQP (the ``mpc`` extra) is missing.
+
+        Parameters
+        ----------
+        config : ExplorerConfig
+            The page's state; neither the chosen strategy nor Q and R change the key.
+
+        Returns
+        -------
+        concurrent.futures.Future of tuple of ndarray
+            ``(forward, backward)``, each of shape ``(len(POLICY_STRATEGIES),)``, N·s
+            (:func:`policy_limits`), on the policy pool; already done (NaN) without policies.
         """
         if not self.policies:
             skipped: Future[tuple[FloatArray, FloatArray]] = Future()
@@ -361,7 +405,19 @@ class Explorer:
         )
 
     def compute(self, config: ExplorerConfig) -> ExplorerResult:
-        """All views of ``config`` (see :class:`ExplorerResult`), waiting for every part."""
+        """All views of ``config`` (see :class:`ExplorerResult`), waiting for every part.
+
+        Parameters
+        ----------
+        config : ExplorerConfig
+            The page's state.
+
+        Returns
+        -------
+        ExplorerResult
+            The run, basin, push limits (the policies' NaN where DAQP is missing) and design files;
+            ``seconds`` holds ``total`` and ``basin`` (0 when the design came from the cache), s.
+        """
         start = time.perf_counter()
         run, design, gains, policies = (
             self.run(config),
@@ -387,7 +443,26 @@ class Explorer:
 def result_of(
     config: ExplorerConfig, run: Run, views: DesignViews, bars: PushBars, *, seconds: dict[str, float]
 ) -> ExplorerResult:
-    """The :class:`ExplorerResult` of the parts."""
+    """The :class:`ExplorerResult` of the parts.
+
+    Parameters
+    ----------
+    config : ExplorerConfig
+        The page's state (its support interval, torque limit and joint ranges are read from it).
+    run : Run
+        Its closed-loop run.
+    views : DesignViews
+        Its design's basin and design files.
+    bars : PushBars
+        The push limits at its height.
+    seconds : dict of str to float
+        Compute time of each part, s.
+
+    Returns
+    -------
+    ExplorerResult
+        Everything the page shows for ``config``.
+    """
     s = config.settings()
     crit = s.criteria
     assert crit.joint_range is not None
@@ -406,7 +481,20 @@ def result_of(
 
 
 def design_views(config: ExplorerConfig) -> DesignViews:
-    """The basin of ``config``'s design over (impulse, height) and its design files."""
+    """The basin of ``config``'s design over (impulse, height) and its design files.
+
+    Parameters
+    ----------
+    config : ExplorerConfig
+        The page's state.
+
+    Returns
+    -------
+    DesignViews
+        The basin on a :data:`BASIN_GRID` (a policy's: :data:`POLICY_BASIN_GRID`) over impulse
+        ``±impulse_span`` N·s and height 0 … ``l1 + l2`` m, the design in the ``export`` JSON and C
+        formats (a policy's: a note saying there are no gains), and the compute time, s.
+    """
     params, s = config.params(), config.settings()
     start = time.perf_counter()
     top = params.l1 + params.l2
@@ -432,6 +520,17 @@ def gain_limits(config: ExplorerConfig) -> PushBars:
     """Every fixed-gain strategy's largest recovered push at ``config``'s height (one batch), and the bound.
 
     The policies' entries are NaN (:func:`policy_limits` computes them; :func:`with_policies` fills them in).
+
+    Parameters
+    ----------
+    config : ExplorerConfig
+        The page's state: robot, settings, push height and controller period.
+
+    Returns
+    -------
+    PushBars
+        Forward and backward limits (N·s) of every strategy, the bound of the shipped records
+        (or None) and the height, m.
     """
     params, s = config.params(), config.settings()
     controllers = [strategy_controller(name, params, s) for name in GAIN_STRATEGIES]
@@ -462,6 +561,18 @@ def policy_limits(
 
     Each policy is searched as :func:`~biped_balance.studies.search.push.push_limits` does
     (one batch per policy), at the page's controller period (default: the policy's own).
+
+    Parameters
+    ----------
+    config : ExplorerConfig
+        The page's state: robot, settings, push height and controller period.
+    names : tuple of str, keyword-only
+        The policies searched, of :data:`~biped_balance.control.strategies.POLICY_STRATEGIES`.
+
+    Returns
+    -------
+    forward, backward : ndarray (len(names),)
+        The largest recovered impulses, N·s (magnitudes).
     """
     params, s = config.params(), config.settings()
     period = config.controller_period
@@ -475,7 +586,20 @@ def policy_limits(
 
 
 def with_policies(bars: PushBars, forward: FloatArray, backward: FloatArray) -> PushBars:
-    """``bars`` with the policies' entries filled in (from :func:`policy_limits`)."""
+    """``bars`` with the policies' entries filled in (from :func:`policy_limits`).
+
+    Parameters
+    ----------
+    bars : PushBars
+        The fixed-gain limits (:func:`gain_limits`).
+    forward, backward : ndarray (len(POLICY_STRATEGIES),)
+        The policies' limits, N·s.
+
+    Returns
+    -------
+    PushBars
+        A copy of ``bars`` whose last entries are ``forward`` and ``backward``.
+    """
     k = len(GAIN_STRATEGIES)
     return replace(
         bars,
@@ -497,7 +621,19 @@ def _policy_note(config: ExplorerConfig) -> tuple[str, str]:
 
 
 def simulate_run(config: ExplorerConfig) -> Run:
-    """The closed loop of ``config`` on the nonlinear model (kernel or policy loop), with its balance quantities."""
+    """The closed loop of ``config`` on the nonlinear model (kernel or policy loop), with its balance quantities.
+
+    Parameters
+    ----------
+    config : ExplorerConfig
+        The page's state: robot, strategy, push, lean and settings.
+
+    Returns
+    -------
+    Run
+        The samples (cut at a failure event), the CoM, ZMP, capture point and CoP margins (m),
+        the push force (N) and the outcome.
+    """
     params, s = config.params(), config.settings()
     law = strategy_law(config.strategy, params, s, period=config.controller_period)
     push = config.push_event()

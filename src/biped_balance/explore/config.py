@@ -188,6 +188,16 @@ class ExplorerConfig:
     def from_query(cls, query: Query) -> ExplorerConfig:
         """Parse a query string mapping (values may be lists, as web servers give them), strictly.
 
+        Parameters
+        ----------
+        query : mapping
+            Field name to text: a string, or a list of strings or UTF-8 bytes (the last one counts).
+
+        Returns
+        -------
+        ExplorerConfig
+            The defaults with every entry of ``query`` applied.
+
         Raises
         ------
         ConfigError
@@ -202,6 +212,11 @@ class ExplorerConfig:
 
         Settings apply in the order of the fields (``stance`` before ``step_length``),
         each validated with those before it; this never raises.
+
+        Parameters
+        ----------
+        query : mapping
+            Field name to value, as in :meth:`from_query`.
 
         Returns
         -------
@@ -219,7 +234,25 @@ class ExplorerConfig:
         return config, tuple(notices)
 
     def with_value(self, name: str, value: object) -> ExplorerConfig:
-        """A copy with one field changed (validated)."""
+        """A copy with one field changed (validated).
+
+        Parameters
+        ----------
+        name : str
+            A field name.
+        value : object
+            Its new value, in the field's SI unit.
+
+        Returns
+        -------
+        ExplorerConfig
+            The copy.
+
+        Raises
+        ------
+        ConfigError
+            The value is out of range or inconsistent with the other fields.
+        """
         return replace(self, **{name: value})  # type: ignore[arg-type]  # any field; __post_init__ validates
 
     # --- what the library needs ---------------------------------------------------------------

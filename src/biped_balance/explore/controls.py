@@ -45,7 +45,18 @@ TEXT = {"q_angle": "Q on angles", "q_rate": "Q on rates", "r": "R (torque weight
 
 
 def make_widgets(config: ExplorerConfig) -> dict[str, Any]:
-    """One widget per field, named after it, showing ``config`` (not yet bound to any callback)."""
+    """One widget per field, named after it, showing ``config`` (not yet bound to any callback).
+
+    Parameters
+    ----------
+    config : ExplorerConfig
+        The values the widgets show (the impulse slider spans pushes of its robot's size).
+
+    Returns
+    -------
+    dict of str to widget
+        The Bokeh widgets (``Select``, ``RadioButtonGroup``, ``Slider``, ``TextInput``) by field name.
+    """
     c = config
     preset = robot(c.robot).params
     w: dict[str, Any] = {}
@@ -69,7 +80,18 @@ def make_widgets(config: ExplorerConfig) -> dict[str, Any]:
 
 
 def controls_column(w: dict[str, Any]) -> Any:
-    """The widgets of :func:`make_widgets` as the page's left column (a Bokeh ``Column``)."""
+    """The widgets of :func:`make_widgets` as the page's left column (a Bokeh ``Column``).
+
+    Parameters
+    ----------
+    w : dict of str to widget
+        The widgets :func:`make_widgets` returns.
+
+    Returns
+    -------
+    bokeh.models.Column
+        The column: a title, then the widgets in the page's order.
+    """
     return column(
         Div(text="<h3>biped-balance explorer</h3>"),
         w["robot"],
@@ -99,6 +121,17 @@ def controls_column(w: dict[str, Any]) -> Any:
 
 
 def impulse_span(name: str) -> tuple[float, float]:
-    """Impulse slider end and step for robot ``name`` (400 steps), N·s."""
+    """Impulse slider end and step for robot ``name`` (400 steps), N·s.
+
+    Parameters
+    ----------
+    name : str
+        A robot's name (see :func:`biped_balance.explore.robots.robot`).
+
+    Returns
+    -------
+    tuple of float
+        ``(end, step)``, N·s: the robot's ``impulse_span`` and a 400th of it.
+    """
     end = robot(name).impulse_span
     return end, end / 400

@@ -57,6 +57,18 @@ def build(doc: Document, *, explorer: Explorer | None = None) -> Page:
 
     In a server session (``doc.session_context`` set) the page computes in the
     background; without one (a bare document) every change computes before it returns.
+
+    Parameters
+    ----------
+    doc : bokeh.document.Document
+        The session's document (or a bare one).
+    explorer : Explorer or None, keyword-only
+        Shared by the tabs (and its cache); None makes one for this page.
+
+    Returns
+    -------
+    Page
+        The page, its widgets and sources already in ``doc``.
     """
     query: dict[str, Any] = {}
     context = getattr(doc, "session_context", None)
@@ -171,7 +183,15 @@ class Page:
 
     # --- updates --------------------------------------------------------------------------
     def change(self, name: str, value: Any) -> None:
-        """Apply one control's new value; a bad one is reported on the page, never raised."""
+        """Apply one control's new value; a bad one is reported on the page, never raised.
+
+        Parameters
+        ----------
+        name : str
+            The control's configuration field (e.g. ``impulse``).
+        value : object
+            Its new value, in the field's SI unit (the text inputs' as text).
+        """
         if name in TEXT:
             try:
                 value = float(value)

@@ -54,7 +54,20 @@ class Sources:
 
 
 def robot_figure(params: TwoLinkParams, s: Sources) -> Any:
-    """The robot's figure, sized for ``params`` (m): support, links, CoM / ZMP / capture point, push, fall mark."""
+    """The robot's figure, sized for ``params`` (m): support, links, CoM / ZMP / capture point, push, fall mark.
+
+    Parameters
+    ----------
+    params : TwoLinkParams
+        The robot: its height ``l1 + l2`` (m) sets the axes' ranges.
+    s : Sources
+        The page's data sources drawn: ``ground``, ``stick``, ``marks``, ``arrow`` and ``event``.
+
+    Returns
+    -------
+    bokeh.plotting.figure
+        The figure (x and z in m, equal aspect), named ``robot-figure``.
+    """
     top = params.l1 + params.l2
     fig = figure(
         title="the robot",
@@ -95,7 +108,19 @@ class Series:
 
 
 def series_figures(src: Sources) -> Series:
-    """The angle, torque and CoP-margin figures over time, with the limits dashed."""
+    """The angle, torque and CoP-margin figures over time, with the limits dashed.
+
+    Parameters
+    ----------
+    src : Sources
+        The page's data sources drawn: ``traj`` and ``limits``.
+
+    Returns
+    -------
+    Series
+        The figures (``q`` in rad, ``u`` in N·m, ``m`` in m, over t in s), their time cursors and
+        their failure spans.
+    """
     series = {}
     for key, title, unit in (
         ("q", "joint angles", "rad"),
@@ -132,7 +157,19 @@ def series_figures(src: Sources) -> Series:
 
 
 def design_figures(src: Sources) -> dict[str, Any]:
-    """The push basin (``"basin"``: outcome per impulse, N·s, and height, m) and the strategies' limits (``"bars"``)."""
+    """The push basin (``"basin"``: outcome per impulse, N·s, and height, m) and the strategies' limits (``"bars"``).
+
+    Parameters
+    ----------
+    src : Sources
+        The page's data sources drawn: ``basin_img``, ``basin_mark`` and ``bars``.
+
+    Returns
+    -------
+    dict of str to figure
+        ``"basin"``: the outcome image over impulse (N·s) and height (m); ``"bars"``: the largest
+        recovered forward and backward push (N·s) of each strategy and the bound.
+    """
     mapper = LinearColorMapper(palette=list(COLORS[: len(OUTCOME_LABELS)]), low=-0.5, high=len(OUTCOME_LABELS) - 0.5)
     basin_fig = figure(
         title="basin: push outcomes from upright (green = recovered)",

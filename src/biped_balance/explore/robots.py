@@ -72,6 +72,16 @@ def add_robot_file(path: str | Path) -> str:
     The name is the file's stem (``robots/mine.toml``: ``mine``).  Only the
     server's start-up calls this: a request can name an added file, never a path.
 
+    Parameters
+    ----------
+    path : str or Path
+        The robot file (TOML, as ``biped-balance robot import`` writes it).
+
+    Returns
+    -------
+    str
+        The file's stem, the robot's name in the page (and in :func:`robot`).
+
     Raises
     ------
     ParameterError
@@ -90,6 +100,17 @@ def add_robot_file(path: str | Path) -> str:
 
 def robot(name: str) -> Robot:
     """The robot ``name``: one of :data:`ROBOTS` or an added robot file's name (never a path: nothing is read).
+
+    Parameters
+    ----------
+    name : str
+        One of :data:`ROBOTS` or of :func:`robot_files`.
+
+    Returns
+    -------
+    Robot
+        Its two-link model, foot, torque (N·m) and velocity (rad/s) limits and joint ranges (rad);
+        a preset has NAO's foot and limits.
 
     Raises
     ------

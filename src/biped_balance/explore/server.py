@@ -45,6 +45,12 @@ def make_server(
         their stems: :func:`~biped_balance.explore.robots.add_robot_file`);
         a request can name only these and the library's robots, never a path.
 
+    Returns
+    -------
+    bokeh.server.server.Server
+        The server, bound to ``address:port`` but not started (``server.start()`` and its
+        ``io_loop`` run it).
+
     Raises
     ------
     ValueError
@@ -80,6 +86,24 @@ def serve(
 
     Ctrl-C stops the server and closes the explorer's worker pools, then raises :class:`KeyboardInterrupt`
     on to the caller (the command line answers it with one line and exit code 130).
+
+    Parameters
+    ----------
+    port : int, keyword-only
+        TCP port (0: any free one; the URL printed names the bound one).
+    address : str, keyword-only
+        Interface to bind (127.0.0.1 by default: only this machine can connect).
+    open_browser : bool, keyword-only
+        Open the page in a new browser tab once the server runs.
+    robot_files : sequence of paths, keyword-only
+        Robot files the page offers besides the library (see :func:`make_server`).
+    announce : callable, keyword-only
+        Called once with the line that gives the URL (``print`` by default).
+
+    Raises
+    ------
+    KeyboardInterrupt
+        On Ctrl-C, after the server stopped and the explorer's pools closed.
     """
     explorer = Explorer()
     try:
