@@ -216,6 +216,7 @@ MAIN_ENTRY_POINTS: tuple[str, ...] = (
     "biped_balance.control.lqr.lqr",
     "biped_balance.sim.simulate.simulate",
     "biped_balance.io.robot_file.read_robot",
+    "biped_balance.cli.main",
 )
 """Functions whose docstrings must show an example (those of the packages in :data:`NUMPYDOC_PACKAGES`)."""
 

@@ -112,6 +112,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     int
         The exit code: the subcommand's (0 on success), 2 for bad input (one line on stderr,
         ``biped-balance: error: ...``), 130 after Ctrl-C (``biped-balance: interrupted``).
+
+    Examples
+    --------
+    Bad input is one line on stderr and exit code 2:
+
+    >>> import contextlib, io
+    >>> with contextlib.redirect_stderr(io.StringIO()) as err:
+    ...     code = main(["robots", "--bogus"])
+    >>> code
+    2
+    >>> print(err.getvalue(), end="")
+    biped-balance: error: unrecognized arguments: --bogus
     """
     try:
         argv = sys.argv[1:] if argv is None else list(argv)
