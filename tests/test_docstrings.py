@@ -27,8 +27,10 @@ NUMPYDOC_PACKAGES: tuple[str, ...] = (
     "robots",
     "studies",
     "reports",
+    "cli",
+    "explore",
 )
-"""The subpackages of biped_balance held to the numpydoc rule (next: cli, explore)."""
+"""The subpackages of biped_balance held to the numpydoc rule: every one (a new package joins it)."""
 
 
 def _public_api():
@@ -225,6 +227,7 @@ MAIN_ENTRY_POINTS: tuple[str, ...] = (
     "biped_balance.control.lqr.lqr",
     "biped_balance.sim.simulate.simulate",
     "biped_balance.io.robot_file.read_robot",
+    "biped_balance.cli.main",
 )
 """Functions whose docstrings must show an example (those of the packages in :data:`NUMPYDOC_PACKAGES`)."""
 
@@ -252,3 +255,12 @@ def test_a_wrong_example_fails():
     result = doctest.DocTestRunner(verbose=False).run(test, out=report.append)
     assert result.failed == 1
     assert "Expected:\n    3\nGot:\n    2" in "".join(report)
+
+
+def test_every_subpackage_is_held_to_the_numpydoc_rule():
+    import pkgutil
+
+    import biped_balance
+
+    packages = {info.name for info in pkgutil.iter_modules(biped_balance.__path__) if info.ispkg}
+    assert packages <= set(NUMPYDOC_PACKAGES), packages - set(NUMPYDOC_PACKAGES)

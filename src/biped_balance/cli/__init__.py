@@ -100,7 +100,31 @@ def _errors() -> tuple[type[Exception], ...]:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``biped-balance`` console script; returns the exit code."""
+    """Entry point of the ``biped-balance`` console script; returns the exit code.
+
+    Parameters
+    ----------
+    argv : sequence of str or None
+        The arguments after the program name; None reads ``sys.argv[1:]``.
+
+    Returns
+    -------
+    int
+        The exit code: the subcommand's (0 on success), 2 for bad input (one line on stderr,
+        ``biped-balance: error: ...``), 130 after Ctrl-C (``biped-balance: interrupted``).
+
+    Examples
+    --------
+    Bad input is one line on stderr and exit code 2:
+
+    >>> import contextlib, io
+    >>> with contextlib.redirect_stderr(io.StringIO()) as err:
+    ...     code = main(["robots", "--bogus"])
+    >>> code
+    2
+    >>> print(err.getvalue(), end="")
+    biped-balance: error: unrecognized arguments: --bogus
+    """
     try:
         argv = sys.argv[1:] if argv is None else list(argv)
         args = parser(argv).parse_args(argv)
