@@ -185,8 +185,7 @@ def controller_period(text: str) -> float:
 
 
 band = float_in(*BAND_RANGE, "rad")
-pd_gain = float_in(-1e6, 1e6)
-"""Argparse type: an ankle PD gain within ±1e6 (:data:`biped_balance.control.strategies.MAX_PD_GAIN`)."""
+pd_gain = float_in(-1e6, 1e6)  # an ankle PD gain: control.strategies.MAX_PD_GAIN (its docstring is the type's own)
 
 
 def size_within(name: str, size: float, cap: float, unit: str) -> None:

@@ -200,6 +200,7 @@ class MomentumPolicy:
 
 LAW_CODE = 1  # the kernel's code of this law (0: affine state feedback)
 N_CONSTANTS = 14
+"""Length of the law's constant vector (:func:`momentum_constants`), the kernel's per-member constants."""
 
 
 def momentum_constants(
