@@ -77,7 +77,7 @@ def parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
     from biped_balance import __version__
 
     names = [command.__name__.rsplit(".", 1)[1] for command in COMMANDS]
-    chosen = next((a for a in argv or () if not a.startswith("-")), None) if argv is not None else None
+    chosen = None if argv is None else next((a for a in argv if not a.startswith("-")), None)
     top = Parser(prog=PROG, description="Balance analysis and control of a sagittal two-link biped.")
     top.add_argument("--version", action="version", version=f"{PROG} {__version__}")
     sub = top.add_subparsers(dest="command", required=True, parser_class=Parser)
