@@ -37,7 +37,7 @@ def test_frozen():
     t, x, u = _run()
     tr = Trajectory(t=t, x=x, u=u)
     with pytest.raises(dataclasses.FrozenInstanceError):
-        tr.band = 0.1  # type: ignore[misc]
+        tr.band = 0.1
 
 
 def test_failed_follows_the_event():
