@@ -104,3 +104,15 @@ def test_version_and_help_import_neither_scipy_nor_numba(argv):
     )
     proc = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True)
     assert proc.stdout.strip().splitlines()[-1] == "[]", proc.stdout
+
+
+def test_the_pd_gain_type_takes_the_strategies_range():
+    # cli.common keeps the number literal so that --help imports no scipy; the two must not drift apart
+    import argparse
+
+    from biped_balance.cli.common import pd_gain
+    from biped_balance.control.strategies import MAX_PD_GAIN
+
+    assert pd_gain(str(MAX_PD_GAIN)) == MAX_PD_GAIN and pd_gain(str(-MAX_PD_GAIN)) == -MAX_PD_GAIN
+    with pytest.raises(argparse.ArgumentTypeError):
+        pd_gain(str(MAX_PD_GAIN * (1 + 1e-9)))

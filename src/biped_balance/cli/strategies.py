@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import math
 from typing import Any, Literal
 
 from biped_balance.cli.common import (
@@ -97,16 +96,13 @@ def run(args: argparse.Namespace) -> int:
             )
         except ValueError as exc:  # not a bound file, or one of another robot or setup
             raise UsageError(f"--bound: {exc}") from None
-    # --robot gets NAO's design scaled to its weight moment m g h, as `biped-balance robots` does;
-    # NAO itself (the nao preset, the NAO V5 files: within 0.1 %) keeps it as given.
+    # --robot gets NAO's design scaled to its weight moment m g h, as `biped-balance robots` does
     chosen = chosen_robot(args)
     scale, name = 1.0, "NAO"
     if chosen is not None:
-        from biped_balance.reports.robots import design_scale
-        from biped_balance.robots import robot_preset
+        from biped_balance.reports.robots import nao_design_scale
 
-        scale, name = design_scale(chosen, robot_preset("nao-v5")), chosen.name
-        scale = 1.0 if math.isclose(scale, 1.0, rel_tol=1e-3) else scale
+        scale, name = nao_design_scale(chosen), chosen.name
     result = strategies.run(
         robot,
         robot=name,

@@ -44,7 +44,18 @@ from biped_balance.model.events import FailureCriteria
 from biped_balance.studies.bound.records import shipped_bound
 from biped_balance.studies.search.push import lip_push_limit, push_limits
 
-__all__ = ["RobotRow", "RobotsResult", "body_plan", "design_scale", "plot", "render", "run", "study_settings", "write"]
+__all__ = [
+    "RobotRow",
+    "RobotsResult",
+    "body_plan",
+    "design_scale",
+    "nao_design_scale",
+    "plot",
+    "render",
+    "run",
+    "study_settings",
+    "write",
+]
 
 
 @dataclass(frozen=True)
@@ -149,6 +160,28 @@ def design_scale(robot: RobotFile, reference: RobotFile) -> float:
         The ratio of the weight moments (dimensionless, > 0).
     """
     return body_plan(robot)[2] / body_plan(reference)[2]
+
+
+def nao_design_scale(robot: RobotFile) -> float:
+    """The scale of NAO's designs on ``robot`` (:func:`design_scale` against NAO V5), 1 for NAO itself.
+
+    A robot within 0.1 % of NAO V5's weight moment (the ``nao`` preset, the NAO V5 files) keeps
+    the designs as given, so that ``--robot nao`` runs exactly the default design.
+
+    Parameters
+    ----------
+    robot : RobotFile
+        The robot the designs are scaled to.
+
+    Returns
+    -------
+    float
+        The design scale s (dimensionless, > 0).
+    """
+    from biped_balance.robots import robot_preset
+
+    scale = design_scale(robot, robot_preset("nao-v5"))
+    return 1.0 if math.isclose(scale, 1.0, rel_tol=1e-3) else scale
 
 
 def study_settings(robot: RobotFile, scale: float) -> StrategySettings:
