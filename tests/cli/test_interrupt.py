@@ -15,7 +15,7 @@ from pathlib import Path
 
 import pytest
 
-SWEEP = 'name = "slow"\nmetrics = ["push_forward"]\nchunk_size = 1\n[axes.lc_ratio]\nlinspace = [0.3, 0.6, 40]\n'
+SWEEP = 'name = "slow"\nmetrics = ["push_forward"]\nchunk_size = 1\n[axes.lc_ratio]\nlinspace = [0.3, 0.6, 400]\n'
 
 # command line, and what its progress shows once the interrupt would land in the computation
 COMMANDS = {
@@ -153,6 +153,32 @@ def test_a_ctrl_c_lost_in_an_unraisable_callback_still_ends_the_command(capsys):
     finally:
         design.run = real
     assert capsys.readouterr().err.strip().endswith("biped-balance: interrupted")
+
+
+def test_a_ctrl_c_lost_again_after_its_redelivery_is_redelivered_again(monkeypatch):
+    # The re-delivered interrupt may land in such a callback too (the sweep's chunk loop makes much
+    # garbage with finalisers): each loss after a re-delivery is re-delivered; reports inside the
+    # 50 ms before one are the same loss, delivered once.
+    import time
+    import types
+
+    import biped_balance.cli as cli
+
+    delivered: list[float] = []
+    monkeypatch.setattr(cli._thread, "interrupt_main", lambda: delivered.append(time.monotonic()))
+    keeper = cli._KeepInterrupts(lambda _u: None)
+    lost = types.SimpleNamespace(exc_type=KeyboardInterrupt)
+    keeper(lost)
+    keeper(lost)  # the same loss reported twice
+    time.sleep(0.3)
+    assert len(delivered) == 1
+    keeper(lost)  # the re-delivered one was lost again
+    time.sleep(0.3)
+    assert len(delivered) == 2
+    keeper.close()
+    keeper(lost)  # the command has ended: nothing more
+    time.sleep(0.3)
+    assert len(delivered) == 2
 
 
 def test_a_ctrl_c_inside_exec_of_a_string_still_exits_130_under_python_m(tmp_path):

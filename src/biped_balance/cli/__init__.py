@@ -115,9 +115,11 @@ class _KeepInterrupts:
     re-delivers it to the main thread (``_thread.interrupt_main``) 50 ms later, from a
     timer thread: by then the callback has returned, so it ends the command as any
     Ctrl-C does (delivered at once, it would land in this hook and be lost again).
-    One lost Ctrl-C may be reported more than once: it is re-delivered once, and never
-    after :meth:`close` (the command has ended; a late one would kill the exiting
-    process). Every other unraisable exception goes to ``hook``.
+    Reports within those 50 ms are one lost Ctrl-C, re-delivered once; a report after
+    the re-delivery is a new loss (the re-delivered interrupt, or the user's next
+    Ctrl-C, landed in such a callback again) and is re-delivered again. Nothing is
+    re-delivered after :meth:`close` (the command has ended; a late one would kill
+    the exiting process). Every other unraisable exception goes to ``hook``.
     """
 
     def __init__(self, hook: Callable[[Any], object]) -> None:
@@ -138,6 +140,7 @@ class _KeepInterrupts:
 
     def _redeliver(self) -> None:
         with self.lock:
+            self.timer = None  # a later report is a later loss
             if not self.closed:
                 _thread.interrupt_main()
 
