@@ -59,7 +59,8 @@ def main() -> None:
     params = preset("nao")
     height = params.l1 + params.lc2
     ocp = OcpSettings(horizon=args.horizon, dt=args.dt, substeps=args.substeps)
-    if (args.horizon, args.dt, args.substeps) == (2.0, 0.01, 2):  # the shipped records' discretisation
+    shipped = (args.horizon, args.dt, args.substeps) == (2.0, 0.01, 2)  # the shipped records' discretisation
+    if shipped:
         data = json.loads((Path(__file__).parents[1] / "src/biped_balance/robots/bounds/nao.json").read_text())
         sag = {
             r["direction"]: (np.array(r["x"]), np.array(r["control"]), float(r["impulse"]))
@@ -82,6 +83,8 @@ def main() -> None:
     header = {
         "lateral_bound": side.impulse,
         "sagittal_records": {k: v[2] for k, v in sag.items()},
+        # the shipped file whose records started the warm solves (None: searched here)
+        "sagittal_file": "nao.json" if shipped else None,
         "motor_limit": settings.motor_limit,
         "discretisation": {"horizon": args.horizon, "dt": args.dt, "substeps": args.substeps},
     }

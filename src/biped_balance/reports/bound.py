@@ -209,9 +209,11 @@ def _searches(
 ) -> list[BoundRecord]:
     """The searches of ``pairs`` (mode, direction) at every height, in :func:`run`'s order.
 
-    A mode's problem is built once; ankle+hip in a direction starts from the
-    ankle optimum of that direction when ``pairs`` holds it, every other search
-    from the previous height of its mode and direction.
+    A mode's problem is built once.  Ankle+hip maximises from a cold start and,
+    when ``pairs`` holds it, from the ankle optimum of that direction and height,
+    and keeps the larger (its NLP has several local optima: NAO backward 1.5158
+    N·s cold, 1.5038 from the ankle optimum); every other search starts from the
+    previous height of its mode and direction (cold at the first).
     """
     records: list[BoundRecord] = []
     primal: dict[tuple[float, str], dict[str, Any]] = {}
@@ -227,8 +229,12 @@ def _searches(
                 if bar is not None:
                     bar.set_postfix_str(f"{mode} {direction} {h:.3f} m")
                 # The ankle optimum (hip torque = its holding torque) is a feasible start for ankle+hip.
-                warm = primal.get((h, direction)) if mode == "ankle+hip" else previous.get(direction)
-                rec = bound_search(problem, params, direction=direction, height=float(h), settings=s, warm=warm)
+                if mode == "ankle+hip":
+                    ankle = primal.get((h, direction))
+                    starts = {"cold": None} if ankle is None else {"ankle optimum": ankle, "cold": None}
+                else:
+                    starts = {"previous height" if direction in previous else "cold": previous.get(direction)}
+                rec = bound_search(problem, params, direction=direction, height=float(h), settings=s, starts=starts)
                 records.append(rec)
                 previous[direction] = rec.solution.warm
                 if mode == "ankle":
@@ -357,6 +363,17 @@ def render(result: BoundResult) -> str:
             f"| {r.mode} | {r.direction} | {r.height:.4f} | {r.impulse:.3f} | [{r.bracket[0]:.3f}, {r.bracket[1]:.3f}] "
             f"| {r.optimum:.3f} | {ok} | {_active_text(r)} |"
         )
+    several = [r for r in result.records if len(r.optima) > 1]
+    if several:
+        each = "; ".join(
+            f"{r.mode} {r.direction} {r.height:.4f} m: " + ", ".join(f"{p:.4f} from {name}" for name, p in r.optima)
+            for r in several
+        )
+        lines += [
+            "",
+            "The NLP is not convex, so these searches maximised from several starts and bracketed the largest "
+            f"P* (each start's P*, N·s, nan where it did not converge): {each}.",
+        ]
     lines += [
         "",
         "Verified: the open-loop re-simulation is event-free with every margin >= 0 *and* follows the optimiser "

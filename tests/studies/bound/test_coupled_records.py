@@ -79,12 +79,26 @@ def test_nao_at_its_defaults_has_the_shipped_records_from_forward_to_backward():
     assert_allclose([r.per_plane for r in records], expected, rtol=1e-12)
 
 
-def test_another_lateral_bound_or_sagittal_bound_has_none():
+def test_another_lateral_bound_or_a_sagittal_bound_from_elsewhere_has_none():
     b = _shipped_nao()
     lateral = _shipped_file()["lateral_bound"]
     assert shipped_coupled_bound(b, lateral * (1 + 1e-6)) == ()
-    other = Bound(b.mode, b.height, b.forward * 1.01, b.backward, b.verified, "another")
+    other = Bound(b.mode, b.height, b.forward, b.backward, b.verified, "bound.json")  # a user's own run
     assert shipped_coupled_bound(other, lateral) == ()
+
+
+def test_the_per_plane_figure_follows_the_run_s_sagittal_bound():
+    # The coupled solves do not depend on the sagittal records (they only started the warm solves):
+    # the comparison does, and it is recomputed from the bound it is given.
+    b = _shipped_nao()
+    lateral = _shipped_file()["lateral_bound"]
+    moved = Bound(b.mode, b.height, b.forward, 1.1 * b.backward, b.verified, b.source)
+    before, after = shipped_coupled_bound(b, lateral), shipped_coupled_bound(moved, lateral)
+    np.testing.assert_array_equal([r.impulse for r in after], [r.impulse for r in before])  # nan == nan here
+    back = after[-1]
+    assert back.phi == math.pi
+    assert_allclose(back.per_plane, 1.1 * b.backward, rtol=1e-12)
+    assert_allclose(after[0].per_plane, before[0].per_plane, rtol=1e-12)  # forward: unchanged
 
 
 def test_the_records_lateral_bound_is_the_one_polar_computes():

@@ -98,6 +98,26 @@ def test_open_loop_resimulation_of_the_optimum_survives(ankle_backward) -> None:
     assert rec.simulation.metrics.event is Event.NONE
 
 
+def test_bound_search_brackets_the_largest_optimum_of_its_starts(ankle_backward) -> None:
+    # Ankle+hip from the ankle optimum (hip torque = its holding torque) and from a cold start:
+    # each start's P* is recorded, and the bracket is around the largest.
+    from biped_balance.reports.bound import _with_hold_torque
+
+    settings, ankle = ankle_backward
+    problem = RecoveryProblem(NAO, "ankle+hip", settings.ocp)
+    starts = {"ankle optimum": {"x": _with_hold_torque(ankle)}, "cold": None}
+    rec = bound_search(problem, NAO, direction="backward", height=TRUNK, settings=settings, starts=starts)
+    names = [name for name, _ in rec.optima]
+    values = np.array([p for _, p in rec.optima])
+    assert names == ["ankle optimum", "cold"]
+    assert np.all(np.isfinite(values)) and rec.optimum == values.max()
+    assert rec.bracket[0] <= rec.optimum < rec.bracket[1]
+    assert rec.impulse > ankle.impulse  # the hip adds to the ankle's bound
+    assert rec.as_dict()["optima"] == dict(rec.optima)
+    with pytest.raises(ParameterError, match="at least one start"):
+        bound_search(problem, NAO, direction="backward", height=TRUNK, settings=settings, starts={})
+
+
 def test_bound_search_refuses_bad_input() -> None:
     settings = BoundSettings(ocp=OcpSettings(**COARSE))
     problem = RecoveryProblem(NAO, "ankle", settings.ocp)

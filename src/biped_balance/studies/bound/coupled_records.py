@@ -4,10 +4,15 @@ One coupled solve at the shipped records' discretisation takes minutes of IPOPT
 (:func:`~biped_balance.studies.bound.coupled.coupled_bound`), so, as the sagittal
 bound's records are, the coupled bound is computed once and shipped:
 ``robots/bounds/coupled/<robot>.json`` is the file ``benchmarks/coupled_bound.py``
-writes (its per-direction solves, and the sagittal records and lateral bound they
-were compared with).  A file applies to a ``polar`` run when its sagittal records
-are the run's shipped sagittal bound and its lateral bound is the run's (the same
+writes (its per-direction solves; the shipped sagittal file, ``sagittal_file``, whose
+ankle+hip optima started its warm solves, with their impulses, ``sagittal_records``;
+and the lateral bound).  A file applies to a ``polar`` run when the run's sagittal
+bound comes from that shipped file and its lateral bound is the file's (the same
 robot, limits and discretisation in both planes: :func:`shipped_coupled_bound`).
+The sagittal records are only where the warm solves started (a certified coupled
+impulse is a converged solve that re-simulates, however it was started), so the
+per-plane figure each direction is compared with is recomputed from the run's
+sagittal bound.
 Directions run from forward to backward through the left; the right side is
 their mirror image (the robot is left-right symmetric).
 """
@@ -16,7 +21,7 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from importlib import resources
 from typing import Any
 
@@ -40,7 +45,8 @@ class CoupledRecord:
     verified : bool
         Whether ``impulse`` is certified (a converged solve whose torques re-simulate).
     per_plane : float
-        The per-plane combination of the same sagittal and lateral bounds at ``phi``, N·s.
+        The per-plane combination of the sagittal and lateral bounds at ``phi``, N·s
+        (:func:`shipped_coupled_bound`: the run's).
     """
 
     phi: float
@@ -107,9 +113,11 @@ def shipped_coupled_bound(sagittal: Bound, lateral: float) -> tuple[CoupledRecor
     Returns
     -------
     tuple of CoupledRecord
-        The first shipped file's records (by name) whose sagittal records equal ``sagittal``'s
-        forward and backward bounds and whose lateral bound equals ``lateral`` (relative 1e-9:
-        the same solves); empty if none does.
+        The first shipped file's records (by name) computed beside the shipped sagittal file
+        that ``sagittal`` comes from (its ``source``) and whose lateral bound equals
+        ``lateral`` (relative 1e-9: the same solves), each ``per_plane`` the combination
+        ``min(P_x / |cos phi|, P_y / |sin phi|)`` of ``sagittal`` and ``lateral`` (polar's
+        :func:`~biped_balance.studies.polar.study.combine_planes`); empty if none applies.
     """
     folder = resources.files("biped_balance.robots").joinpath("bounds", "coupled")
     if not folder.is_dir():
@@ -118,12 +126,18 @@ def shipped_coupled_bound(sagittal: Bound, lateral: float) -> tuple[CoupledRecor
         if not item.name.endswith(".json"):
             continue
         data = json.loads(item.read_text(encoding="utf-8"))
-        sag = data["sagittal_records"]
-        same = (
-            math.isclose(sag["forward"], sagittal.forward, rel_tol=1e-9)
-            and math.isclose(sag["backward"], sagittal.backward, rel_tol=1e-9)
-            and math.isclose(data["lateral_bound"], lateral, rel_tol=1e-9)
+        same = sagittal.source == f"shipped: robots/bounds/{data['sagittal_file']}" and math.isclose(
+            data["lateral_bound"], lateral, rel_tol=1e-9
         )
         if same:
-            return coupled_records(data)
+            return tuple(replace(r, per_plane=_per_plane(sagittal, lateral, r.phi)) for r in coupled_records(data))
     return ()
+
+
+def _per_plane(sagittal: Bound, lateral: float, phi: float) -> float:
+    """``min(P_x / |cos phi|, P_y / |sin phi|)``, N·s: polar's per-plane bound curve at ``phi`` (rad)."""
+    c, s = math.cos(phi), math.sin(phi)
+    px = sagittal.forward if c > 0 else sagittal.backward
+    along_x = px / abs(c) if abs(c) > 1e-12 else math.inf
+    along_y = lateral / abs(s) if abs(s) > 1e-12 else math.inf
+    return min(along_x, along_y)

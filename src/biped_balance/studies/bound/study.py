@@ -8,7 +8,11 @@ For one mode, direction and height the search is:
    robot to rest upright under the limits (one NLP with ``P`` free): ``P*``,
    and the constraints whose multipliers are non-zero there (``active``); when
    IPOPT does not converge, once more with a 10 times heavier regulariser
-   (which lowers ``P*`` by about 0.1 %), then from a cold start;
+   (which lowers ``P*`` by about 0.1 %), then from a cold start.  The NLP is
+   not convex: from each of several starts (``starts``) the maximisation may
+   end at another local optimum, and the largest converged ``P*`` is kept
+   (NAO's ankle+hip bound backward: 1.5038 N·s from the ankle optimum, 1.5158
+   from a cold start);
 2. **bracket and bisect** on ``P`` with ``P`` fixed: ``P`` counts as
    recoverable when IPOPT finds a feasible trajectory *and* that trajectory,
    re-simulated open loop on the toolkit's own simulator
@@ -39,7 +43,9 @@ both tried) gives a torque history that the 1 ms simulator does not follow
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -146,7 +152,11 @@ class BoundRecord:
     bracket : tuple of 2 floats
         (recoverable, no recovery found), N·s.
     optimum : float
-        The maximised impulse ``P*``, N·s.
+        The maximised impulse ``P*``, N·s: the largest of ``optima``.
+    optima : tuple of (str, float)
+        ``P*`` from each of the search's starts, by the start's name, in their order,
+        N·s (nan where the maximisation did not converge): apart, they are local
+        optima of the NLP.
     active : tuple of ActiveConstraint
         What holds the bound, at ``P*``.
     margins : biped_balance.studies.bound.resimulation.Margins
@@ -171,6 +181,7 @@ class BoundRecord:
     impulse: float
     bracket: tuple[float, float]
     optimum: float
+    optima: tuple[tuple[str, float], ...]
     active: tuple[ActiveConstraint, ...]
     margins: Margins
     half_step: float
@@ -196,6 +207,7 @@ class BoundRecord:
             "bracket": list(self.bracket),
             "active": [a.__dict__ for a in self.active],
             "optimum": self.optimum,
+            "optima": dict(self.optima),
             "margins": self.margins.__dict__,
             "verified": self.verified,
             "half_step_deviation": self.half_step,
@@ -344,7 +356,7 @@ def bound_search(
     direction: str,
     height: float,
     settings: BoundSettings,
-    warm: dict[str, Any] | None = None,
+    starts: Mapping[str, dict[str, Any] | None] = MappingProxyType({"cold": None}),
 ) -> BoundRecord:
     """The bound of ``problem``'s mode for a push ``direction`` at ``height`` m (see module docstring).
 
@@ -360,9 +372,11 @@ def bound_search(
         Push height above the ankle, m, within ``(0, l1 + l2]``.
     settings : BoundSettings, keyword-only
         The search's settings (bracket, tolerance, upper limit, re-simulation step).
-    warm : dict, optional, keyword-only
-        The ``warm`` of an earlier :class:`~biped_balance.studies.bound.ocp.OcpSolution`
-        (another height or mode) to start the maximisation from; None: a cold start.
+    starts : mapping of str to (dict or None), keyword-only
+        Where the maximisation starts, by name, one solve each (at least one): the
+        ``warm`` of an earlier :class:`~biped_balance.studies.bound.ocp.OcpSolution`
+        (another height or mode), or None for a cold start (a small push's solution).
+        The search brackets the largest converged ``P*``.  Default: ``{"cold": None}``.
 
     Returns
     -------
@@ -380,8 +394,12 @@ def bound_search(
         raise ParameterError(f"push height must be within (0, l1 + l2 = {params.l1 + params.l2:g}] m (got {height})")
     mode = problem.mode
     v = (1.0 if direction == "forward" else -1.0) * unit_push_velocity(params, mode, height)
+    if not starts:
+        raise ParameterError("give at least one start for the maximisation")
     search = _Search(problem, params, v, settings)
-    opt = search.maximize(warm)
+    solves = {name: search.maximize(warm) for name, warm in starts.items()}
+    # The largest converged P* (a non-converged one ranks below every converged one).
+    opt = max(solves.values(), key=lambda o: (o.success, o.impulse))
     lo, hi = search.bracket(opt)
     if search.best is None:
         raise ParameterError(f"no recoverable push found for mode {mode} {direction} at {height:g} m")
@@ -393,6 +411,7 @@ def bound_search(
         impulse=float(impulse),
         bracket=(float(lo), float(hi)),
         optimum=float(opt.impulse) if opt.success else math.nan,
+        optima=tuple((name, float(o.impulse) if o.success else math.nan) for name, o in solves.items()),
         # A fixed push's multipliers price the regulariser, not the bound: none without a converged P*.
         active=active_constraints(opt) if opt.success else (),
         margins=margins,
