@@ -74,32 +74,6 @@ def test_hip_mode_has_a_passive_ankle() -> None:
     )
 
 
-def test_a_compiled_problem_leaves_no_files_in_the_working_folder(tmp_path, monkeypatch) -> None:
-    # CasADi's JIT writes C source, object and library files; they belong in a private scratch folder.
-    import gc
-    import os
-    import tempfile
-
-    monkeypatch.chdir(tmp_path)
-    made: list[str] = []  # this problem's own scratch folders (other test workers make theirs in the same /tmp)
-    real = tempfile.mkdtemp
-
-    def mkdtemp(*args, **kwargs):
-        made.append(real(*args, **kwargs))
-        return made[-1]
-
-    monkeypatch.setattr(tempfile, "mkdtemp", mkdtemp)
-    nao = preset("nao")
-    problem = RecoveryProblem(nao, "ankle", OcpSettings(horizon=0.1, dt=0.02, jit=True))
-    sol = problem.solve(0.05, unit_push_velocity(nao, "ankle", nao.l1 + nao.lc2), None)
-    assert sol.success
-    assert list(tmp_path.iterdir()) == []
-    assert made and all(os.path.basename(m).startswith("biped-balance-jit-") and os.path.isdir(m) for m in made)
-    del problem, sol
-    gc.collect()
-    assert not any(os.path.exists(m) for m in made)
-
-
 @pytest.fixture(scope="module")
 def ankle_forward_optimum():
     nao = preset("nao")

@@ -75,7 +75,6 @@ Needs the ``optimal`` extra (``pip install biped-balance[optimal]``).
 from __future__ import annotations
 
 import math
-import tempfile
 from dataclasses import dataclass
 from typing import Any
 
@@ -85,10 +84,11 @@ from biped_balance.model.dynamics import FloatArray, param_vector
 from biped_balance.model.frontal import mass
 from biped_balance.model.frontal_params import FrontalParams
 from biped_balance.model.params import ParameterError, TwoLinkParams
+from biped_balance.studies.bound.compiled import ipopt_solver
 from biped_balance.studies.bound.coupled_model import CoupledSettings, point_terms, resimulate, torque_bounds
 
 # the package's own IPOPT wrapper and RK4 step (private to studies.bound): Ctrl-C must end the run, not fail the solve
-from biped_balance.studies.bound.ocp import _hold_map, _interruptible, _ipopt, _rk4, casadi
+from biped_balance.studies.bound.ocp import _hold_map, _interruptible, _rk4, casadi
 from biped_balance.studies.bound.recovery_model import unit_push_velocity
 
 __all__ = ["CoupledBound", "coupled_bound", "per_plane_start"]
@@ -253,32 +253,30 @@ def coupled_bound(
         start = np.concatenate([x_guess.ravel("F"), np.zeros(7 * n), [guess]])
     else:
         start = np.concatenate([np.asarray(warm[0]).ravel(), np.asarray(warm[1]).ravel(), [warm[2]]])
-    with tempfile.TemporaryDirectory(prefix="biped-balance-jit-") as scratch:
-        solver = _ipopt(ca, "coupled", {"x": ca.veccat(X, U, P), "f": cost, "g": g}, opts, scratch if o.jit else None)
-        res = _interruptible(solver, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, x0=np.clip(start, lbx, ubx))
-        stats = solver.stats()
-        best = _candidate(np.asarray(res["x"], dtype=np.float64).ravel(), str(stats["return_status"]), n)
-        maximised, iterations, fixed = best[2], int(stats["iter_count"]), 0
-        checked = resimulate(params, frontal, best[2] * v, best[1], s)
-        if not (best[3] == "Solve_Succeeded" and checked[1] == "none"):
-            # IPOPT often stops at the maximum's edge at an "acceptable" point that does not
-            # re-simulate: as the sagittal bound's bisection does, certify a push just below it
-            # by a fixed-push solve (P's bounds pinned: only the regulariser is left to minimise).
-            for back in s.backoffs:
-                fixed += 1
-                push = maximised * (1.0 - back)
-                lo, hi = lbx.copy(), ubx.copy()
-                lo[-1] = hi[-1] = push
-                x0 = np.concatenate([best[0].ravel(), best[1].ravel(), [push]])
-                res = _interruptible(solver, lbx=lo, ubx=hi, lbg=lbg, ubg=ubg, x0=np.clip(x0, lo, hi))
-                stats = solver.stats()
-                iterations += int(stats["iter_count"])
-                trial = _candidate(np.asarray(res["x"], dtype=np.float64).ravel(), str(stats["return_status"]), n)
-                trial_check = resimulate(params, frontal, push * v, trial[1], s)
-                if trial[3] == "Solve_Succeeded" and trial_check[1] == "none":
-                    best, checked = (trial[0], trial[1], push, trial[3]), trial_check
-                    break
-        del solver  # before its folder goes
+    solver = ipopt_solver(ca, "coupled", {"x": ca.veccat(X, U, P), "f": cost, "g": g}, opts, compiled=o.jit)
+    res = _interruptible(solver, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, x0=np.clip(start, lbx, ubx))
+    stats = solver.stats()
+    best = _candidate(np.asarray(res["x"], dtype=np.float64).ravel(), str(stats["return_status"]), n)
+    maximised, iterations, fixed = best[2], int(stats["iter_count"]), 0
+    checked = resimulate(params, frontal, best[2] * v, best[1], s)
+    if not (best[3] == "Solve_Succeeded" and checked[1] == "none"):
+        # IPOPT often stops at the maximum's edge at an "acceptable" point that does not
+        # re-simulate: as the sagittal bound's bisection does, certify a push just below it
+        # by a fixed-push solve (P's bounds pinned: only the regulariser is left to minimise).
+        for back in s.backoffs:
+            fixed += 1
+            push = maximised * (1.0 - back)
+            lo, hi = lbx.copy(), ubx.copy()
+            lo[-1] = hi[-1] = push
+            x0 = np.concatenate([best[0].ravel(), best[1].ravel(), [push]])
+            res = _interruptible(solver, lbx=lo, ubx=hi, lbg=lbg, ubg=ubg, x0=np.clip(x0, lo, hi))
+            stats = solver.stats()
+            iterations += int(stats["iter_count"])
+            trial = _candidate(np.asarray(res["x"], dtype=np.float64).ravel(), str(stats["return_status"]), n)
+            trial_check = resimulate(params, frontal, push * v, trial[1], s)
+            if trial[3] == "Solve_Succeeded" and trial_check[1] == "none":
+                best, checked = (trial[0], trial[1], push, trial[3]), trial_check
+                break
     states, torques, impulse, status = best
     final, failure, peak = checked
     return CoupledBound(

@@ -23,13 +23,9 @@ Needs the ``optimal`` extra (``pip install biped-balance[optimal]``).
 
 from __future__ import annotations
 
-import contextlib
 import os
-import shutil
 import signal
-import tempfile
 import threading
-import weakref
 from dataclasses import dataclass
 from typing import Any
 
@@ -37,6 +33,7 @@ import numpy as np
 
 from biped_balance.model.dynamics import FloatArray, param_vector
 from biped_balance.model.params import ParameterError, TwoLinkParams
+from biped_balance.studies.bound.compiled import ipopt_solver
 from biped_balance.studies.bound.recovery_model import (
     CONSTRAINTS,
     OcpSettings,
@@ -237,26 +234,6 @@ def _rk4(f: Any, h: float, x: Any) -> Any:
     return x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
 
 
-def _ipopt(ca: Any, name: str, nlp: dict[str, Any], opts: dict[str, Any], scratch: str | None) -> Any:
-    """IPOPT on ``nlp``, its derivatives compiled in the folder ``scratch`` unless it is None.
-
-    Compiled, the Lagrangian Hessian is 10x faster than CasADi's virtual machine.  CasADi
-    writes its C source in the working folder and the object and library in "directory":
-    both go to ``scratch``, which the caller removes.  Without a working C compiler the
-    same problem is solved interpreted.
-    """
-    if scratch is None:
-        return ca.nlpsol(name, "ipopt", nlp, opts)
-    jit = {"flags": ["-O1"], "verbose": False, "directory": scratch + os.sep, "cleanup": False}
-    try:
-        with contextlib.chdir(scratch):
-            return ca.nlpsol(
-                name, "ipopt", nlp, opts | {"jit": True, "compiler": "shell", "jit_options": jit, "jit_cleanup": False}
-            )
-    except RuntimeError:
-        return ca.nlpsol(name, "ipopt", nlp, opts)
-
-
 def _hold_map(ca: Any, point: Any, step: Any, nx: int, nu: int, substeps: int, n: int) -> Any:
     """One hold, mapped over ``n``: ``(x, u)`` to the state after ``substeps`` steps and the path rows of each
     step's start and of the end (the lateral and coupled bounds' multiple shooting)."""
@@ -329,14 +306,10 @@ class RecoveryProblem:
             "ipopt.tol": s.tol,
             "ipopt.constr_viol_tol": 1e-9,
         }
-        scratch = None
-        if s.jit:  # compiled derivatives (_ipopt), in a private folder removed with this problem
-            scratch = tempfile.mkdtemp(prefix="biped-balance-jit-")
-            weakref.finalize(self, shutil.rmtree, scratch, ignore_errors=True)
         self.watch = _watch(ca, 4 * (n + 1) + 2 * n + 1, self.n_eq + self.n_path)
         opts["iteration_callback"] = self.watch
         nlp = {"x": ca.veccat(X, U, P), "p": ca.vertcat(v, weight, smooth), "f": cost, "g": g}
-        self.solver = _ipopt(ca, "recovery", nlp, opts, scratch)
+        self.solver = ipopt_solver(ca, "recovery", nlp, opts, compiled=s.jit)
         self.evaluate = ca.Function("evaluate", [X, U], [path, torques, fine])
         self.lbg = np.zeros(self.n_eq + self.n_path)
         self.ubg = np.concatenate([np.zeros(self.n_eq), np.full(self.n_path, np.inf)])
