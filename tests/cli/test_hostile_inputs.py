@@ -236,12 +236,12 @@ def test_a_library_robot_whose_hash_is_of_its_processed_file_only_warns(tmp_path
     # impossible; a mismatch is one loud line on stderr instead.
     import argparse
 
-    from biped_balance.cli.validate import _check_model_hash
+    from biped_balance.cli.common import check_model_hash
     from biped_balance.robots import robot_preset
 
     upstream = tmp_path / "h1.xml"
     upstream.write_text("<mujoco/>", encoding="utf-8")
-    _check_model_hash(argparse.Namespace(robot="unitree-h1"), robot_preset("unitree-h1"), upstream)
+    check_model_hash(argparse.Namespace(robot="unitree-h1"), robot_preset("unitree-h1"), upstream)
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and err.startswith("biped-balance: warning: --model")
     assert "has sha256 99b1fb09f39f8f96…, but unitree-h1 records 5c4e47ef73aef2aa…" in err

@@ -14,8 +14,8 @@ import pytest
 from numpy.testing import assert_allclose
 
 from biped_balance.cli import main
-from biped_balance.cli.common import UsageError
-from biped_balance.cli.validate import MAX_DURATION, MAX_IMPULSES, _check_model_hash
+from biped_balance.cli.common import UsageError, check_model_hash
+from biped_balance.cli.validate import MAX_DURATION, MAX_IMPULSES
 from biped_balance.model.params import preset
 from biped_balance.reports import robot_check, validate
 
@@ -153,14 +153,14 @@ def test_the_hash_check_passes_a_matching_file_and_skips_an_unrecorded_hash(tmp_
     model = tmp_path / "h1.xml"
     model.write_bytes(b"<mujoco/>")
     same = replace(robot, source=replace(robot.source, sha256=hashlib.sha256(b"<mujoco/>").hexdigest()))
-    _check_model_hash(argparse.Namespace(robot="unitree-h1"), same, model)
+    check_model_hash(argparse.Namespace(robot="unitree-h1"), same, model)
     unrecorded = replace(robot, source=replace(robot.source, sha256=""))
-    _check_model_hash(argparse.Namespace(robot="h1.toml"), unrecorded, tmp_path / "absent.xml")  # never read
+    check_model_hash(argparse.Namespace(robot="h1.toml"), unrecorded, tmp_path / "absent.xml")  # never read
     assert capsys.readouterr().err == ""
     # the same mismatch from a robot file (not a library robot with a processed hash) is refused
     other = replace(robot, source=replace(robot.source, sha256="0" * 64))
     with pytest.raises(UsageError, match=r"--model .*h1\.xml.* records 0000000000000000… .*another robot"):
-        _check_model_hash(argparse.Namespace(robot="h1.toml"), other, model)
+        check_model_hash(argparse.Namespace(robot="h1.toml"), other, model)
 
 
 @pytest.mark.parametrize(

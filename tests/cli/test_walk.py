@@ -178,7 +178,10 @@ def test_walk_refuses_a_robot_in_one_line_before_writing(run_cli, imported_nao, 
         '<body name="c"><joint name="j" axis="0 1 0"/><geom type="box" size="0.1 0.1 0.1"/></body></body>'
         "</worldbody></mujoco>"
     )
+    edited = tmp_path / "edited.xml"  # the same model with one comment more: another file, another robot
+    edited.write_text(model.read_text() + "<!-- edited -->\n")
     cases = [
+        (["--robot", str(robot), "--model", str(edited)], "another file is another robot"),
         (["--robot", str(robot)], "needs --model FILE"),
         (["--model", str(model)], "give --robot FILE too"),
         (["--robot", str(sagittal), "--model", str(model)], "no [frontal] table"),

@@ -70,7 +70,11 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         help="processes for the searches, 1 or 2 (default 2 where there are 2 CPUs; same records either way)",
     )
     parser.add_argument("--no-animation", action="store_true", help="skip the GIF/MP4")
-    parser.add_argument("--no-jit", action="store_true", help="interpret the NLP (default: compile it with cc, once: the library is cached)")
+    parser.add_argument(
+        "--no-jit",
+        action="store_true",
+        help="interpret the NLP (default: compile it with cc, once; cached)",
+    )
     add_quiet(parser)
     parser.add_argument("--out", default="bound-output", help="output directory (default ./bound-output)")
     add_force(parser)

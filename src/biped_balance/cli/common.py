@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import math
 import re
+import sys
 from collections.abc import Callable
 from contextlib import AbstractContextManager
 from dataclasses import replace
@@ -943,3 +944,48 @@ def executor_options() -> Parser:
     parser.add_argument("--scheduler", default=None, help="tcp://HOST:PORT of a Dask scheduler (default: LocalCluster)")
     parser.add_argument("--workers", type=count, default=None, help="LocalCluster worker processes (dask only)")
     return parser
+
+
+def check_model_hash(args: argparse.Namespace, robot: Any, model: Path) -> None:
+    """Refuse a model file whose sha256 is not the one the robot file records (a warning, see below).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line: its ``robot`` (a library name or a robot file).
+    robot : RobotFile
+        The robot ``--robot`` names.
+    model : pathlib.Path
+        The model file given with it (``--model``).
+
+    Raises
+    ------
+    UsageError
+        A file of another sha256 than the robot file records, unless the robot is a library
+        robot whose record is of its processed file (then one warning line on stderr).
+
+    A robot file of ``biped-balance robot import`` records the hash of the very file it was
+    imported from, so another file is another robot: refused, naming both hashes.  A library
+    robot whose file is not shipped records the hash of the file *as processed* (visual geoms
+    and meshes removed, its ``source.notes`` say so), which the upstream file never matches:
+    there a mismatch is a warning on stderr, and the check goes on.
+    """
+    import hashlib
+
+    from biped_balance.robots import ROBOT_NAMES, robot_source
+
+    recorded = robot.source.sha256
+    if not recorded:
+        return
+    actual = hashlib.sha256(model.read_bytes()).hexdigest()
+    if actual == recorded:
+        return
+    processed = args.robot in ROBOT_NAMES and robot_source(args.robot) is None and "sha256 is of" in robot.source.notes
+    what = (
+        f"--model {str(model)!r} has sha256 {actual[:16]}…, but {args.robot} records {recorded[:16]}… "
+        f"for {robot.source.file!r}"
+    )
+    if not processed:
+        raise UsageError(f"{what}: another file is another robot; give the file it was imported from")
+    # one line, loud: the numbers are compared with a file they may not come from
+    print(f"{PROG}: warning: {what}; a library robot records the hash of its processed file", file=sys.stderr)

@@ -3,16 +3,15 @@
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 from typing import Any
 
 from biped_balance.cli.common import (
-    PROG,
     UsageError,
     add_force,
     add_quiet,
     add_source_options,
+    check_model_hash,
     controller_period,
     float_in,
     floats,
@@ -94,43 +93,13 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     return parser
 
 
-def _check_model_hash(args: argparse.Namespace, robot: Any, model: Path) -> None:
-    """Refuse a model file whose sha256 is not the one the robot file records (a warning, see below).
-
-    A robot file of ``biped-balance robot import`` records the hash of the very file it was
-    imported from, so another file is another robot: refused, naming both hashes.  A library
-    robot whose file is not shipped records the hash of the file *as processed* (visual geoms
-    and meshes removed, its ``source.notes`` say so), which the upstream file never matches:
-    there a mismatch is a warning on stderr, and the check goes on.
-    """
-    import hashlib
-
-    from biped_balance.robots import ROBOT_NAMES, robot_source
-
-    recorded = robot.source.sha256
-    if not recorded:
-        return
-    actual = hashlib.sha256(model.read_bytes()).hexdigest()
-    if actual == recorded:
-        return
-    processed = args.robot in ROBOT_NAMES and robot_source(args.robot) is None and "sha256 is of" in robot.source.notes
-    what = (
-        f"--model {str(model)!r} has sha256 {actual[:16]}…, but {args.robot} records {recorded[:16]}… "
-        f"for {robot.source.file!r}"
-    )
-    if not processed:
-        raise UsageError(f"{what}: another file is another robot; give the file it was imported from")
-    # one line, loud: the numbers are compared with a file they may not come from
-    print(f"{PROG}: warning: {what}; a library robot records the hash of its processed file", file=sys.stderr)
-
-
 def _model_file(args: argparse.Namespace, robot: Any, scratch: Path, *, roll: bool = False) -> Path:
     """The model file ``--robot`` was imported from: ``--model``, the library's copy, or the file beside it.
 
     A library NAO's model is generated (:func:`~biped_balance.mujoco.nao.nao_mjcf`; with ``roll``, its
     roll joints free: the file its ``[frontal]`` table was lumped from) into ``scratch``.  The sha256 is
-    checked against the robot file's record (:func:`_check_model_hash`), but for NAO's generated
-    roll file, whose record is that of ``nao_mjcf()`` (the same bodies without the roll hinges).
+    checked against the robot file's record (:func:`~biped_balance.cli.common.check_model_hash`), but
+    for NAO's generated roll file, whose record is that of ``nao_mjcf()`` (the same bodies without the roll hinges).
     """
     from biped_balance.robots import ROBOT_NAMES, robot_source, shipped_source
 
@@ -156,7 +125,7 @@ def _model_file(args: argparse.Namespace, robot: Any, scratch: Path, *, roll: bo
             f"({robot.source.repository} {robot.source.file} @ {robot.source.commit or 'any'})"
         )
     if not generated:
-        _check_model_hash(args, robot, Path(model))
+        check_model_hash(args, robot, Path(model))
     return Path(model)
 
 

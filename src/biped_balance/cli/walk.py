@@ -250,8 +250,9 @@ def _robot(args: argparse.Namespace) -> tuple[Any, Any]:
     ------
     UsageError
         One line, before anything is written: ``--robot`` without ``--model`` (or the reverse), a
-        model that is not a file, a robot file without ``[frontal]``, ``--pushes`` (NAO's study), or
-        a model lacking the robot file's leg joints.
+        model that is not a file or not the file the robot file records (its sha256), a robot file
+        without ``[frontal]``, ``--pushes`` (NAO's study), or a model lacking the robot file's leg
+        joints.
     """
     from pathlib import Path
 
@@ -265,12 +266,13 @@ def _robot(args: argparse.Namespace) -> tuple[Any, Any]:
         raise UsageError(f"--model {args.model!r} is not a file; give the URDF or MJCF file --robot was imported from")
     if args.pushes:
         raise UsageError("--pushes pushes NAO's walk; drop it with --robot")
-    from biped_balance.cli.common import require_frontal, robot_file
+    from biped_balance.cli.common import check_model_hash, require_frontal, robot_file
     from biped_balance.mujoco.humanoid import RobotImportError
     from biped_balance.mujoco.walk_robot import robot_walk
 
     robot = robot_file(args.robot)
     require_frontal(robot, command="walk --robot")
+    check_model_hash(args, robot, Path(args.model))  # another file is another robot
     try:
         return robot_walk(args.model, robot)
     except RobotImportError as exc:
