@@ -372,7 +372,8 @@ def render(result: BoundResult) -> str:
         lines += [
             "",
             "The NLP is not convex, so these searches maximised from several starts and bracketed the largest "
-            f"P* (each start's P*, N·s, nan where it did not converge): {each}.",
+            "P* whose trajectory re-simulates, else the largest (each start's P*, N·s, nan where it did not "
+            f"converge): {each}.",
         ]
     lines += [
         "",

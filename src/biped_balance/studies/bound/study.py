@@ -10,9 +10,9 @@ For one mode, direction and height the search is:
    IPOPT does not converge, once more with a 10 times heavier regulariser
    (which lowers ``P*`` by about 0.1 %), then from a cold start.  The NLP is
    not convex: from each of several starts (``starts``) the maximisation may
-   end at another local optimum, and the largest converged ``P*`` is kept
-   (NAO's ankle+hip bound backward: 1.5038 N·s from the ankle optimum, 1.5158
-   from a cold start);
+   end at another local optimum, and the largest converged ``P*`` whose
+   trajectory re-simulates is kept, else the largest (NAO's ankle+hip bound
+   backward: 1.5038 N·s from the ankle optimum, 1.5158 from a cold start);
 2. **bracket and bisect** on ``P`` with ``P`` fixed: ``P`` counts as
    recoverable when IPOPT finds a feasible trajectory *and* that trajectory,
    re-simulated open loop on the toolkit's own simulator
@@ -152,7 +152,8 @@ class BoundRecord:
     bracket : tuple of 2 floats
         (recoverable, no recovery found), N·s.
     optimum : float
-        The maximised impulse ``P*``, N·s: the largest of ``optima``.
+        The maximised impulse ``P*`` the bracket started from, N·s: the largest of ``optima``
+        whose trajectory re-simulates, else the largest.
     optima : tuple of (str, float)
         ``P*`` from each of the search's starts, by the start's name, in their order,
         N·s (nan where the maximisation did not converge): apart, they are local
@@ -376,7 +377,8 @@ def bound_search(
         Where the maximisation starts, by name, one solve each (at least one): the
         ``warm`` of an earlier :class:`~biped_balance.studies.bound.ocp.OcpSolution`
         (another height or mode), or None for a cold start (a small push's solution).
-        The search brackets the largest converged ``P*``.  Default: ``{"cold": None}``.
+        The search brackets the largest converged ``P*`` whose trajectory re-simulates (else
+        the largest).  Default: ``{"cold": None}``.
 
     Returns
     -------
@@ -398,8 +400,11 @@ def bound_search(
         raise ParameterError("give at least one start for the maximisation")
     search = _Search(problem, params, v, settings)
     solves = {name: search.maximize(warm) for name, warm in starts.items()}
-    # The largest converged P* (a non-converged one ranks below every converged one).
-    opt = max(solves.values(), key=lambda o: (o.success, o.impulse))
+    # The largest converged P* whose own trajectory re-simulates, else the largest converged one (a
+    # non-converged one ranks below every converged one): where the largest does not re-simulate, a
+    # lower optimum that does starts the bracket above what stepping down from the largest may reach.
+    ranked = sorted(solves.values(), key=lambda o: (o.success, o.impulse), reverse=True)
+    opt = next((o for o in ranked if o.success and search.verified(o.impulse, o)), ranked[0])
     lo, hi = search.bracket(opt)
     if search.best is None:
         raise ParameterError(f"no recoverable push found for mode {mode} {direction} at {height:g} m")
