@@ -9,10 +9,13 @@ sagittal ankle+hip records (``robots/bounds/nao.json``, at the trunk's CoM) and 
 (:func:`~biped_balance.studies.bound.coupled.coupled_bound`, the same discretisation: 2 s horizon,
 10 ms holds, 2 RK4 substeps) warm-started from the scaled per-plane optima
 (:func:`~biped_balance.studies.bound.coupled.per_plane_start`) and from a cold start (``--starts``);
-the larger verified one counts.  CPU time: the process's and its children's (the
-compiler of CasADi's jit).  Prints a table and writes ``benchmarks/coupled_bound.json`` after every
+the larger verified one counts.  CPU time: the process's and its children's (the C
+compiler).  Prints a table and writes ``benchmarks/coupled_bound.json`` after every
 solve; a run into the same file with the same inputs skips the (direction, start) pairs already there,
-so a long run resumes where it stopped, and runs in parallel (other ``--phi``) share the file.
+so a long run resumes where it stopped, and runs in parallel (other ``--phi``) share the file.  A warm
+solve records the sagittal records it started from (``sagittal_start``); one started from other
+records than today's is solved again, and the row keeps the larger certified of the two (a certified
+push is a converged solve that re-simulates, however it was started).
 """
 
 from __future__ import annotations
@@ -80,10 +83,10 @@ def main() -> None:
     base = CoupledSettings(sagittal=ocp)
     settings = CoupledSettings(sagittal=ocp, motor_limit=None) if args.free_split else base
     path = Path(args.out) if args.out else Path(__file__).parent / "coupled_bound.json"
+    records = {k: v[2] for k, v in sag.items()}  # where today's warm solves start
     header = {
         "lateral_bound": side.impulse,
-        "sagittal_records": {k: v[2] for k, v in sag.items()},
-        # the shipped file whose records started the warm solves (None: searched here)
+        # the shipped file whose records start the warm solves (None: searched here)
         "sagittal_file": "nao.json" if shipped else None,
         "motor_limit": settings.motor_limit,
         "discretisation": {"horizon": args.horizon, "dt": args.dt, "substeps": args.substeps},
@@ -97,7 +100,8 @@ def main() -> None:
         )
         warm = per_plane_start(phi, px, (side.x, side.tau, side.impulse))
         for name in args.starts:
-            if name in _read(path, header).get(deg, {}):
+            done = _read(path, header).get(deg, {}).get(name)
+            if done is not None and (name == "cold" or done.get("sagittal_start") == records):
                 print(deg, name, "already in", path, flush=True)
                 continue
             cpu, wall = _cpu(), time.perf_counter()
@@ -116,7 +120,7 @@ def main() -> None:
                 "cpu_s": _cpu() - cpu,
                 "wall_s": time.perf_counter() - wall,
                 "load": os.getloadavg(),
-            }
+            } | ({"sagittal_start": records} if name == "warm" else {})
             print(deg, name, solve, flush=True)
             _add(path, header, deg, per_plane, name, solve)  # after every solve: a stopped run resumes here
     rows = _read(path, header)
@@ -141,8 +145,11 @@ def _add(path: Path, header: dict[str, Any], deg: float, per_plane: float, start
     with open(path.with_name(path.name + ".lock"), "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
         rows = _read(path, header)
-        row = rows.setdefault(deg, {"phi_deg": deg, "per_plane": per_plane})
-        row[start] = solve
+        row = rows.setdefault(deg, {"phi_deg": deg})
+        row["per_plane"] = per_plane  # against today's records
+        old = row.get(start)
+        if old is None or not old["verified"] or (solve["verified"] and solve["impulse"] >= old["impulse"]):
+            row[start] = solve  # else the earlier solve (from other sagittal records) certifies more
         solved = [row[k] for k in ("warm", "cold") if k in row]
         row["coupled"] = max((r["impulse"] for r in solved if r["verified"]), default=math.nan)  # the larger verified
         row["difference_pct"] = 100.0 * (row["coupled"] / per_plane - 1.0)

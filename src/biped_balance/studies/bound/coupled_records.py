@@ -4,8 +4,8 @@ One coupled solve at the shipped records' discretisation takes minutes of IPOPT
 (:func:`~biped_balance.studies.bound.coupled.coupled_bound`), so, as the sagittal
 bound's records are, the coupled bound is computed once and shipped:
 ``robots/bounds/coupled/<robot>.json`` is the file ``benchmarks/coupled_bound.py``
-writes (its per-direction solves; the shipped sagittal file, ``sagittal_file``, whose
-ankle+hip optima started its warm solves, with their impulses, ``sagittal_records``;
+writes (its per-direction solves, each warm one with the sagittal records it started from,
+``sagittal_start``; the shipped sagittal file those records come from, ``sagittal_file``;
 and the lateral bound).  A file applies to a ``polar`` run when the run's sagittal
 bound comes from that shipped file and its lateral bound is the file's (the same
 robot, limits and discretisation in both planes: :func:`shipped_coupled_bound`).
