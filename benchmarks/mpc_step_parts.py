@@ -18,6 +18,9 @@ simulation around it.  Rows:
 
 Prints a table and writes ``benchmarks/mpc_step_parts.json``.  One numba thread is enough (the
 replay is serial); the kernel LQR's CPU time per trajectory on the same batch is given to compare.
+The replay is compiled as the kernel's parallel body compiles the step (``fastmath={"contract"}``,
+``error_model="numpy"``: numba's parfors lower with the numpy error model and the step inherits it;
+with Python's, every division's zero check keeps the contact rows' wrench loop from vectorising).
 """
 
 from __future__ import annotations
@@ -88,14 +91,14 @@ def main() -> int:
     size, n, nu = mk.memory_size(M), int(M[mk._N_U]), int(M[mk._NU])
     step, shift = mk.mpc_step_terms, mk._contact_shift
 
-    @numba.njit(fastmath={"contract"})
+    @numba.njit(fastmath={"contract"}, error_model="numpy")
     def replay(M, p, X, starts, mem, status):  # type: ignore[no-untyped-def]
         for t in range(X.shape[0]):
             if starts[t]:
                 mem[:] = 0.0
             status[t] = step(M, p, X[t, 0], X[t, 1], X[t, 2], X[t, 3], mem)[2]
 
-    @numba.njit(fastmath={"contract"})
+    @numba.njit(fastmath={"contract"}, error_model="numpy")
     def shifts(M, p, X):  # type: ignore[no-untyped-def]
         sc, inputs = mk._block(M, mk._O_CONST, mk._N_SCALARS), mk._block(M, mk._O_INPUTS, nu)
         ncon = int(M[mk._N_CONTACT])
@@ -108,7 +111,7 @@ def main() -> int:
             acc += shift(M, p, X[t].copy(), U, ncon, n, nu, sc, inputs)[0][0]
         return acc
 
-    @numba.njit(fastmath={"contract"})
+    @numba.njit(fastmath={"contract"}, error_model="numpy")
     def one(M, p, X, t, mem):  # type: ignore[no-untyped-def]
         return step(M, p, X[t, 0], X[t, 1], X[t, 2], X[t, 3], mem)[2]
 

@@ -423,10 +423,16 @@ def _contact_shift(M: Any, p: Any, x0: Any, guess: Any, ncon: int, n: int, nu: i
         for col in range(nu):
             e[4 + (0 if int(inputs[col]) == 0 else 1), a] = guess[k * nu + col]
     h, foot_mass, foot_x = sc[3], sc[4], sc[5]
+    # the wrenches into their own array: written into e's rows 6-8 while its rows 0-5 are read, LLVM cannot
+    # rule out that an iteration's stores feed a later one's loads (one array) and keeps the loop scalar;
+    # so, with contact_wrench_terms inlined (the kernel registers it inline="always"), it runs 4 pairs a vector
+    w = np.empty((3, m))
     for a in range(m):
-        e[6, a], e[7, a], e[8, a] = contact_wrench_terms(
+        w[0, a], w[1, a], w[2, a] = contact_wrench_terms(
             e[0, a], e[1, a], e[2, a], e[3, a], e[4, a], e[5, a], p, h, foot_mass, foot_x
         )
+    for a in range(m):
+        e[6, a], e[7, a], e[8, a] = w[0, a], w[1, a], w[2, a]
     lo = np.empty(ncon)
     hi = np.empty(ncon)
     for c in range(ncon):

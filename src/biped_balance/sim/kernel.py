@@ -703,7 +703,8 @@ def compiled() -> Compiled:
     global _mix, _normal, _sincos, _exp_neg, _accel, _event
     _dual_qp._compiled()  # the dual solver's helpers, which its solve calls through module globals
     for fn in _JITABLE:
-        register_jitable(fn)
+        # the contact wrench inlined into its caller's loop (numba IR): a call per pair keeps the loop scalar
+        register_jitable(inline="always")(fn) if fn is _mpc_kernel.contact_wrench_terms else register_jitable(fn)
     previous = numba.config.CACHE_DIR  # type: ignore[attr-defined]
     # CACHE_DIR is read when a cached dispatcher is created; restored right after.
     numba.config.CACHE_DIR = _cache_dir()  # type: ignore[attr-defined]
