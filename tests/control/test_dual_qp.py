@@ -7,7 +7,7 @@ import pytest
 from numpy.testing import assert_allclose
 
 from biped_balance.control import qp
-from biped_balance.control.dual_qp import prepare_qp, row_spans, solve_dual_qp
+from biped_balance.control.dual_qp import column_layout, prepare_qp, row_spans, solve_dual_qp
 from biped_balance.control.mpc import build_mpc
 from biped_balance.control.mpc_policy import MPCPolicy, MPCSolver
 from biped_balance.control.mpc_settings import MPCSettings
@@ -157,3 +157,41 @@ def test_sparse_rows_give_the_dense_answer():
     dense = solve_dual_qp(dense_qp, f, lo, hi)
     assert sparse.status == dense.status == 1
     assert_allclose(sparse.x, dense.x, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("wide", [False, True], ids=["spans", "wider-spans"])
+def test_the_column_layout_gives_each_rows_sum_in_ascending_columns(wide):
+    # the scan's A x by columns (rows reordered, each column over its range) against each row's sum formed by
+    # plain Python floats in ascending column order: equal to the last bit, with empty rows, one-entry rows,
+    # rows of every span and spans wider than the nonzeros
+    import numba
+
+    from biped_balance.control import dual_qp
+
+    dual_qp._compiled()
+    rng = np.random.default_rng(11)
+    rows, n = 40, 9
+    A = rng.normal(size=(rows, n)) * (rng.random((rows, n)) < 0.4)
+    A[3] = 0.0
+    A[7] = 0.0
+    A[7, 4] = 2.5
+    span = row_spans(A)
+    if wide:
+        span = np.column_stack([np.maximum(span[:, 0] - 2, 0), np.minimum(span[:, 1] + 3, n)])
+    AT, pos, cols = column_layout(A, span)
+    assert AT.shape == (n, rows) and sorted(pos) == list(range(rows))
+    for i in range(n):  # every nonzero of column i lies in its range
+        inside = (cols[i, 0] <= pos) & (pos < cols[i, 1])
+        assert np.all(inside[A[:, i] != 0.0])
+    times = numba.njit(dual_qp._times_columns_source)
+    for _ in range(20):
+        x = rng.normal(size=n)
+        out = np.empty(rows)
+        times(AT, cols, x, out)
+        got = out[pos.astype(np.int64)]
+        for r in range(rows):
+            want = 0.0
+            for i in range(n):
+                if A[r, i] != 0.0:
+                    want = want + float(A[r, i]) * float(x[i])
+            assert got[r] == want  # the same products added in the same order (no fused multiply-add here)

@@ -33,7 +33,7 @@ its core in the batch kernel.
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numba
@@ -42,7 +42,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from biped_balance.model.dynamics import FloatArray
 
-__all__ = ["DenseQP", "QPResult", "prepare_qp", "row_spans", "solve_dual_qp"]
+__all__ = ["DenseQP", "QPResult", "column_layout", "prepare_qp", "row_spans", "solve_dual_qp"]
 
 OPTIMAL, INFEASIBLE, ITERATION_LIMIT = 1, -1, -2
 
@@ -63,16 +63,22 @@ class DenseQP:
         Each row's first and one-past-last nonzero column (as floats), so that
         the violation scan skips the zeros (a box row has one entry; an MPC's
         row at stage k only the moves up to k).
+    AT, pos, cols : ndarray
+        The rows laid out by columns for the violation scan, made from ``A``
+        and ``span`` (:func:`column_layout`).
     """
 
     H: FloatArray
     A: FloatArray
     J: FloatArray
     span: FloatArray
+    AT: FloatArray = field(init=False, repr=False)
+    pos: FloatArray = field(init=False, repr=False)
+    cols: FloatArray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
-        # the compiled solver reads A inside each span unchecked: a span that misses a nonzero entry
-        # gives a wrong answer, one past the row reads another row
+        # the compiled solver's scan reads A inside each span only (column_layout), unchecked: a span that
+        # misses a nonzero entry gives a wrong answer, one past the row a wrong column range
         rows, n = np.shape(self.A)
         if np.shape(self.span) != (rows, 2):
             raise ValueError(f"span must be (rows, 2) = ({rows}, 2) (got {np.shape(self.span)})")
@@ -85,6 +91,10 @@ class DenseQP:
             and np.all(end[has] >= need[has, 1])
         ):
             raise ValueError("span must cover every row's nonzero columns within [0, n] (use row_spans(A))")
+        AT, pos, cols = column_layout(self.A, self.span)
+        object.__setattr__(self, "AT", AT)
+        object.__setattr__(self, "pos", pos)
+        object.__setattr__(self, "cols", cols)
 
 
 @dataclass(frozen=True, eq=False)
@@ -159,6 +169,62 @@ def row_spans(A: ArrayLike) -> FloatArray:
     first = np.where(any_nz, nz.argmax(axis=1), 0)
     end = np.where(any_nz, nz.shape[1] - nz[:, ::-1].argmax(axis=1), 0)
     return np.ascontiguousarray(np.column_stack([first, end]).astype(np.float64))
+
+
+def column_layout(A: ArrayLike, span: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The rows of ``A`` laid out by columns, so that the violation scan's ``A x`` runs as vector operations.
+
+    The scan needs ``A x`` at every iterate.  Row by row it is a sum per row
+    (a chain of dependent adds, or partial sums the vectoriser will not form
+    without reassociation); column by column it is ``ax += A[:, i] x_i`` over
+    the rows, independent lanes.  The rows are reordered (by span end,
+    descending, then span start) so that each column's nonzeros lie in one
+    range of the new order; each row's sum is then formed over its columns in
+    ascending order, whatever the reordering (the range's other entries are
+    exact zeros, which add nothing for a finite ``x``).
+
+    Parameters
+    ----------
+    A : array_like, shape (rows, n)
+        Constraint rows.
+    span : array_like, shape (rows, 2)
+        Each row's nonzero columns ``[first, end)`` (:func:`row_spans` or wider).
+
+    Returns
+    -------
+    AT : ndarray, shape (n, rows)
+        ``A`` with its rows reordered, transposed: ``AT[i, k]`` is column ``i`` of the ``k``-th row in the new order.
+    pos : ndarray, shape (rows,)
+        Each row's place in the new order (as floats).
+    cols : ndarray, shape (n, 2)
+        Each column's range ``[first, end)`` of places holding its nonzeros (as floats; ``(0, 0)``: none).
+    """
+    A = np.asarray(A, dtype=np.float64)
+    span = np.asarray(span, dtype=np.float64)
+    rows, n = A.shape
+    order = np.lexsort((span[:, 0], -span[:, 1]))
+    pos = np.empty(rows)
+    pos[order] = np.arange(rows)
+    first, end = span[order, 0], span[order, 1]
+    cols = np.zeros((n, 2))
+    for i in range(n):
+        inside = np.flatnonzero((first <= i) & (i < end))
+        if inside.size:
+            cols[i] = inside[0], inside[-1] + 1
+    return np.ascontiguousarray(A[order].T), pos, cols
+
+
+def _times_columns_source(AT, cols, x, out):  # type: ignore[no-untyped-def]
+    # out = (A x) in column_layout's row order: out += A[:, i] x_i column by column, over each column's range
+    for k in range(out.size):
+        out[k] = 0.0
+    for i in range(AT.shape[0]):
+        c0, c1 = int(cols[i, 0]), int(cols[i, 1])
+        a = AT[i, c0:c1]
+        o = out[c0:c1]  # indexing from 0 (no negative-index wrap-around test per access: the loop vectorises)
+        xi = x[i]
+        for k in range(c1 - c0):
+            o[k] += a[k] * xi
 
 
 def _row_source(A, lower, upper, code, n):  # type: ignore[no-untyped-def]
@@ -238,26 +304,13 @@ def _bound_source(lower, upper, code):  # type: ignore[no-untyped-def]
     return upper[r] if code % 2 == 0 else -lower[r]
 
 
-def _span_dot_source(A, span, r, x):  # type: ignore[no-untyped-def]
-    # A[r] @ x over the row's nonzero span, in four sums: one running sum is bound by the add's latency
-    s, e = int(span[r, 0]), int(span[r, 1])
-    a0, a1, a2, a3 = 0.0, 0.0, 0.0, 0.0
-    stop = s + 4 * ((e - s) // 4)
-    for i in range(s, stop, 4):
-        a0 += A[r, i] * x[i]
-        a1 += A[r, i + 1] * x[i + 1]
-        a2 += A[r, i + 2] * x[i + 2]
-        a3 += A[r, i + 3] * x[i + 3]
-    for i in range(stop, e):
-        a0 += A[r, i] * x[i]
-    return (a0 + a1) + (a2 + a3)
-
-
-def _core_source(Q, R, W, nw, A, span, f, lower, upper, tol, iter_limit):  # type: ignore[no-untyped-def]
+def _core_source(Q, R, W, nw, A, AT, pos, cols, f, lower, upper, tol, iter_limit):  # type: ignore[no-untyped-def]
     # Goldfarb-Idnani from the factorisation Q A_W' = [R; 0] of the rows W[:nw] (Q = J' with H^-1 = Q'Q), both
-    # updated in place by Givens rotations; returns (x, status, active-set size, iterations)
+    # updated in place by Givens rotations; returns (x, status, active-set size, iterations).  AT, pos, cols:
+    # column_layout(A, span), for the scan's A x
     n = f.size
     rows = A.shape[0]
+    ax_cols = np.empty(rows)
     bW = np.empty(n + 1)
     for k in range(nw):
         bW[k] = _bound(lower, upper, W[k])
@@ -284,8 +337,9 @@ def _core_source(Q, R, W, nw, A, span, f, lower, upper, tol, iter_limit):  # typ
     while True:
         # the most violated row (relative to 1 + |bound|)
         worst, p = 0.0, -1
-        for r in range(rows):
-            ax = _span_dot(A, span, r, x)
+        _times_columns(AT, cols, x, ax_cols)
+        for r in range(rows):  # in the rows' order (the first of equal violations wins, as row by row)
+            ax = ax_cols[int(pos[r])]
             if ax - upper[r] > tol * (1.0 + abs(upper[r])) and ax - upper[r] > worst:
                 worst, p = ax - upper[r], 2 * r
             if lower[r] - ax > tol * (1.0 + abs(lower[r])) and lower[r] - ax > worst:
@@ -365,14 +419,14 @@ def _factor_source(Q, R, W, A, lower, upper, warm, n):  # type: ignore[no-untype
     return nw
 
 
-def _solve_source(J, JT, A, span, f, lower, upper, warm, tol, iter_limit):  # type: ignore[no-untyped-def]
+def _solve_source(J, JT, A, AT, pos, cols, f, lower, upper, warm, tol, iter_limit):  # type: ignore[no-untyped-def]
     # a solve from the warm start's rows, the factorisation made afresh
     n = f.size
     Q = JT.copy()
     R = np.zeros((n, n))
     W = np.empty(n + 1, dtype=np.int64)
     nw = _factor(Q, R, W, A, lower, upper, warm, n)
-    x, status, nw, iterations = _core(Q, R, W, nw, A, span, f, lower, upper, tol, iter_limit)
+    x, status, nw, iterations = _core(Q, R, W, nw, A, AT, pos, cols, f, lower, upper, tol, iter_limit)
     return x, status, W[:nw].copy(), iterations
 
 
@@ -384,21 +438,24 @@ _add: Any = None
 _drop: Any = None
 _multipliers: Any = None
 _bound: Any = None
-_span_dot: Any = None
+_times_columns: Any = None
 _core: Any = None
 _factor: Any = None
 
 
 @functools.cache
 def _compiled() -> Any:
-    global _row, _givens, _add, _drop, _multipliers, _bound, _span_dot, _core, _factor
-    _row = numba.njit(cache=True)(_row_source)
-    _givens = numba.njit(cache=True)(_givens_source)
+    global _row, _givens, _add, _drop, _multipliers, _bound, _times_columns, _core, _factor
+    # The small helpers called in inner loops (a rotation once per row of Q it turns) are inlined into their
+    # callers (numba IR): a call of a compiled function with array arguments costs their reference counting,
+    # about 50 ns, as much as a rotation of two 80-long rows.
+    _row = numba.njit(cache=True, inline="always")(_row_source)
+    _givens = numba.njit(cache=True, inline="always")(_givens_source)
     _add = numba.njit(cache=True)(_add_source)
     _drop = numba.njit(cache=True)(_drop_source)
     _multipliers = numba.njit(cache=True)(_multipliers_source)
-    _bound = numba.njit(cache=True)(_bound_source)
-    _span_dot = numba.njit(cache=True)(_span_dot_source)
+    _bound = numba.njit(cache=True, inline="always")(_bound_source)
+    _times_columns = numba.njit(cache=True)(_times_columns_source)
     _core = numba.njit(cache=True)(_core_source)
     _factor = numba.njit(cache=True)(_factor_source)
     return numba.njit(cache=True)(_solve_source)
@@ -444,5 +501,7 @@ def solve_dual_qp(
         raise ValueError(f"f must have {qp.J.shape[0]} entries and the bounds {qp.A.shape[0]}")
     w = np.zeros(0, dtype=np.int64) if warm is None else np.asarray(warm, dtype=np.int64).ravel()
     JT = np.ascontiguousarray(qp.J.T)
-    x, status, active, iterations = solve(qp.J, JT, qp.A, qp.span, f, lo, hi, w, float(tol), int(iter_limit))
+    x, status, active, iterations = solve(
+        qp.J, JT, qp.A, qp.AT, qp.pos, qp.cols, f, lo, hi, w, float(tol), int(iter_limit)
+    )
     return QPResult(x=np.asarray(x), status=int(status), active=np.asarray(active), iterations=int(iterations))

@@ -68,9 +68,11 @@ _N_U, _N_ROWS, _HORIZON, _NU, _CC, _DELAY, _N_CONTACT, _N_PAIRS = range(8)
     _O_CX,
     _O_RC,
     _O_PAIRS,
-    _O_SPAN,
-) = range(8, 29)
-_HEADER = 29
+    _O_AT,
+    _O_POS,
+    _O_COLS,
+) = range(8, 31)
+_HEADER = 31
 # _O_CONST block: cop_offset, fz0, friction limit, sole height, foot mass, foot com x, torque limits (2)
 _N_SCALARS = 8
 
@@ -98,7 +100,9 @@ def mpc_kernel_data(mpc: MPC) -> FloatArray:
         (rows, 4: the rows at the unconstrained optimum per unit ``x0``) and
         each row's index among the corrected ones (rows,; -1: none), and the
         distinct (stage, predicted state) pairs of the corrected rows (pairs, 2),
-        and the dual solver's rows' nonzero spans (n + rows, 2).
+        and the dual solver's rows laid out by columns for its violation scan
+        (:func:`~biped_balance.control.dual_qp.column_layout`: (n, n + rows),
+        (n + rows,), (n, 2)).
     """
     s = mpc.settings
     n, rows, nu = mpc.u_max.size, mpc.G.shape[0], mpc.inputs.size
@@ -144,7 +148,9 @@ def mpc_kernel_data(mpc: MPC) -> FloatArray:
         mpc.G @ mpc.unconstrained + mpc.Gx,
         row_contact,
         pairs,
-        qp.span,
+        qp.AT,
+        qp.pos,
+        qp.cols,
     ]
     header = np.zeros(_HEADER)
     header[[_N_U, _N_ROWS, _HORIZON, _NU, _CC, _DELAY, _N_CONTACT, _N_PAIRS]] = (
@@ -289,7 +295,9 @@ def mpc_step_terms(M: Any, p: Any, y1: float, y2: float, y3: float, y4: float, m
             lower[r] += lo_c[c]
             upper[r] += hi_c[c]
         A = _block(M, _O_A, (n + rows) * n).reshape((n + rows, n))
-        span = _block(M, _O_SPAN, (n + rows) * 2).reshape((n + rows, 2))
+        AT = _block(M, _O_AT, n * (n + rows)).reshape((n, n + rows))
+        pos = _block(M, _O_POS, n + rows)
+        cols = _block(M, _O_COLS, n * 2).reshape((n, 2))
         f = _times_state(_block(M, _O_F, n * 4), x0, n)
         # the dual solver's factorisation of the last active set, kept in the memory (made at the first QP)
         oW = _PLAN + n
@@ -310,14 +318,14 @@ def mpc_step_terms(M: Any, p: Any, y1: float, y2: float, y3: float, y4: float, m
         if fresh:  # no previous plan: correct the rows along the uncorrected QP's plan
             for r in range(rows):
                 lo_full[n + r], hi_full[n + r] = base_lo[r], base_hi[r]
-            x, st, nw, _ = _core_source(Q, R, W, nw, A, span, f, lo_full, hi_full, 1e-11, 2000)  # type: ignore[no-untyped-call]
+            x, st, nw, _ = _core_source(Q, R, W, nw, A, AT, pos, cols, f, lo_full, hi_full, 1e-11, 2000)  # type: ignore[no-untyped-call]
             if st == 1:
                 for i in range(n):
                     guess[i] = min(max(x[i], -umax[i]), umax[i])
             lower, upper = _corrected(M, p, x0, guess, base_lo, base_hi, cidx, ncon, n, nu, sc, inputs)
         for r in range(rows):
             lo_full[n + r], hi_full[n + r] = lower[r], upper[r]
-        x, st, nw, _ = _core_source(Q, R, W, nw, A, span, f, lo_full, hi_full, 1e-11, 2000)  # type: ignore[no-untyped-call]
+        x, st, nw, _ = _core_source(Q, R, W, nw, A, AT, pos, cols, f, lo_full, hi_full, 1e-11, 2000)  # type: ignore[no-untyped-call]
         mem[3] = nw
         for k in range(nw):
             mem[oW + k] = float(W[k])

@@ -90,7 +90,7 @@ _JITABLE = (
     _dual_qp._drop_source,
     _dual_qp._multipliers_source,
     _dual_qp._bound_source,
-    _dual_qp._span_dot_source,
+    _dual_qp._times_columns_source,
     _dual_qp._core_source,
     _dual_qp._factor_source,
     _dual_qp._solve_source,
