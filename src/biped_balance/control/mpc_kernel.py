@@ -66,13 +66,14 @@ _N_U, _N_ROWS, _HORIZON, _NU, _CC, _DELAY, _N_CONTACT, _N_PAIRS = range(8)
     _O_CONST,
     _O_CIDX,
     _O_CX,
-    _O_RC,
+    _O_LOM,
+    _O_HIM,
     _O_PAIRS,
     _O_AT,
     _O_POS,
     _O_COLS,
-) = range(8, 31)
-_HEADER = 31
+) = range(8, 32)
+_HEADER = 32
 # _O_CONST block: cop_offset, fz0, friction limit, sole height, foot mass, foot com x, torque limits (2)
 _N_SCALARS = 8
 
@@ -97,8 +98,9 @@ def mpc_kernel_data(mpc: MPC) -> FloatArray:
         (nu,), the contact rows' linearisation (12,), scalars (8,), per
         corrected contact row its row index, kind, stage, predicted state,
         scale and pair (6 each), ``G`` times the unconstrained optimum plus ``Gx``
-        (rows, 4: the rows at the unconstrained optimum per unit ``x0``) and
-        each row's index among the corrected ones (rows,; -1: none), and the
+        transposed (4, rows: the rows at the unconstrained optimum per unit ``x0``),
+        the row bounds with the corrected rows' set to ``-inf``, ``inf`` (rows,
+        twice), and the
         distinct (stage, predicted state) pairs of the corrected rows (pairs, 2),
         and the dual solver's rows laid out by columns for its violation scan
         (:func:`~biped_balance.control.dual_qp.column_layout`: (n, n + rows),
@@ -109,8 +111,10 @@ def mpc_kernel_data(mpc: MPC) -> FloatArray:
     qp = prepare_qp(mpc.H, np.vstack([np.eye(n), mpc.G]))
     cop_row, cop_offset, fx_row, fz0 = linear_contact_rows(mpc.model, mpc.foot)
     contact = np.flatnonzero((mpc.kind <= 1) & (mpc.stage < s.contact_correction))
-    row_contact = np.full(rows, -1.0)  # each row's index among the corrected contact rows, -1 for none
-    row_contact[contact] = np.arange(contact.size)
+    # the row bounds for the unconstrained check with the corrected contact rows left out (checked after
+    # their correction): no bound, so that the check of every row runs as one vector loop
+    lower_plain, upper_plain = mpc.lower.copy(), mpc.upper.copy()
+    lower_plain[contact], upper_plain[contact] = -np.inf, np.inf
     # the contact rows of one (stage k, predicted state j) pair share its state, torques and wrench
     pairs, pair = np.unique(np.column_stack([mpc.stage[contact], mpc.row_state[contact]]), axis=0, return_inverse=True)
     pairs = pairs.reshape(-1, 2)
@@ -145,8 +149,9 @@ def mpc_kernel_data(mpc: MPC) -> FloatArray:
             ]
         ),
         cidx,
-        mpc.G @ mpc.unconstrained + mpc.Gx,
-        row_contact,
+        np.ascontiguousarray((mpc.G @ mpc.unconstrained + mpc.Gx).T),
+        lower_plain,
+        upper_plain,
         pairs,
         qp.AT,
         qp.pos,
@@ -271,18 +276,23 @@ def mpc_step_terms(M: Any, p: Any, y1: float, y2: float, y3: float, y4: float, m
     for i in range(n):
         ok = ok and abs(U[i]) <= umax[i]
     if ok:  # the rows at the unconstrained optimum: (G unc + Gx) x0 less the contact shift within the bounds
-        CX = _block(M, _O_CX, rows * 4)
-        RC = _block(M, _O_RC, rows)
+        CX = _block(M, _O_CX, 4 * rows).reshape((4, rows))
         LO = _block(M, _O_LO, rows)
         HI = _block(M, _O_HI, rows)
+        LOM = _block(M, _O_LOM, rows)
+        HIM = _block(M, _O_HIM, rows)
+        # every row against its bound (the corrected contact rows' are infinite: they pass unless NaN), in one
+        # loop without an exit (LLVM vectorises it), then the corrected contact rows against their shifted bounds
+        v = np.empty(rows)
+        fails = 0
         for r in range(rows):
-            v = CX[4 * r] * x0[0] + CX[4 * r + 1] * x0[1] + CX[4 * r + 2] * x0[2] + CX[4 * r + 3] * x0[3]
-            c = int(RC[r])
-            lo_v = v - lo_c[c] if c >= 0 else v
-            hi_v = v - hi_c[c] if c >= 0 else v
-            if not (hi_v <= HI[r] and lo_v >= LO[r]):
-                ok = False
-                break
+            v[r] = CX[0, r] * x0[0] + CX[1, r] * x0[1] + CX[2, r] * x0[2] + CX[3, r] * x0[3]
+            fails += 0 if (v[r] <= HIM[r]) & (v[r] >= LOM[r]) else 1
+        for c in range(ncon):
+            r = int(cidx[c, 0])
+            if not (v[r] - hi_c[c] <= HI[r] and v[r] - lo_c[c] >= LO[r]):
+                fails += 1
+        ok = fails == 0
     status = 0
     if not ok:
         shift = _times_state(_block(M, _O_GX, rows * 4), x0, rows)
@@ -403,16 +413,19 @@ def _contact_shift(M: Any, p: Any, x0: Any, guess: Any, ncon: int, n: int, nu: i
     last = 0
     for a in range(m):
         last = max(last, int(pairs[a, 1]))
+    # the input columns of the ankle and hip torques in a stage's moves (-1: not an input, zero torque)
+    c1, c2 = -1, -1
+    for col in range(nu):
+        if int(inputs[col]) == 0:
+            c1 = col
+        else:
+            c2 = col
     xs = np.empty((last + 1, 4))
     for i in range(4):
         xs[0, i] = x0[i]
     for j in range(1, last + 1):
-        u1, u2 = 0.0, 0.0
-        for col in range(nu):
-            if int(inputs[col]) == 0:
-                u1 = guess[(j - 1) * nu + col]
-            else:
-                u2 = guess[(j - 1) * nu + col]
+        u1 = guess[(j - 1) * nu + c1] if c1 >= 0 else 0.0
+        u2 = guess[(j - 1) * nu + c2] if c2 >= 0 else 0.0
         for i in range(4):
             xs[j, i] = (
                 Ad[i, 0] * xs[j - 1, 0]
@@ -422,25 +435,22 @@ def _contact_shift(M: Any, p: Any, x0: Any, guess: Any, ncon: int, n: int, nu: i
                 + Bt[i, 0] * u1
                 + Bt[i, 1] * u2
             )
-    e = np.empty((9, m))  # per pair: x (4), u (2), fx, fz, cop
+    e = np.empty((6, m))  # per pair: x (4), u (2)
     for a in range(m):
         k, j = int(pairs[a, 0]), int(pairs[a, 1])
         for i in range(4):
             e[i, a] = xs[j, i]
-        e[4, a], e[5, a] = 0.0, 0.0
-        for col in range(nu):
-            e[4 + (0 if int(inputs[col]) == 0 else 1), a] = guess[k * nu + col]
+        e[4, a] = guess[k * nu + c1] if c1 >= 0 else 0.0
+        e[5, a] = guess[k * nu + c2] if c2 >= 0 else 0.0
     h, foot_mass, foot_x = sc[3], sc[4], sc[5]
-    # the wrenches into their own array: written into e's rows 6-8 while its rows 0-5 are read, LLVM cannot
-    # rule out that an iteration's stores feed a later one's loads (one array) and keeps the loop scalar;
-    # so, with contact_wrench_terms inlined (the kernel registers it inline="always"), it runs 4 pairs a vector
+    # per pair: fx, fz, cop.  In their own array: written into e while e is read, LLVM cannot rule out that an
+    # iteration's stores feed a later one's loads (one array) and keeps the loop scalar; so, with
+    # contact_wrench_terms inlined (the kernel registers it inline="always"), it runs 4 pairs a vector
     w = np.empty((3, m))
     for a in range(m):
         w[0, a], w[1, a], w[2, a] = contact_wrench_terms(
             e[0, a], e[1, a], e[2, a], e[3, a], e[4, a], e[5, a], p, h, foot_mass, foot_x
         )
-    for a in range(m):
-        e[6, a], e[7, a], e[8, a] = w[0, a], w[1, a], w[2, a]
     lo = np.empty(ncon)
     hi = np.empty(ncon)
     for c in range(ncon):
@@ -455,9 +465,9 @@ def _contact_shift(M: Any, p: Any, x0: Any, guess: Any, ncon: int, n: int, nu: i
             + crow[row + 5] * e[5, a]
         )
         if kind == 0:
-            residual, widen = e[8, a] - (lin + cop_offset), 0.0
+            residual, widen = w[2, a] - (lin + cop_offset), 0.0
         else:
-            residual, widen = e[6, a] - lin, flim * (e[7, a] - fz0)
+            residual, widen = w[0, a] - lin, flim * (w[1, a] - fz0)
         lo[c] = (-residual - widen) * scale
         hi[c] = (-residual + widen) * scale
     return lo, hi
