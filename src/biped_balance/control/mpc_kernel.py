@@ -91,9 +91,9 @@ def mpc_kernel_data(mpc: MPC) -> FloatArray:
     ndarray, shape (size,)
         Header (sizes and block offsets), then the blocks: ``Ad`` (4, 4),
         ``Bd_torque`` (4, 2), the unconstrained optimum per unit ``x0``
-        (n, 4), ``G`` times it (rows, 4), ``F`` (n, 4), the dual solver's rows
-        ``[I; G]`` (n + rows, n), ``Gx`` (rows, 4), the row bounds (rows,)
-        twice, ``u_max`` (n,),
+        transposed (4, n), ``G`` times it (rows, 4), ``F`` transposed (4, n),
+        the dual solver's rows ``[I; G]`` (n + rows, n), ``Gx`` transposed
+        (4, rows), the row bounds (rows,) twice, ``u_max`` (n,),
         ``J`` and ``J'`` (n, n) with ``H^-1 = J J'``, ``K`` (2, 4), the inputs
         (nu,), the contact rows' linearisation (12,), scalars (8,), per
         corrected contact row its row index, kind, stage, predicted state,
@@ -124,11 +124,11 @@ def mpc_kernel_data(mpc: MPC) -> FloatArray:
     blocks = [
         mpc.Ad,
         mpc.Bd_torque,
-        mpc.unconstrained,
+        np.ascontiguousarray(mpc.unconstrained.T),  # the products with x0 by columns (_times_state)
         mpc.G @ mpc.unconstrained,
-        mpc.F,
+        np.ascontiguousarray(mpc.F.T),
         qp.A,
-        mpc.Gx,
+        np.ascontiguousarray(mpc.Gx.T),
         mpc.lower,
         mpc.upper,
         mpc.u_max,
@@ -272,9 +272,10 @@ def mpc_step_terms(M: Any, p: Any, y1: float, y2: float, y3: float, y4: float, m
             guess[n - nu + i] = mem[_PLAN + n - nu + i]
     cidx = _block(M, _O_CIDX, 6 * ncon).reshape((ncon, 6))
     lo_c, hi_c = _contact_shift(M, p, x0, guess, ncon, n, nu, sc, inputs)
-    ok = True
+    fails = 0  # moves outside the torque box (a count: a loop without an exit vectorises)
     for i in range(n):
-        ok = ok and abs(U[i]) <= umax[i]
+        fails += 0 if abs(U[i]) <= umax[i] else 1
+    ok = fails == 0
     if ok:  # the rows at the unconstrained optimum: (G unc + Gx) x0 less the contact shift within the bounds
         CX = _block(M, _O_CX, 4 * rows).reshape((4, rows))
         LO = _block(M, _O_LO, rows)
@@ -283,15 +284,14 @@ def mpc_step_terms(M: Any, p: Any, y1: float, y2: float, y3: float, y4: float, m
         HIM = _block(M, _O_HIM, rows)
         # every row against its bound (the corrected contact rows' are infinite: they pass unless NaN), in one
         # loop without an exit (LLVM vectorises it), then the corrected contact rows against their shifted bounds
-        v = np.empty(rows)
-        fails = 0
+        x_0, x_1, x_2, x_3 = x0[0], x0[1], x0[2], x0[3]
         for r in range(rows):
-            v[r] = CX[0, r] * x0[0] + CX[1, r] * x0[1] + CX[2, r] * x0[2] + CX[3, r] * x0[3]
-            fails += 0 if (v[r] <= HIM[r]) & (v[r] >= LOM[r]) else 1
+            v = CX[0, r] * x_0 + CX[1, r] * x_1 + CX[2, r] * x_2 + CX[3, r] * x_3
+            fails += 0 if (v <= HIM[r]) & (v >= LOM[r]) else 1
         for c in range(ncon):
             r = int(cidx[c, 0])
-            if not (v[r] - hi_c[c] <= HI[r] and v[r] - lo_c[c] >= LO[r]):
-                fails += 1
+            v = CX[0, r] * x_0 + CX[1, r] * x_1 + CX[2, r] * x_2 + CX[3, r] * x_3  # the same sum as above
+            fails += 0 if (v - hi_c[c] <= HI[r]) & (v - lo_c[c] >= LO[r]) else 1
         ok = fails == 0
     status = 0
     if not ok:
@@ -361,10 +361,14 @@ def mpc_step_terms(M: Any, p: Any, y1: float, y2: float, y3: float, y4: float, m
 
 
 def _times_state(B: Any, x0: Any, m: int) -> Any:
-    """``B x0`` for a (m, 4) block ``B`` stored flat, in plain loops (no BLAS call for so small a product)."""
+    """``B x0`` for a (m, 4) matrix ``B`` stored transposed and flat (4 m,), in a plain loop (no BLAS call).
+
+    Transposed, each column is contiguous: the loop vectorises (the same sum per entry as row-major).
+    """
     out = np.empty(m)
+    x_0, x_1, x_2, x_3 = x0[0], x0[1], x0[2], x0[3]
     for i in range(m):
-        out[i] = B[4 * i] * x0[0] + B[4 * i + 1] * x0[1] + B[4 * i + 2] * x0[2] + B[4 * i + 3] * x0[3]
+        out[i] = B[i] * x_0 + B[m + i] * x_1 + B[2 * m + i] * x_2 + B[3 * m + i] * x_3
     return out
 
 
@@ -443,31 +447,43 @@ def _contact_shift(M: Any, p: Any, x0: Any, guess: Any, ncon: int, n: int, nu: i
         e[4, a] = guess[k * nu + c1] if c1 >= 0 else 0.0
         e[5, a] = guess[k * nu + c2] if c2 >= 0 else 0.0
     h, foot_mass, foot_x = sc[3], sc[4], sc[5]
-    # per pair: fx, fz, cop.  In their own array: written into e while e is read, LLVM cannot rule out that an
-    # iteration's stores feed a later one's loads (one array) and keeps the loop scalar; so, with
-    # contact_wrench_terms inlined (the kernel registers it inline="always"), it runs 4 pairs a vector
+    # per pair: the wrench, then the residuals of its CoP row and its force row (the nonlinear value less the
+    # linearisation) and the force row's friction widening.  Into their own array: written into e while e is
+    # read, LLVM cannot rule out that an iteration's stores feed a later one's loads (one array) and keeps the
+    # loop scalar; so, with contact_wrench_terms inlined (the kernel registers it inline="always"), it runs 4
+    # pairs a vector
     w = np.empty((3, m))
     for a in range(m):
-        w[0, a], w[1, a], w[2, a] = contact_wrench_terms(
+        fx, fz, cop = contact_wrench_terms(
             e[0, a], e[1, a], e[2, a], e[3, a], e[4, a], e[5, a], p, h, foot_mass, foot_x
         )
+        lin_cop = (
+            crow[0] * e[0, a]
+            + crow[1] * e[1, a]
+            + crow[2] * e[2, a]
+            + crow[3] * e[3, a]
+            + crow[4] * e[4, a]
+            + crow[5] * e[5, a]
+        )
+        lin_fx = (
+            crow[6] * e[0, a]
+            + crow[7] * e[1, a]
+            + crow[8] * e[2, a]
+            + crow[9] * e[3, a]
+            + crow[10] * e[4, a]
+            + crow[11] * e[5, a]
+        )
+        w[0, a] = cop - (lin_cop + cop_offset)
+        w[1, a] = fx - lin_fx
+        w[2, a] = flim * (fz - fz0)
     lo = np.empty(ncon)
     hi = np.empty(ncon)
     for c in range(ncon):
         kind, scale, a = int(cidx[c, 1]), cidx[c, 4], int(cidx[c, 5])
-        row = 0 if kind == 0 else 6
-        lin = (
-            crow[row] * e[0, a]
-            + crow[row + 1] * e[1, a]
-            + crow[row + 2] * e[2, a]
-            + crow[row + 3] * e[3, a]
-            + crow[row + 4] * e[4, a]
-            + crow[row + 5] * e[5, a]
-        )
-        if kind == 0:
-            residual, widen = w[2, a] - (lin + cop_offset), 0.0
-        else:
-            residual, widen = w[0, a] - lin, flim * (w[1, a] - fz0)
+        if kind == 0:  # a CoP row
+            residual, widen = w[0, a], 0.0
+        else:  # a friction row
+            residual, widen = w[1, a], w[2, a]
         lo[c] = (-residual - widen) * scale
         hi[c] = (-residual + widen) * scale
     return lo, hi
