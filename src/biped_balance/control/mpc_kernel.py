@@ -270,14 +270,13 @@ def mpc_step_terms(M: Any, p: Any, y1: float, y2: float, y3: float, y4: float, m
             guess[i] = mem[_PLAN + nu + i]
         for i in range(nu):
             guess[n - nu + i] = mem[_PLAN + n - nu + i]
-    cidx = _block(M, _O_CIDX, 6 * ncon).reshape((ncon, 6))
     lo_c, hi_c = _contact_shift(M, p, x0, guess, ncon, n, nu, sc, inputs)
     fails = 0  # moves outside the torque box (a count: a loop without an exit vectorises)
     for i in range(n):
         fails += 0 if abs(U[i]) <= umax[i] else 1
     ok = fails == 0
     if ok:  # the rows at the unconstrained optimum: (G unc + Gx) x0 less the contact shift within the bounds
-        CX = _block(M, _O_CX, 4 * rows).reshape((4, rows))
+        CX = _block(M, _O_CX, 4 * rows)  # (4, rows), indexed flat (no reshape)
         LO = _block(M, _O_LO, rows)
         HI = _block(M, _O_HI, rows)
         LOM = _block(M, _O_LOM, rows)
@@ -286,15 +285,17 @@ def mpc_step_terms(M: Any, p: Any, y1: float, y2: float, y3: float, y4: float, m
         # loop without an exit (LLVM vectorises it), then the corrected contact rows against their shifted bounds
         x_0, x_1, x_2, x_3 = x0[0], x0[1], x0[2], x0[3]
         for r in range(rows):
-            v = CX[0, r] * x_0 + CX[1, r] * x_1 + CX[2, r] * x_2 + CX[3, r] * x_3
+            v = CX[r] * x_0 + CX[rows + r] * x_1 + CX[2 * rows + r] * x_2 + CX[3 * rows + r] * x_3
             fails += 0 if (v <= HIM[r]) & (v >= LOM[r]) else 1
+        CI = _block(M, _O_CIDX, 6 * ncon)
         for c in range(ncon):
-            r = int(cidx[c, 0])
-            v = CX[0, r] * x_0 + CX[1, r] * x_1 + CX[2, r] * x_2 + CX[3, r] * x_3  # the same sum as above
+            r = int(CI[6 * c])
+            v = CX[r] * x_0 + CX[rows + r] * x_1 + CX[2 * rows + r] * x_2 + CX[3 * rows + r] * x_3  # as above
             fails += 0 if (v - hi_c[c] <= HI[r]) & (v - lo_c[c] >= LO[r]) else 1
         ok = fails == 0
     status = 0
     if not ok:
+        cidx = _block(M, _O_CIDX, 6 * ncon).reshape((ncon, 6))
         shift = _times_state(_block(M, _O_GX, rows * 4), x0, rows)
         base_lo = _block(M, _O_LO, rows) - shift  # the uncorrected bounds
         base_hi = _block(M, _O_HI, rows) - shift
@@ -405,18 +406,19 @@ def _contact_shift(M: Any, p: Any, x0: Any, guess: Any, ncon: int, n: int, nu: i
     cos`` per angle, no libm call; half the time of ``accel_terms`` and
     ``foot_wrench_terms``), then the rows.
     """
-    cidx = _block(M, _O_CIDX, 6 * ncon).reshape((ncon, 6))
+    # the blocks indexed flat (row-major): a reshape costs about 15 ns, as much as a stage of the recursion
+    cidx = _block(M, _O_CIDX, 6 * ncon)
     crow = _block(M, _O_CROW, 12)
-    Ad = _block(M, _O_AD, 16).reshape((4, 4))
-    Bt = _block(M, _O_BDT, 8).reshape((4, 2))
+    Ad = _block(M, _O_AD, 16)
+    Bt = _block(M, _O_BDT, 8)
     m = int(M[_N_PAIRS])
-    pairs = _block(M, _O_PAIRS, 2 * m).reshape((m, 2))
+    pairs = _block(M, _O_PAIRS, 2 * m)
     cop_offset, fz0, flim = sc[0], sc[1], sc[2]
     # the predicted states x_j along guess by the model's recursion x_j = Ad x_j-1 + Bd u_j-1 (the rows'
     # Phi_j x0 + Gamma_j U in 24 products a stage instead of 4 j nu)
     last = 0
     for a in range(m):
-        last = max(last, int(pairs[a, 1]))
+        last = max(last, int(pairs[2 * a + 1]))
     # the input columns of the ankle and hip torques in a stage's moves (-1: not an input, zero torque)
     c1, c2 = -1, -1
     for col in range(nu):
@@ -425,23 +427,20 @@ def _contact_shift(M: Any, p: Any, x0: Any, guess: Any, ncon: int, n: int, nu: i
         else:
             c2 = col
     xs = np.empty((last + 1, 4))
-    for i in range(4):
-        xs[0, i] = x0[i]
+    s0, s1, s2, s3 = x0[0], x0[1], x0[2], x0[3]  # the state carried in registers, each stage stored
+    xs[0, 0], xs[0, 1], xs[0, 2], xs[0, 3] = s0, s1, s2, s3
     for j in range(1, last + 1):
         u1 = guess[(j - 1) * nu + c1] if c1 >= 0 else 0.0
         u2 = guess[(j - 1) * nu + c2] if c2 >= 0 else 0.0
-        for i in range(4):
-            xs[j, i] = (
-                Ad[i, 0] * xs[j - 1, 0]
-                + Ad[i, 1] * xs[j - 1, 1]
-                + Ad[i, 2] * xs[j - 1, 2]
-                + Ad[i, 3] * xs[j - 1, 3]
-                + Bt[i, 0] * u1
-                + Bt[i, 1] * u2
-            )
+        t0 = Ad[0] * s0 + Ad[1] * s1 + Ad[2] * s2 + Ad[3] * s3 + Bt[0] * u1 + Bt[1] * u2
+        t1 = Ad[4] * s0 + Ad[5] * s1 + Ad[6] * s2 + Ad[7] * s3 + Bt[2] * u1 + Bt[3] * u2
+        t2 = Ad[8] * s0 + Ad[9] * s1 + Ad[10] * s2 + Ad[11] * s3 + Bt[4] * u1 + Bt[5] * u2
+        t3 = Ad[12] * s0 + Ad[13] * s1 + Ad[14] * s2 + Ad[15] * s3 + Bt[6] * u1 + Bt[7] * u2
+        s0, s1, s2, s3 = t0, t1, t2, t3
+        xs[j, 0], xs[j, 1], xs[j, 2], xs[j, 3] = s0, s1, s2, s3
     e = np.empty((6, m))  # per pair: x (4), u (2)
     for a in range(m):
-        k, j = int(pairs[a, 0]), int(pairs[a, 1])
+        k, j = int(pairs[2 * a]), int(pairs[2 * a + 1])
         for i in range(4):
             e[i, a] = xs[j, i]
         e[4, a] = guess[k * nu + c1] if c1 >= 0 else 0.0
@@ -479,7 +478,7 @@ def _contact_shift(M: Any, p: Any, x0: Any, guess: Any, ncon: int, n: int, nu: i
     lo = np.empty(ncon)
     hi = np.empty(ncon)
     for c in range(ncon):
-        kind, scale, a = int(cidx[c, 1]), cidx[c, 4], int(cidx[c, 5])
+        kind, scale, a = int(cidx[6 * c + 1]), cidx[6 * c + 4], int(cidx[6 * c + 5])
         if kind == 0:  # a CoP row
             residual, widen = w[0, a], 0.0
         else:  # a friction row
