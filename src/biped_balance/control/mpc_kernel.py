@@ -66,11 +66,14 @@ _N_U, _N_ROWS, _HORIZON, _NU, _CC, _DELAY, _N_CONTACT, _N_PAIRS = range(8)
     _O_CONST,
     _O_CIDX,
     _O_CX,
-    _O_RC,
+    _O_LOM,
+    _O_HIM,
     _O_PAIRS,
-    _O_SPAN,
-) = range(8, 29)
-_HEADER = 29
+    _O_AT,
+    _O_POS,
+    _O_COLS,
+) = range(8, 32)
+_HEADER = 32
 # _O_CONST block: cop_offset, fz0, friction limit, sole height, foot mass, foot com x, torque limits (2)
 _N_SCALARS = 8
 
@@ -88,25 +91,30 @@ def mpc_kernel_data(mpc: MPC) -> FloatArray:
     ndarray, shape (size,)
         Header (sizes and block offsets), then the blocks: ``Ad`` (4, 4),
         ``Bd_torque`` (4, 2), the unconstrained optimum per unit ``x0``
-        (n, 4), ``G`` times it (rows, 4), ``F`` (n, 4), the dual solver's rows
-        ``[I; G]`` (n + rows, n), ``Gx`` (rows, 4), the row bounds (rows,)
-        twice, ``u_max`` (n,),
+        transposed (4, n), ``G`` times it (rows, 4), ``F`` transposed (4, n),
+        the dual solver's rows ``[I; G]`` (n + rows, n), ``Gx`` transposed
+        (4, rows), the row bounds (rows,) twice, ``u_max`` (n,),
         ``J`` and ``J'`` (n, n) with ``H^-1 = J J'``, ``K`` (2, 4), the inputs
         (nu,), the contact rows' linearisation (12,), scalars (8,), per
         corrected contact row its row index, kind, stage, predicted state,
         scale and pair (6 each), ``G`` times the unconstrained optimum plus ``Gx``
-        (rows, 4: the rows at the unconstrained optimum per unit ``x0``) and
-        each row's index among the corrected ones (rows,; -1: none), and the
+        transposed (4, rows: the rows at the unconstrained optimum per unit ``x0``),
+        the row bounds with the corrected rows' set to ``-inf``, ``inf`` (rows,
+        twice), and the
         distinct (stage, predicted state) pairs of the corrected rows (pairs, 2),
-        and the dual solver's rows' nonzero spans (n + rows, 2).
+        and the dual solver's rows laid out by columns for its violation scan
+        (:func:`~biped_balance.control.dual_qp.column_layout`: (n, n + rows),
+        (n + rows,), (n, 2)).
     """
     s = mpc.settings
     n, rows, nu = mpc.u_max.size, mpc.G.shape[0], mpc.inputs.size
     qp = prepare_qp(mpc.H, np.vstack([np.eye(n), mpc.G]))
     cop_row, cop_offset, fx_row, fz0 = linear_contact_rows(mpc.model, mpc.foot)
     contact = np.flatnonzero((mpc.kind <= 1) & (mpc.stage < s.contact_correction))
-    row_contact = np.full(rows, -1.0)  # each row's index among the corrected contact rows, -1 for none
-    row_contact[contact] = np.arange(contact.size)
+    # the row bounds for the unconstrained check with the corrected contact rows left out (checked after
+    # their correction): no bound, so that the check of every row runs as one vector loop
+    lower_plain, upper_plain = mpc.lower.copy(), mpc.upper.copy()
+    lower_plain[contact], upper_plain[contact] = -np.inf, np.inf
     # the contact rows of one (stage k, predicted state j) pair share its state, torques and wrench
     pairs, pair = np.unique(np.column_stack([mpc.stage[contact], mpc.row_state[contact]]), axis=0, return_inverse=True)
     pairs = pairs.reshape(-1, 2)
@@ -116,11 +124,11 @@ def mpc_kernel_data(mpc: MPC) -> FloatArray:
     blocks = [
         mpc.Ad,
         mpc.Bd_torque,
-        mpc.unconstrained,
+        np.ascontiguousarray(mpc.unconstrained.T),  # the products with x0 by columns (_times_state)
         mpc.G @ mpc.unconstrained,
-        mpc.F,
+        np.ascontiguousarray(mpc.F.T),
         qp.A,
-        mpc.Gx,
+        np.ascontiguousarray(mpc.Gx.T),
         mpc.lower,
         mpc.upper,
         mpc.u_max,
@@ -141,10 +149,13 @@ def mpc_kernel_data(mpc: MPC) -> FloatArray:
             ]
         ),
         cidx,
-        mpc.G @ mpc.unconstrained + mpc.Gx,
-        row_contact,
+        np.ascontiguousarray((mpc.G @ mpc.unconstrained + mpc.Gx).T),
+        lower_plain,
+        upper_plain,
         pairs,
-        qp.span,
+        qp.AT,
+        qp.pos,
+        qp.cols,
     ]
     header = np.zeros(_HEADER)
     header[[_N_U, _N_ROWS, _HORIZON, _NU, _CC, _DELAY, _N_CONTACT, _N_PAIRS]] = (
@@ -259,26 +270,32 @@ def mpc_step_terms(M: Any, p: Any, y1: float, y2: float, y3: float, y4: float, m
             guess[i] = mem[_PLAN + nu + i]
         for i in range(nu):
             guess[n - nu + i] = mem[_PLAN + n - nu + i]
-    cidx = _block(M, _O_CIDX, 6 * ncon).reshape((ncon, 6))
     lo_c, hi_c = _contact_shift(M, p, x0, guess, ncon, n, nu, sc, inputs)
-    ok = True
+    fails = 0  # moves outside the torque box (a count: a loop without an exit vectorises)
     for i in range(n):
-        ok = ok and abs(U[i]) <= umax[i]
+        fails += 0 if abs(U[i]) <= umax[i] else 1
+    ok = fails == 0
     if ok:  # the rows at the unconstrained optimum: (G unc + Gx) x0 less the contact shift within the bounds
-        CX = _block(M, _O_CX, rows * 4)
-        RC = _block(M, _O_RC, rows)
+        CX = _block(M, _O_CX, 4 * rows)  # (4, rows), indexed flat (no reshape)
         LO = _block(M, _O_LO, rows)
         HI = _block(M, _O_HI, rows)
+        LOM = _block(M, _O_LOM, rows)
+        HIM = _block(M, _O_HIM, rows)
+        # every row against its bound (the corrected contact rows' are infinite: they pass unless NaN), in one
+        # loop without an exit (LLVM vectorises it), then the corrected contact rows against their shifted bounds
+        x_0, x_1, x_2, x_3 = x0[0], x0[1], x0[2], x0[3]
         for r in range(rows):
-            v = CX[4 * r] * x0[0] + CX[4 * r + 1] * x0[1] + CX[4 * r + 2] * x0[2] + CX[4 * r + 3] * x0[3]
-            c = int(RC[r])
-            lo_v = v - lo_c[c] if c >= 0 else v
-            hi_v = v - hi_c[c] if c >= 0 else v
-            if not (hi_v <= HI[r] and lo_v >= LO[r]):
-                ok = False
-                break
+            v = CX[r] * x_0 + CX[rows + r] * x_1 + CX[2 * rows + r] * x_2 + CX[3 * rows + r] * x_3
+            fails += 0 if (v <= HIM[r]) & (v >= LOM[r]) else 1
+        CI = _block(M, _O_CIDX, 6 * ncon)
+        for c in range(ncon):
+            r = int(CI[6 * c])
+            v = CX[r] * x_0 + CX[rows + r] * x_1 + CX[2 * rows + r] * x_2 + CX[3 * rows + r] * x_3  # as above
+            fails += 0 if (v - hi_c[c] <= HI[r]) & (v - lo_c[c] >= LO[r]) else 1
+        ok = fails == 0
     status = 0
     if not ok:
+        cidx = _block(M, _O_CIDX, 6 * ncon).reshape((ncon, 6))
         shift = _times_state(_block(M, _O_GX, rows * 4), x0, rows)
         base_lo = _block(M, _O_LO, rows) - shift  # the uncorrected bounds
         base_hi = _block(M, _O_HI, rows) - shift
@@ -289,7 +306,9 @@ def mpc_step_terms(M: Any, p: Any, y1: float, y2: float, y3: float, y4: float, m
             lower[r] += lo_c[c]
             upper[r] += hi_c[c]
         A = _block(M, _O_A, (n + rows) * n).reshape((n + rows, n))
-        span = _block(M, _O_SPAN, (n + rows) * 2).reshape((n + rows, 2))
+        AT = _block(M, _O_AT, n * (n + rows)).reshape((n, n + rows))
+        pos = _block(M, _O_POS, n + rows)
+        cols = _block(M, _O_COLS, n * 2).reshape((n, 2))
         f = _times_state(_block(M, _O_F, n * 4), x0, n)
         # the dual solver's factorisation of the last active set, kept in the memory (made at the first QP)
         oW = _PLAN + n
@@ -310,14 +329,14 @@ def mpc_step_terms(M: Any, p: Any, y1: float, y2: float, y3: float, y4: float, m
         if fresh:  # no previous plan: correct the rows along the uncorrected QP's plan
             for r in range(rows):
                 lo_full[n + r], hi_full[n + r] = base_lo[r], base_hi[r]
-            x, st, nw, _ = _core_source(Q, R, W, nw, A, span, f, lo_full, hi_full, 1e-11, 2000)  # type: ignore[no-untyped-call]
+            x, st, nw, _ = _core_source(Q, R, W, nw, A, AT, pos, cols, f, lo_full, hi_full, 1e-11, 2000)  # type: ignore[no-untyped-call]
             if st == 1:
                 for i in range(n):
                     guess[i] = min(max(x[i], -umax[i]), umax[i])
             lower, upper = _corrected(M, p, x0, guess, base_lo, base_hi, cidx, ncon, n, nu, sc, inputs)
         for r in range(rows):
             lo_full[n + r], hi_full[n + r] = lower[r], upper[r]
-        x, st, nw, _ = _core_source(Q, R, W, nw, A, span, f, lo_full, hi_full, 1e-11, 2000)  # type: ignore[no-untyped-call]
+        x, st, nw, _ = _core_source(Q, R, W, nw, A, AT, pos, cols, f, lo_full, hi_full, 1e-11, 2000)  # type: ignore[no-untyped-call]
         mem[3] = nw
         for k in range(nw):
             mem[oW + k] = float(W[k])
@@ -343,10 +362,14 @@ def mpc_step_terms(M: Any, p: Any, y1: float, y2: float, y3: float, y4: float, m
 
 
 def _times_state(B: Any, x0: Any, m: int) -> Any:
-    """``B x0`` for a (m, 4) block ``B`` stored flat, in plain loops (no BLAS call for so small a product)."""
+    """``B x0`` for a (m, 4) matrix ``B`` stored transposed and flat (4 m,), in a plain loop (no BLAS call).
+
+    Transposed, each column is contiguous: the loop vectorises (the same sum per entry as row-major).
+    """
     out = np.empty(m)
+    x_0, x_1, x_2, x_3 = x0[0], x0[1], x0[2], x0[3]
     for i in range(m):
-        out[i] = B[4 * i] * x0[0] + B[4 * i + 1] * x0[1] + B[4 * i + 2] * x0[2] + B[4 * i + 3] * x0[3]
+        out[i] = B[i] * x_0 + B[m + i] * x_1 + B[2 * m + i] * x_2 + B[3 * m + i] * x_3
     return out
 
 
@@ -383,67 +406,83 @@ def _contact_shift(M: Any, p: Any, x0: Any, guess: Any, ncon: int, n: int, nu: i
     cos`` per angle, no libm call; half the time of ``accel_terms`` and
     ``foot_wrench_terms``), then the rows.
     """
-    cidx = _block(M, _O_CIDX, 6 * ncon).reshape((ncon, 6))
+    # the blocks indexed flat (row-major): a reshape costs about 15 ns, as much as a stage of the recursion
+    cidx = _block(M, _O_CIDX, 6 * ncon)
     crow = _block(M, _O_CROW, 12)
-    Ad = _block(M, _O_AD, 16).reshape((4, 4))
-    Bt = _block(M, _O_BDT, 8).reshape((4, 2))
+    Ad = _block(M, _O_AD, 16)
+    Bt = _block(M, _O_BDT, 8)
     m = int(M[_N_PAIRS])
-    pairs = _block(M, _O_PAIRS, 2 * m).reshape((m, 2))
+    pairs = _block(M, _O_PAIRS, 2 * m)
     cop_offset, fz0, flim = sc[0], sc[1], sc[2]
     # the predicted states x_j along guess by the model's recursion x_j = Ad x_j-1 + Bd u_j-1 (the rows'
     # Phi_j x0 + Gamma_j U in 24 products a stage instead of 4 j nu)
     last = 0
     for a in range(m):
-        last = max(last, int(pairs[a, 1]))
+        last = max(last, int(pairs[2 * a + 1]))
+    # the input columns of the ankle and hip torques in a stage's moves (-1: not an input, zero torque)
+    c1, c2 = -1, -1
+    for col in range(nu):
+        if int(inputs[col]) == 0:
+            c1 = col
+        else:
+            c2 = col
     xs = np.empty((last + 1, 4))
-    for i in range(4):
-        xs[0, i] = x0[i]
+    s0, s1, s2, s3 = x0[0], x0[1], x0[2], x0[3]  # the state carried in registers, each stage stored
+    xs[0, 0], xs[0, 1], xs[0, 2], xs[0, 3] = s0, s1, s2, s3
     for j in range(1, last + 1):
-        u1, u2 = 0.0, 0.0
-        for col in range(nu):
-            if int(inputs[col]) == 0:
-                u1 = guess[(j - 1) * nu + col]
-            else:
-                u2 = guess[(j - 1) * nu + col]
-        for i in range(4):
-            xs[j, i] = (
-                Ad[i, 0] * xs[j - 1, 0]
-                + Ad[i, 1] * xs[j - 1, 1]
-                + Ad[i, 2] * xs[j - 1, 2]
-                + Ad[i, 3] * xs[j - 1, 3]
-                + Bt[i, 0] * u1
-                + Bt[i, 1] * u2
-            )
-    e = np.empty((9, m))  # per pair: x (4), u (2), fx, fz, cop
+        u1 = guess[(j - 1) * nu + c1] if c1 >= 0 else 0.0
+        u2 = guess[(j - 1) * nu + c2] if c2 >= 0 else 0.0
+        t0 = Ad[0] * s0 + Ad[1] * s1 + Ad[2] * s2 + Ad[3] * s3 + Bt[0] * u1 + Bt[1] * u2
+        t1 = Ad[4] * s0 + Ad[5] * s1 + Ad[6] * s2 + Ad[7] * s3 + Bt[2] * u1 + Bt[3] * u2
+        t2 = Ad[8] * s0 + Ad[9] * s1 + Ad[10] * s2 + Ad[11] * s3 + Bt[4] * u1 + Bt[5] * u2
+        t3 = Ad[12] * s0 + Ad[13] * s1 + Ad[14] * s2 + Ad[15] * s3 + Bt[6] * u1 + Bt[7] * u2
+        s0, s1, s2, s3 = t0, t1, t2, t3
+        xs[j, 0], xs[j, 1], xs[j, 2], xs[j, 3] = s0, s1, s2, s3
+    e = np.empty((6, m))  # per pair: x (4), u (2)
     for a in range(m):
-        k, j = int(pairs[a, 0]), int(pairs[a, 1])
+        k, j = int(pairs[2 * a]), int(pairs[2 * a + 1])
         for i in range(4):
             e[i, a] = xs[j, i]
-        e[4, a], e[5, a] = 0.0, 0.0
-        for col in range(nu):
-            e[4 + (0 if int(inputs[col]) == 0 else 1), a] = guess[k * nu + col]
+        e[4, a] = guess[k * nu + c1] if c1 >= 0 else 0.0
+        e[5, a] = guess[k * nu + c2] if c2 >= 0 else 0.0
     h, foot_mass, foot_x = sc[3], sc[4], sc[5]
+    # per pair: the wrench, then the residuals of its CoP row and its force row (the nonlinear value less the
+    # linearisation) and the force row's friction widening.  Into their own array: written into e while e is
+    # read, LLVM cannot rule out that an iteration's stores feed a later one's loads (one array) and keeps the
+    # loop scalar; so, with contact_wrench_terms inlined (the kernel registers it inline="always"), it runs 4
+    # pairs a vector
+    w = np.empty((3, m))
     for a in range(m):
-        e[6, a], e[7, a], e[8, a] = contact_wrench_terms(
+        fx, fz, cop = contact_wrench_terms(
             e[0, a], e[1, a], e[2, a], e[3, a], e[4, a], e[5, a], p, h, foot_mass, foot_x
         )
+        lin_cop = (
+            crow[0] * e[0, a]
+            + crow[1] * e[1, a]
+            + crow[2] * e[2, a]
+            + crow[3] * e[3, a]
+            + crow[4] * e[4, a]
+            + crow[5] * e[5, a]
+        )
+        lin_fx = (
+            crow[6] * e[0, a]
+            + crow[7] * e[1, a]
+            + crow[8] * e[2, a]
+            + crow[9] * e[3, a]
+            + crow[10] * e[4, a]
+            + crow[11] * e[5, a]
+        )
+        w[0, a] = cop - (lin_cop + cop_offset)
+        w[1, a] = fx - lin_fx
+        w[2, a] = flim * (fz - fz0)
     lo = np.empty(ncon)
     hi = np.empty(ncon)
     for c in range(ncon):
-        kind, scale, a = int(cidx[c, 1]), cidx[c, 4], int(cidx[c, 5])
-        row = 0 if kind == 0 else 6
-        lin = (
-            crow[row] * e[0, a]
-            + crow[row + 1] * e[1, a]
-            + crow[row + 2] * e[2, a]
-            + crow[row + 3] * e[3, a]
-            + crow[row + 4] * e[4, a]
-            + crow[row + 5] * e[5, a]
-        )
-        if kind == 0:
-            residual, widen = e[8, a] - (lin + cop_offset), 0.0
-        else:
-            residual, widen = e[6, a] - lin, flim * (e[7, a] - fz0)
+        kind, scale, a = int(cidx[6 * c + 1]), cidx[6 * c + 4], int(cidx[6 * c + 5])
+        if kind == 0:  # a CoP row
+            residual, widen = w[0, a], 0.0
+        else:  # a friction row
+            residual, widen = w[1, a], w[2, a]
         lo[c] = (-residual - widen) * scale
         hi[c] = (-residual + widen) * scale
     return lo, hi
