@@ -33,3 +33,12 @@ def test_write_gives_json_and_markdown(tmp_path):
     data = json.loads((tmp_path / "out" / "walk_pushes.json").read_text())
     assert data["limits"][2]["fell"] is None and data["limits"][2]["bracketed"] is False
     assert data["comparison"][1]["nao_phase"] == 0.7
+
+
+def test_render_gives_the_lip_ceiling_beside_each_table():
+    text = render(RESULT)
+    c = RESULT.ceilings()
+    assert f"| forward | 0.400 | 0.300 | {c[0].dv:.3f} / {c[1].dv:.3f} |" in text
+    row = RESULT.comparison()[0]
+    assert f"| 0.77 | {row['ceiling_dv']:.3f} | {row['ceiling_normalised']:.3f} | yes |" in text
+    assert "LIP ceiling" in text

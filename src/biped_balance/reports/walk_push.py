@@ -52,20 +52,39 @@ def render(result: WalkPushResult) -> str:
     if result.unpushed_fell:
         lines += ["**The unpushed walk fell: no limit was searched.**", ""]
     phases = spec.phases
+    ceilings = result.ceilings()
     lines += [
-        "| direction | " + " | ".join(f"{p:.0%} of single support, m/s" for p in phases) + " |",
-        "|---|" + "---:|" * len(phases),
+        "| direction | "
+        + " | ".join(f"{p:.0%} of single support, m/s" for p in phases)
+        + " | LIP ceiling, m/s ("
+        + " / ".join(f"{p:.0%}" for p in phases)
+        + ") |",
+        "|---|" + "---:|" * (len(phases) + 1),
     ]
     for direction in spec.directions:
         cells = [lim for lim in result.limits if lim.direction == direction]
-        lines.append(f"| {direction} | " + " | ".join(_dv(c.recovered, c.bracketed) for c in cells) + " |")
+        tops = [c.dv for lim, c in zip(result.limits, ceilings, strict=True) if lim.direction == direction]
+        lines.append(
+            f"| {direction} | "
+            + " | ".join(_dv(c.recovered, c.bracketed) for c in cells)
+            + " | "
+            + " / ".join(f"{v:.3f}" for v in tops)
+            + " |"
+        )
     lines += [
+        "",
+        "LIP ceiling: the largest Δv any stepping strategy captures on the linear inverted pendulum of the walk's "
+        "CoM height with NAO's sole (toe 0.10 m, heel 0.05 m, half-width 0.044 m), step bounds (±0.08 m, ankle "
+        "separation 0.088-0.16 m, no cross-over) and 0.25 s shortest step, unlimited steps "
+        "(biped_balance.control.gait.ceiling).",
+        "",
         "",
         "Worst phase against Atlas (Δv/√(gh): NAO's h the walk's CoM height, Atlas's "
         f"g/ω0² = {ATLAS_COM_HEIGHT:.2f} m):",
         "",
-        "| direction | NAO Δv, m/s | NAO Δv/√(gh) | Atlas Δv, m/s | Atlas Δv/√(gh) | NAO / Atlas |",
-        "|---|---:|---:|---:|---:|---:|",
+        "| direction | NAO Δv, m/s | NAO Δv/√(gh) | Atlas Δv, m/s | Atlas Δv/√(gh) | NAO / Atlas "
+        "| LIP ceiling, m/s | LIP ceiling Δv/√(gh) | beating Atlas possible |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---|",
     ]
     for row in result.comparison():
         lo, hi = row["atlas_dv"]
@@ -76,9 +95,14 @@ def render(result: WalkPushResult) -> str:
         ratio = f"{rlo:.2f}" if lo == hi else f"{rlo:.2f}-{rhi:.2f}"
         lines.append(
             f"| {row['direction']} | {_dv(row['nao_dv'], row['nao_bracketed'])} | {row['nao_normalised']:.3f} | "
-            f"{atlas} | {atlas_n} | {ratio} |"
+            f"{atlas} | {atlas_n} | {ratio} | {_ceiling(row)} |"
         )
     return "\n".join(lines) + "\n"
+
+
+def _ceiling(row: dict[str, object]) -> str:
+    """The comparison row's LIP-ceiling cells: Δv (m/s), Δv/√(gh), whether it beats Atlas's figure."""
+    return f"{row['ceiling_dv']:.3f} | {row['ceiling_normalised']:.3f} | {'yes' if row['atlas_possible'] else 'no'}"
 
 
 def render_all(results: Sequence[WalkPushResult]) -> str:
@@ -100,8 +124,9 @@ def render_all(results: Sequence[WalkPushResult]) -> str:
         "Worst phase per direction, largest recovered Δv in m/s (Δv/√(gh)), beside Atlas's figure "
         f"(Atlas's h = g/ω0² = {ATLAS_COM_HEIGHT:.2f} m):",
         "",
-        "| protocol | adaptation | direction | NAO Δv, m/s | NAO Δv/√(gh) | Atlas Δv/√(gh) | NAO / Atlas |",
-        "|---|---|---|---:|---:|---:|---:|",
+        "| protocol | adaptation | direction | NAO Δv, m/s | NAO Δv/√(gh) | Atlas Δv/√(gh) | NAO / Atlas "
+        "| LIP ceiling, m/s | LIP ceiling Δv/√(gh) | beating Atlas possible |",
+        "|---|---|---|---:|---:|---:|---:|---:|---:|---|",
     ]
     for result in results:
         for row in result.comparison():
@@ -111,7 +136,8 @@ def render_all(results: Sequence[WalkPushResult]) -> str:
             ratio = f"{rlo:.2f}" if nlo == nhi else f"{rlo:.2f}-{rhi:.2f}"
             lines.append(
                 f"| {result.spec.protocol} | {result.spec.adaptation} | {row['direction']} | "
-                f"{_dv(row['nao_dv'], row['nao_bracketed'])} | {row['nao_normalised']:.3f} | {atlas_n} | {ratio} |"
+                f"{_dv(row['nao_dv'], row['nao_bracketed'])} | {row['nao_normalised']:.3f} | {atlas_n} | {ratio} | "
+                f"{_ceiling(row)} |"
             )
     text = "\n".join(lines) + "\n"
     return text + "".join("\n" + render(result) for result in results)

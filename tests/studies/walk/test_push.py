@@ -153,3 +153,48 @@ def test_the_long_comparison_is_against_atlas_long_push_figures():
     assert row["atlas_dv"] == [1.2, 1.2]
     assert row["atlas_normalised"][0] == pytest.approx(1.2 / math.sqrt(9.81 * 1.09), rel=2e-3)
     assert result.as_dict()["spec"]["protocol"] == "long"
+
+
+def test_the_lip_ceiling_of_each_direction_and_onset():
+    from biped_balance.control.gait.ceiling import push_kick
+    from biped_balance.studies.walk.push import lip_ceiling, protocol_spec
+
+    quick = protocol_spec("quick", WalkSpec())
+    omega = math.sqrt(9.81 / 0.26)
+    by = {(d, p): lip_ceiling(quick, d, p) for d in ("forward", "backward", "inward", "outward") for p in (0.2, 0.7)}
+    for c in by.values():
+        assert c.kick == pytest.approx(push_kick(0.05, omega=omega), rel=1e-12)
+        assert c.dv == pytest.approx((c.capture_distance - c.dcm) / c.kick, rel=1e-12)
+    # the walk's DCM leads the stance ankle forward and lies towards the swing foot sideways
+    assert by["forward", 0.2].dcm > 0 and by["inward", 0.2].dcm < 0
+    assert by["forward", 0.2].dcm == pytest.approx(-by["backward", 0.2].dcm, abs=1e-15)
+    # the toe reaches further than the heel; a later onset leaves less time to wait for the step
+    for p in (0.2, 0.7):
+        assert by["forward", p].dv > by["backward", p].dv
+    assert by["forward", 0.7].wait == 0.0 and by["forward", 0.2].wait == pytest.approx(0.25 - 0.08, abs=1e-12)
+    assert by["forward", 0.7].dv > by["forward", 0.2].dv
+    # sideways without a cross-over: inward only the stance sole's half-width captures
+    assert by["inward", 0.2].capture_distance == pytest.approx(0.044, abs=1e-12)
+    # a long push spread over 0.32 s moves the DCM less per m/s than a quick one
+    long = protocol_spec("long", WalkSpec())
+    assert lip_ceiling(long, "backward", 0.1).kick < by["backward", 0.2].kick
+
+
+def test_the_comparison_says_whether_the_ceiling_beats_atlas():
+    result = WalkPushResult(
+        spec=WalkPushSpec(directions=("backward",), phases=(0.2, 0.7)),
+        limits=(
+            PushLimit("backward", 0.2, 0.3, 0.325, True, 7, 3.0),
+            PushLimit("backward", 0.7, 0.15, 0.175, True, 7, 3.0),
+        ),
+        mass=5.3,
+        unpushed_fell=False,
+        walks=15,
+        elapsed_s=1.0,
+    )
+    (row,) = result.comparison()
+    ceilings = result.ceilings()
+    assert row["ceiling_dv"] == min(c.dv for c in ceilings) and row["ceiling_phase"] == 0.2
+    assert row["ceiling_normalised"] == pytest.approx(row["ceiling_dv"] / math.sqrt(9.81 * 0.26))
+    assert row["atlas_possible"] == (row["ceiling_normalised"] > row["atlas_normalised"][1])
+    assert result.as_dict()["limits"][1]["lip_ceiling"]["dv"] == ceilings[1].dv

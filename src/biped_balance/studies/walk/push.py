@@ -21,6 +21,13 @@ unpushed walk must recover and ``dv_max`` must fall (otherwise the limit is repo
 ``tolerance``.  It assumes recovery is monotone in Δv (the limit is the edge of the bracket it
 found; a recovered island above a fall is not searched).
 
+The physical ceiling (:func:`lip_ceiling`, :mod:`biped_balance.control.gait.ceiling`): per direction
+and onset, the largest Δv that any stepping strategy captures on the LIP of the walk's CoM height with
+NAO's sole (toe 0.10 m, heel 0.05 m, half-width 0.044 m), NAO's step bounds
+(:data:`~biped_balance.control.gait.footsteps.NAO_GAIT`: ±0.08 m, ankle separation 0.088-0.16 m, no
+cross-over) and its shortest single support (0.25 s), unlimited steps, from the DCM of the walk's ZMP
+preview plan at the onset.
+
 Δv is compared across robots as ``Δv / sqrt(g h)`` (:func:`~biped_balance.model.support.normalised_dv`)
 with ``h`` the walk's CoM height (``com_height`` of :class:`~biped_balance.mujoco.walk.WalkSpec`) for NAO and
 :data:`~biped_balance.studies.polar.study.ATLAS_COM_HEIGHT` for Atlas.
@@ -36,12 +43,14 @@ from typing import Any
 import numpy as np
 from tqdm import tqdm
 
+from biped_balance.control.gait.ceiling import PushCeiling
 from biped_balance.model.params import ParameterError
 from biped_balance.model.support import normalised_dv
 from biped_balance.mujoco.walk import PUSH_DIRECTIONS, WalkPush, WalkSpec, robot_mass, run_walk, walk_model
 
 __all__ = [
     "ATLAS_LONG",
+    "CEILING_STEPS",
     "LONG_DURATION",
     "LONG_PHASE",
     "PROTOCOLS",
@@ -50,6 +59,7 @@ __all__ = [
     "WalkPushResult",
     "WalkPushSpec",
     "bisections",
+    "lip_ceiling",
     "protocol_spec",
     "run",
 ]
@@ -67,6 +77,8 @@ ATLAS_LONG = {"forward": 1.2, "backward": 1.3, "inward": 0.45, "outward": 0.35}
 
 G = 9.81
 """Gravity, m/s² (MuJoCo's model)."""
+CEILING_STEPS: int | None = None
+"""Steps the LIP ceiling allows (None: unlimited; :func:`~biped_balance.control.gait.ceiling.push_ceiling`)."""
 
 
 @dataclass(frozen=True)
@@ -234,6 +246,15 @@ class WalkPushResult:
         """
         return float(normalised_dv(dv, com_height=self.com_height, g=G))
 
+    def ceilings(self) -> tuple[PushCeiling, ...]:
+        """The LIP ceiling of each limit's push (:func:`lip_ceiling`), in the order of ``limits``.
+
+        Returns
+        -------
+        tuple of PushCeiling
+        """
+        return tuple(lip_ceiling(self.spec, lim.direction, lim.phase) for lim in self.limits)
+
     def worst(self, direction: str) -> PushLimit:
         """The phase with the smallest recovered Δv in ``direction`` (the one a robot passing every phase must pass).
 
@@ -257,7 +278,10 @@ class WalkPushResult:
         list of dict
             ``direction``, ``nao_dv`` (m/s), ``nao_normalised``, ``atlas_dv`` (m/s, low and high),
             ``atlas_normalised`` (low, high), ``ratio`` (NAO's normalised over Atlas's, against
-            Atlas's high and low figures: ``[nao/high, nao/low]``).
+            Atlas's high and low figures: ``[nao/high, nao/low]``), ``ceiling_dv`` (the smallest LIP
+            ceiling over the phases, m/s: what a robot passing every phase could at best pass),
+            ``ceiling_phase``, ``ceiling_normalised`` and ``atlas_possible`` (whether that ceiling
+            beats Atlas's high figure).
         """
         from biped_balance.studies.polar.study import ATLAS_ANCHORS, ATLAS_COM_HEIGHT
 
@@ -265,8 +289,10 @@ class WalkPushResult:
         if self.spec.protocol == "long":
             atlas = {d: (v, v) for d, v in ATLAS_LONG.items()}
         rows = []
+        ceilings = list(zip(self.limits, self.ceilings(), strict=True))
         for direction in self.spec.directions:
             worst, (dv_low, dv_high) = self.worst(direction), atlas[direction]
+            lim_c, ceiling = min(((lim, c) for lim, c in ceilings if lim.direction == direction), key=lambda x: x[1].dv)
             nao = self.normalised(worst.recovered)
             low, high = (float(v) for v in normalised_dv([dv_low, dv_high], com_height=ATLAS_COM_HEIGHT))
             rows.append(
@@ -279,6 +305,10 @@ class WalkPushResult:
                     "atlas_dv": [dv_low, dv_high],
                     "atlas_normalised": [low, high],
                     "ratio": [nao / high, nao / low],
+                    "ceiling_dv": ceiling.dv,
+                    "ceiling_phase": lim_c.phase,
+                    "ceiling_normalised": self.normalised(ceiling.dv),
+                    "atlas_possible": self.normalised(ceiling.dv) > high,
                 }
             )
         return rows
@@ -324,11 +354,79 @@ class WalkPushResult:
             "com_height": self.com_height,
             "atlas_com_height": ATLAS_COM_HEIGHT,
             "unpushed_fell": self.unpushed_fell,
-            "limits": [{**asdict(lim), "recovered_normalised": self.normalised(lim.recovered)} for lim in self.limits],
+            "limits": [
+                {
+                    **asdict(lim),
+                    "recovered_normalised": self.normalised(lim.recovered),
+                    "lip_ceiling": asdict(c),
+                    "lip_ceiling_normalised": self.normalised(c.dv),
+                }
+                for lim, c in zip(self.limits, self.ceilings(), strict=True)
+            ],
+            "lip_ceiling": "N-step capturability of the LIP with NAO's sole and step bounds, unlimited steps, no "
+            "cross-over (biped_balance.control.gait.ceiling): the largest dv any stepping strategy captures",
             "comparison": self.comparison(),
             "walks": self.walks,
             "elapsed_s": self.elapsed_s,
         }
+
+
+def lip_ceiling(spec: WalkPushSpec, direction: str, phase: float, *, steps: int | None = CEILING_STEPS) -> PushCeiling:
+    """The LIP's N-step ceiling for one push of the study (module docstring).
+
+    Parameters
+    ----------
+    spec : WalkPushSpec
+        The study (its walk, step pushed and push duration).
+    direction : str
+        One of :data:`~biped_balance.mujoco.walk.PUSH_DIRECTIONS`.
+    phase : float
+        Push onset, fraction of the single support.
+    steps : int or None, keyword-only
+        N, the current step counted (None: unlimited).
+
+    Returns
+    -------
+    PushCeiling
+        ``dv`` the ceiling, m/s; ``dcm`` the planned DCM's offset from the stance ankle along the push
+        at the onset, m.
+    """
+    from biped_balance.control.gait.ceiling import push_ceiling
+    from biped_balance.control.gait.footsteps import NAO_GAIT, support_phases
+    from biped_balance.control.gait.preview import preview_control
+    from biped_balance.model.nao import DCM_PERIOD, NAO_FOOT
+    from biped_balance.mujoco.walk_spec import push_window
+
+    push = spec.push(direction, phase, 0.0)
+    plan = spec.walk.plan()
+    phases = support_phases(plan)
+    singles = [i for i, kind in enumerate(phases.kinds) if kind == "single"]
+    i = singles[spec.step - 1]
+    _, _, unit = push_window(plan, push, 1e-3)
+    pattern = preview_control(plan, com_height=spec.walk.com_height, period=DCM_PERIOD)
+    omega = math.sqrt(G / spec.walk.com_height)
+    single = float(phases.ends[i] - phases.starts[i])
+    onset = float(phases.starts[i]) + phase * single
+    k = min(round(onset / DCM_PERIOD), pattern.com.shape[0] - 1)
+    stance = np.asarray(plan.positions[int(phases.feet[i, 0])], dtype=float)
+    dcm = float((pattern.com[k] + pattern.com_velocity[k] / omega - stance) @ unit)
+    g = NAO_GAIT
+    reach, advances = {
+        "forward": (NAO_FOOT.toe, (g.step_length, g.step_length)),
+        "backward": (NAO_FOOT.heel, (g.step_length_back, g.step_length_back)),
+        "outward": (NAO_FOOT.width / 2, (g.max_width, -g.min_width)),
+        "inward": (NAO_FOOT.width / 2, (-g.min_width, g.max_width)),
+    }[direction]
+    return push_ceiling(
+        dcm=dcm,
+        elapsed=phase * single,
+        duration=spec.duration,
+        omega=omega,
+        reach=reach,
+        advances=advances,
+        min_step_time=g.step_time,
+        steps=steps,
+    )
 
 
 def protocol_spec(protocol: str, walk: WalkSpec, *, adaptation: str = "none", **options: Any) -> WalkPushSpec:
