@@ -7,7 +7,15 @@ import pytest
 
 from biped_balance.control.gait.footsteps import NAO_GAIT
 from biped_balance.model.params import ParameterError
-from biped_balance.mujoco.walk_adapt import CROSS_REACH, MAX_STEP_TIME, MIN_STEP_TIME, adapted_step
+from biped_balance.mujoco.walk_adapt import (
+    CROSS_REACH,
+    MAX_STEP_TIME,
+    MIN_STEP_TIME,
+    STANCE_COP,
+    AdaptedStep,
+    adapted_plan,
+    adapted_step,
+)
 
 OMEGA = math.sqrt(9.81 / 0.26)
 PLANNED = np.array([0.04, -0.1])  # a right step of the default walk: 0.04 m forward, ankles 0.1 m apart
@@ -68,16 +76,50 @@ def test_a_dcm_past_the_stance_ankle_asks_for_a_cross_over_within_its_reach():
     assert crossed and within_limits(step, crossed=True) and step[1] > 0  # lands left of the left stance ankle
 
 
+def plan_for(error, **options):
+    args = {"planned": PLANNED, "elapsed": 0.1, "step_time": 0.4, "omega": OMEGA, "swing": "right", "timing": False}
+    return adapted_plan(PLAN_DCM + np.asarray(error, dtype=float), PLAN_DCM, **{**args, **options})
+
+
+def test_with_the_stance_cop_a_small_error_moves_the_step_less_and_the_cop_within_its_box():
+    point, with_cop = plan_for((0.004, 0.0)), plan_for((0.004, 0.0), cop=STANCE_COP)
+    np.testing.assert_array_equal(point.cop, np.zeros(2))
+    assert 0 < with_cop.step[0] - PLANNED[0] < point.step[0] - PLANNED[0]  # both forward, the CoP takes a share
+    assert 0 < with_cop.cop[0] <= STANCE_COP.front + 1e-12 and abs(with_cop.cop[1]) <= STANCE_COP.side + 1e-12
+    unchanged = plan_for((0.0, 0.0), cop=STANCE_COP, timing=True)  # on the plan: the planned step, time and CoP
+    np.testing.assert_allclose(unchanged.step, PLANNED, atol=1e-6)
+    np.testing.assert_allclose(unchanged.cop, 0.0, atol=1e-9)
+    assert unchanged.duration == 0.4 and not unchanged.retimed
+
+
+def test_once_retimed_the_step_time_stays_free():
+    small = plan_for((0.005, 0.0), timing=True)  # the location alone suffices: the time is not freed
+    assert small.duration == 0.4 and not small.retimed
+    latched = plan_for((0.005, 0.0), timing=True, retimed=True)
+    assert latched.retimed and latched.duration != 0.4  # free: the QP trades the time against the location
+    assert MIN_STEP_TIME - 1e-9 <= latched.duration <= MAX_STEP_TIME + 1e-9
+    assert plan_for((0.05, 0.0), timing=True).retimed  # a large error frees it by itself
+
+
+def test_an_adapted_step_is_validated():
+    with pytest.raises(ParameterError, match="duration"):
+        AdaptedStep(np.zeros(2), 0.0, False, np.zeros(2))
+    with pytest.raises(ParameterError, match="offsets"):
+        AdaptedStep(np.zeros(3), 0.4, False, np.zeros(2))
+
+
 mujoco = pytest.importorskip("mujoco")
 
 from biped_balance.mujoco.walk import WalkPush, WalkSpec, run_walk, walk_model  # noqa: E402
 
 WALK = WalkSpec(steps=6)
 # found by trying, on step 3: a quick push forward (0.4 m/s for 0.05 s at 20 % of the single support) fells the
-# fixed-timing walk and the location adaptation recovers it; a long push outward (0.7 m/s for 0.32 s from 10 %)
-# fells both and the location + timing adaptation recovers it
+# fixed-timing walk and the location adaptation, and the location + timing adaptation recovers it; a quick push
+# forward at 45 % (0.45 m/s) and a long push forward (0.6 m/s for 0.32 s from 10 %) fell the fixed-timing walk and
+# the location adaptation recovers them
 QUICK = WalkPush(direction="forward", phase=0.2, dv=0.4, step=3)
-LONG = WalkPush(direction="outward", phase=0.1, dv=0.7, duration=0.32, step=3)
+MID = WalkPush(direction="forward", phase=0.45, dv=0.45, step=3)
+LONG = WalkPush(direction="forward", phase=0.1, dv=0.6, duration=0.32, step=3)
 
 
 @pytest.fixture(scope="module")
@@ -92,13 +134,26 @@ def test_the_default_adaptation_is_none_and_leaves_the_walk_bit_identical(model)
         np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
 
 
+def test_the_adaptive_walk_unpushed_keeps_to_the_plan_and_commands_the_stance_cop(model):
+    planned = WALK.plan().positions
+    for stance_cop in (None, STANCE_COP):
+        result = run_walk(WALK, model=model, adaptation="location+timing", stance_cop=stance_cop)
+        assert not result.fell and result.steps_taken == WALK.steps + 1
+        # the footsteps creep ahead of the plan a little (the QP steps from the measured stance ankle; measured
+        # 0.045 m with the point foot and 0.052 m with the stance CoP after 6 steps)
+        assert np.abs(result.footsteps - planned).max() < 0.07
+    with pytest.raises(ParameterError, match="stance_cop needs an adaptation"):
+        run_walk(WALK, model=model, stance_cop=STANCE_COP)
+
+
 def test_an_unknown_adaptation_is_named(model):
     with pytest.raises(ParameterError, match="adaptation must be one of none, location, location\\+timing"):
         run_walk(WalkSpec(steps=2), model=model, adaptation="timing")
 
 
 @pytest.mark.parametrize(
-    ("push", "fails", "adaptation"), [(QUICK, (), "location"), (LONG, ("location",), "location+timing")]
+    ("push", "fails", "adaptation"),
+    [(QUICK, ("location",), "location+timing"), (MID, (), "location"), (LONG, (), "location")],
 )
 def test_a_push_that_fells_the_fixed_timing_walk_is_recovered_with_adaptation(model, push, fails, adaptation):
     assert run_walk(WALK, model=model, push=push).fell

@@ -220,6 +220,7 @@ def run_walk(
     dcm_gain: float = DCM_GAIN,
     push: WalkPush | None = None,
     adaptation: str = "none",
+    stance_cop: Any | None = None,
 ) -> WalkResult:
     """Walk NAO, or the robot of ``spec.robot``, in MuJoCo as ``spec`` says (see the module docstring).
 
@@ -241,6 +242,10 @@ def run_walk(
     adaptation : {"none", "location", "location+timing"}, keyword-only
         Online step adjustment (:mod:`biped_balance.mujoco.walk_adapt`): none (the planned walk, the
         default), the next footstep's location, or its location and the step time.
+    stance_cop : StanceCop or None, keyword-only
+        With an adaptation, the stance CoP as a decision variable of its QP, commanded
+        (:func:`~biped_balance.mujoco.walk_adapt.run_adaptive_walk`, e.g.
+        :data:`~biped_balance.mujoco.walk_adapt.STANCE_COP`); None: the point-foot QP.
 
     Returns
     -------
@@ -250,7 +255,8 @@ def run_walk(
     Raises
     ------
     ParameterError
-        For a ``dcm_gain`` out of range, an unknown adaptation, a push's step past the walk's steps,
+        For a ``dcm_gain`` out of range, an unknown adaptation, a ``stance_cop`` without one, a push's step
+        past the walk's steps,
         a CoM height the legs cannot reach at the start, or another robot without its model or
         with an adaptation (NAO's only).
     """
@@ -259,6 +265,8 @@ def run_walk(
 
     if adaptation not in ADAPTATIONS:
         raise ParameterError(f"adaptation must be one of {', '.join(ADAPTATIONS)} (got {adaptation!r})")
+    if stance_cop is not None and adaptation == "none":
+        raise ParameterError("stance_cop needs an adaptation (location or location+timing): it is the step QP's")
     mujoco = load_mujoco()
     steered = spec.steered
     robot = spec.walker
@@ -272,7 +280,9 @@ def run_walk(
         raise ParameterError(f"model must be {need} for hip_yaw={spec.hip_yaw!r}, turn={spec.turn:g}")
     plan = spec.plan()
     if adaptation != "none":
-        return run_adaptive_walk(spec, model=model, dcm_gain=dcm_gain, push=push, adaptation=adaptation)
+        return run_adaptive_walk(
+            spec, model=model, dcm_gain=dcm_gain, push=push, adaptation=adaptation, stance_cop=stance_cop
+        )
     window = push_window(plan, push, float(model.opt.timestep)) if push is not None else None
     period = robot.period
     pattern = preview_control(plan, com_height=spec.com_height, period=period)

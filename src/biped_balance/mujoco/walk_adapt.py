@@ -23,8 +23,13 @@ backward one with HipYawPitch welded too), so they are refused.
    ankle separation [0.088, 0.16] m towards the swing side), its nominal gait the planned
    step and single support.  It is given the DCM its own nominal gait expects at that
    instant plus the error of the DCM measured in MuJoCo (whole-body CoM plus its velocity
-   over ``omega``) from the one the ZMP preview plan expects: on the plan it answers the
-   planned step.  (The QP's nominal gait, a point-foot LIP without double support, is not
+   over ``omega``) from the one the walk tracks at that instant, the online preview's (item 3,
+   over the adjusted footsteps and timeline): on the plan it answers the planned step.  (Taken
+   from the original plan instead, the error grew with every adjusted step: a step moved ahead
+   made the online reference, and so the robot, go faster than the original plan, which the QP
+   read as a larger error and answered with a step further ahead; measured, it held the
+   recovered quick pushes well below the fixed walk's, docs/walking.md.)
+   (The QP's nominal gait, a point-foot LIP without double support, is not
    the preview plan's: given the measured DCM alone it would move every step of an
    unpushed walk by centimetres.)  Every later footstep moves with the adjusted one (the
    walk goes on from where the foot lands).  ``location``: the step time is held (``tau``
@@ -35,7 +40,9 @@ backward one with HipYawPitch welded too), so they are refused.
    ``[max(elapsed, 0.25 s), 0.8 s]`` (NAO's shortest step, :data:`MIN_STEP_TIME`, and
    :data:`MAX_STEP_TIME`), and the rest of the timeline shifts with it (with the time
    always free, the QP re-timed the steps of an unpushed walk for its tracking errors
-   and falls came sooner).  A cross-over
+   and falls came sooner).  Once freed, the time stays free for the rest of that single
+   support (``adapted_plan(retimed=True)``; letting it fall back to the planned time when the
+   test failed for one period made the swing's speed flip from period to period).  A cross-over
    (``cross_over``: a second QP with the landing up to ``l_x = 0.062`` m past the stance
    ankle, :meth:`~biped_balance.model.lateral_lip.LateralStepLimits.cross_reach`, the
    cheaper answer taken) is in :func:`adapted_step` but off in the MuJoCo walk: NAO's soles
@@ -79,7 +86,7 @@ from biped_balance.control.gait.footsteps import (
     zmp_reference,
 )
 from biped_balance.control.gait.preview import preview_control
-from biped_balance.control.gait.step_adjustment import NominalStep, adjust_step, nominal_offset
+from biped_balance.control.gait.step_adjustment import NominalStep, StanceCop, adjust_step, nominal_offset
 from biped_balance.model.dynamics import FloatArray
 from biped_balance.model.lateral_lip import NAO_SIDE_STEPS
 from biped_balance.model.nao import DCM_PERIOD, FOOT_HEIGHT
@@ -91,8 +98,11 @@ __all__ = [
     "CROSS_REACH",
     "FREEZE",
     "MAX_STEP_TIME",
+    "STANCE_COP",
     "TIMING_TRIGGER",
     "Adaptation",
+    "AdaptedStep",
+    "adapted_plan",
     "adapted_step",
     "run_adaptive_walk",
 ]
@@ -119,6 +129,12 @@ ANKLE_REACH = 0.02
 0.47 s from one period to the next (and the walk fall under pushes of 0.05 m/s)."""
 
 
+STANCE_COP = StanceCop(front=ANKLE_REACH, back=ANKLE_REACH, side=ANKLE_REACH, weight=10.0)
+"""The stance CoP of the step QP when the walk asks for it (``run_adaptive_walk(stance_cop=STANCE_COP)``,
+:class:`~biped_balance.control.gait.step_adjustment.StanceCop`): :data:`ANKLE_REACH` each way from where the walk's own
+CoP is, weighted 10 (the step's location 1, the offset 1000).  Of the weights 0.1, 1 and 10 tried on four quick-push
+cells, 10 recovered the most; none beat the point-foot QP (docs/walking.md)."""
+
 CROSS_REACH = NAO_SIDE_STEPS.cross_reach()
 """How far past the stance ankle a cross-over may land, m (:data:`~biped_balance.model.lateral_lip.NAO_SIDE_STEPS`:
 0.16 - 0.098 = 0.062 m)."""
@@ -135,8 +151,49 @@ def adapted_step(
     swing: Side,
     timing: bool,
     cross_over: bool = False,
+    cop: StanceCop | None = None,
 ) -> tuple[FloatArray, float, bool]:
-    """The QP's step for the DCM error (module docstring, item 1).
+    """:func:`adapted_plan`'s step, duration and whether it crosses over (its parameters).
+
+    Returns
+    -------
+    step : ndarray (2,)
+        Next footstep minus the stance ankle, m, within NAO's bounds.
+    duration : float
+        The single support's duration, s (``step_time`` without ``timing``).
+    crossed : bool
+        Whether the answer is a cross-over.
+    """
+    answer = adapted_plan(
+        dcm,
+        dcm_plan,
+        planned=planned,
+        elapsed=elapsed,
+        step_time=step_time,
+        omega=omega,
+        swing=swing,
+        timing=timing,
+        cross_over=cross_over,
+        cop=cop,
+    )
+    return answer.step, answer.duration, answer.crossed
+
+
+def adapted_plan(
+    dcm: FloatArray,
+    dcm_plan: FloatArray,
+    *,
+    planned: FloatArray,
+    elapsed: float,
+    step_time: float,
+    omega: float,
+    swing: Side,
+    timing: bool,
+    cross_over: bool = False,
+    cop: StanceCop | None = None,
+    retimed: bool = False,
+) -> AdaptedStep:
+    """The QP's step, time and stance CoP for the DCM error (module docstring, item 1).
 
     The QP (:func:`~biped_balance.control.gait.step_adjustment.adjust_step`, NAO's step
     bounds about the stance ankle) is given the DCM its own nominal gait (the planned step and
@@ -166,15 +223,20 @@ def adapted_step(
         held at ``step_time``).
     cross_over : bool, keyword-only
         Allow a cross-over landing.
+    cop : StanceCop or None, keyword-only
+        The stance CoP as a decision variable of the QP (e.g. :data:`STANCE_COP`), the timing then freed when the
+        step is saturated and the touchdown DCM still more than :data:`TIMING_TRIGGER` off; None: the point foot,
+        the timing freed by the :data:`ANKLE_REACH` test (module docstring).
+    retimed : bool, keyword-only
+        With ``timing``: the step time was freed earlier in this single support, so it stays free (without
+        it, the time fell back to the planned one whenever the test failed for a period, and the swing's
+        speed flipped with it).
 
     Returns
     -------
-    step : ndarray (2,)
-        Next footstep minus the stance ankle, m, within NAO's bounds.
-    duration : float
-        The single support's duration, s (``step_time`` without ``timing``).
-    crossed : bool
-        Whether the answer is a cross-over.
+    AdaptedStep
+        The step (within NAO's bounds), the single support's duration (``step_time`` without
+        ``timing``), whether it crosses over and the planned stance CoP offset, all in the stance frame.
     """
     width = max(abs(float(planned[1])), 1e-3)
     nominal = NominalStep(length=float(planned[0]), width=width, time=step_time)
@@ -201,6 +263,7 @@ def adapted_step(
                 max_step_time=t_max,
                 lateral=region,
                 weights=WEIGHTS,
+                cop=cop,
             )
             for region in regions
         ]
@@ -209,19 +272,55 @@ def adapted_step(
 
     answer, crossed = solve(xi, fixed, step_time)
     timing = timing and _saturated(answer.footstep, sign, crossed)
-    if timing:
+    if timing and cop is not None:
+        # the QP's CoP already took what the stance sole absorbs: is the touchdown DCM still off?
+        timing = float(np.linalg.norm(np.asarray(answer.offset) - b_nom)) > TIMING_TRIGGER
+    elif timing:
         # the error beyond what the stance ankle's CoP absorbs by touchdown: does it still saturate the step?
         error = np.asarray(dcm, dtype=float) - np.asarray(dcm_plan, dtype=float)
         absorbed = ANKLE_REACH * (1.0 - math.exp(-omega * max(step_time - elapsed, 0.0)))
         beyond, _ = solve(xi_nom + np.sign(error) * np.maximum(np.abs(error) - absorbed, 0.0), fixed, step_time)
         residual = float(np.linalg.norm(np.asarray(beyond.offset) - b_nom))
         timing = residual > TIMING_TRIGGER and _saturated(beyond.footstep, sign, crossed)
+    duration = step_time
+    timing = timing or retimed
     if timing:
         answer, crossed = solve(
             xi, dataclasses.replace(NAO_GAIT, step_time=MIN_STEP_TIME), max(MAX_STEP_TIME, step_time)
         )
-        return np.asarray(answer.footstep), float(answer.step_time), crossed
-    return np.asarray(answer.footstep), step_time, crossed
+        duration = float(answer.step_time)
+    return AdaptedStep(np.asarray(answer.footstep), duration, crossed, np.asarray(answer.cop), timing)
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class AdaptedStep:
+    """The answer of :func:`adapted_plan` for one control period.
+
+    Attributes
+    ----------
+    step : ndarray (2,)
+        Next footstep minus the stance ankle, m (stance frame), within NAO's bounds.
+    duration : float
+        The single support's duration, s.
+    crossed : bool
+        Whether the answer is a cross-over.
+    cop : ndarray (2,)
+        The stance CoP's offset the QP plans until touchdown, m (stance frame; zeros for the point foot).
+    retimed : bool
+        Whether the step time was free in this answer.
+    """
+
+    step: FloatArray
+    duration: float
+    crossed: bool
+    cop: FloatArray
+    retimed: bool = False
+
+    def __post_init__(self) -> None:
+        if np.shape(self.step) != (2,) or np.shape(self.cop) != (2,):
+            raise ParameterError("step and cop must be (x, y) offsets, m")
+        if not (math.isfinite(self.duration) and self.duration > 0):
+            raise ParameterError(f"duration must be > 0 s (got {self.duration!r})")
 
 
 def _saturated(step: FloatArray, sign: float, crossed: bool) -> bool:
@@ -244,6 +343,7 @@ def run_adaptive_walk(
     push: Any,
     adaptation: Adaptation,
     cross_over: bool = False,
+    stance_cop: StanceCop | None = None,
 ) -> Any:
     """Walk NAO in MuJoCo with online step adjustment (module docstring); :func:`run_walk`'s other steps.
 
@@ -341,6 +441,8 @@ def run_adaptive_walk(
     foot_z = np.full(2, FOOT_HEIGHT)
     yaw_from = foot_yaw.copy()  # the swing foot's heading at lift-off
     t_go = t_end = math.nan
+    retimed = False
+    cop_cmd = np.zeros(2)  # the QP's stance CoP offset (world frame), commanded through the preview's ZMP reference
     k = 0
     end = float(phases.ends[-1])
 
@@ -362,6 +464,7 @@ def run_adaptive_walk(
         # entering a single support
         if phases.kinds[i] == "single" and i > completed and current != i and tp < phases.ends[i]:
             current, duration, progress = i, float(phases.ends[i] - phases.starts[i]), 0.0
+            retimed = False  # the step time freed in this single support (adapted_plan's retimed)
             b = int(phases.feet[i, 0]) + 1
             side = 0 if plan.sides[b] == "left" else 1
             anchor_xy, anchor_h = foot_xy[side].copy(), 0.0
@@ -382,7 +485,11 @@ def run_adaptive_walk(
             transfer=plan.transfer,
             rest=plan.rest,
         )
-        ref = zmp_reference(adjusted, plan_time(t + period * np.arange(N + 1)))
+        ahead = t + period * np.arange(N + 1)
+        ref = zmp_reference(adjusted, plan_time(ahead))
+        if current >= 0 and stance_cop is not None:
+            # the QP's stance CoP, until the adapted touchdown: the preview plans the CoM for it
+            ref[ahead < phases.starts[current] + shift + duration - 1e-9] += cop_cmd
         com_ref, vel_ref = x[0].copy(), x[1].copy()
         e = gains.C @ x - ref[0]
         du = -gains.integral * e - gains.state @ dx - gains.preview @ np.diff(ref, axis=0)
@@ -404,12 +511,10 @@ def run_adaptive_walk(
             side = 0 if plan.sides[b] == "left" else 1
             elapsed = max(0.0, t - (phases.starts[current] + shift))
             if progress < FREEZE:
-                t_nom = float(phases.ends[current] - phases.starts[current])
-                tq = float(phases.starts[current]) + min(elapsed * t_nom / duration, t_nom - 1e-9)
-                kq = min(round(tq / period), pattern.com.shape[0] - 1)
-                dcm_plan = pattern.com[kq] + pattern.com_velocity[kq] / omega - original[stance]
+                # the DCM the walk tracks now: the online preview's, over the adjusted footsteps and timeline
+                dcm_plan = com_ref + vel_ref / omega - positions[stance]
                 heading = float(plan.yaw[stance])  # the QP works in the stance foot's planned frame
-                step, new_duration, _ = adapted_step(
+                answer = adapted_plan(
                     _rotate(dcm, -heading),
                     _rotate(dcm_plan, -heading),
                     planned=_rotate(original[b] - original[stance], -heading),
@@ -419,7 +524,12 @@ def run_adaptive_walk(
                     swing=plan.sides[b],
                     timing=timing,
                     cross_over=cross_over,
+                    cop=stance_cop,
+                    retimed=retimed,
                 )
+                step, new_duration = answer.step, answer.duration
+                retimed = retimed or answer.retimed
+                cop_cmd = _rotate(answer.cop, heading)
                 stance_xy = np.array(loop.data.xpos[loop.feet_ids[1 - side], :2])
                 landing = stance_xy + _rotate(step, heading)
                 delta = landing - positions[b]
@@ -444,6 +554,7 @@ def run_adaptive_walk(
                 if current == singles[-1]:
                     t_end = t + period
                 completed, current = current, -1
+                cop_cmd = np.zeros(2)
         feet = np.column_stack([foot_xy, foot_z])
         swing = np.array([swung if swung >= 0 and sd == side else -1 for sd in range(2)])
         if steered:

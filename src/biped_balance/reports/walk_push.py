@@ -40,7 +40,8 @@ def render(result: WalkPushResult) -> str:
     """
     spec, walk = result.spec, result.spec.walk
     lines = [
-        f"# Pushes while NAO walks in MuJoCo ({_PROTOCOL[spec.protocol]}, {_TIMING[spec.adaptation]})",
+        f"# Pushes while NAO walks in MuJoCo ({_PROTOCOL[spec.protocol]}, {_TIMING[spec.adaptation]}"
+        + (", stance CoP in the step QP)" if spec.stance_cop else ")"),
         "",
         f"Step {spec.step} of a walk of {walk.steps} steps of {walk.step_length:g} m in {walk.step_time:g} s, "
         f"CoM {walk.com_height:g} m: a horizontal force Δv·m/{spec.duration:g} s on the torso at its CoM "
@@ -135,7 +136,8 @@ def render_all(results: Sequence[WalkPushResult]) -> str:
             atlas_n = f"{nlo:.3f}" if nlo == nhi else f"{nlo:.3f}-{nhi:.3f}"
             ratio = f"{rlo:.2f}" if nlo == nhi else f"{rlo:.2f}-{rhi:.2f}"
             lines.append(
-                f"| {result.spec.protocol} | {result.spec.adaptation} | {row['direction']} | "
+                f"| {result.spec.protocol} | {result.spec.adaptation}{' + CoP' if result.spec.stance_cop else ''} | "
+                f"{row['direction']} | "
                 f"{_dv(row['nao_dv'], row['nao_bracketed'])} | {row['nao_normalised']:.3f} | {atlas_n} | {ratio} | "
                 f"{_ceiling(row)} |"
             )

@@ -198,3 +198,20 @@ def test_the_comparison_says_whether_the_ceiling_beats_atlas():
     assert row["ceiling_normalised"] == pytest.approx(row["ceiling_dv"] / math.sqrt(9.81 * 0.26))
     assert row["atlas_possible"] == (row["ceiling_normalised"] > row["atlas_normalised"][1])
     assert result.as_dict()["limits"][1]["lip_ceiling"]["dv"] == ceilings[1].dv
+
+
+def test_the_stance_cop_needs_an_adaptation_and_is_recorded():
+    with pytest.raises(ParameterError, match="stance_cop"):
+        WalkPushSpec(stance_cop=True)
+    with pytest.raises(ParameterError, match="stance_cop"):
+        WalkPushSpec(adaptation="location", stance_cop=1)
+    spec = WalkPushSpec(adaptation="location", stance_cop=True, directions=("forward",), phases=(0.2,))
+    result = WalkPushResult(
+        spec=spec,
+        limits=(PushLimit("forward", 0.2, 0.3, 0.325, True, 7, 3.0),),
+        mass=5.3,
+        unpushed_fell=False,
+        walks=8,
+        elapsed_s=1.0,
+    )
+    assert result.as_dict()["spec"]["stance_cop"] is True

@@ -23,8 +23,21 @@ max_width]`` towards the swing side, from
 :class:`~biped_balance.control.gait.footsteps.GaitLimits`) and
 ``e^{omega max(T_min, t)} <= tau <= e^{omega T_max}``.  The equality is
 substituted for ``b``, leaving three unknowns ``(tau, u_T)``; DAQP
-(:mod:`biped_balance.control.qp`) solves it.  The nominal offset of a
-periodic gait of step length ``L``, width ``w`` and time ``T_nom`` (eq. 12):
+(:mod:`biped_balance.control.qp`) solves it.
+
+With ``cop`` the stance foot's CoP is a decision variable too (Khadiv, Kleff, Herzog, Moosavian,
+Schaal, Righetti, "Step timing adjustment: a step toward generating robust gaits", IEEE-RAS
+Humanoids 2016): held at ``u_0 + delta`` until touchdown, with ``delta`` within the sole's box
+``[-back, front] x [-side, side]`` in the stance frame, it moves the touchdown DCM to
+
+``u_T + b = u_0 + (xi_meas - u_0) e^{-omega t} tau - q``,  ``q = delta (sigma - 1)``, ``sigma = e^{-omega t} tau``.
+
+The product ``delta sigma`` is bilinear, but in the unknowns ``(tau, u_T, q)`` the dynamics are linear
+and the box on ``delta`` becomes the linear ``-back (sigma - 1) <= q_x <= front (sigma - 1)`` (and
+the same sideways, in the stance frame), since ``sigma >= 1``: the QP stays exact and convex, with
+``a_q |q|^2`` added to the cost.  ``q`` is the DCM displacement the CoP produces by touchdown, m.
+
+The nominal offset of a periodic gait of step length ``L``, width ``w`` and time ``T_nom`` (eq. 12):
 ``b_nom = (L / (tau_nom - 1), ± w / (tau_nom + 1))`` in the stance frame, the
 lateral part pointing back towards the stance foot's side.
 
@@ -36,7 +49,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -49,6 +62,7 @@ from biped_balance.model.params import ParameterError
 __all__ = [
     "MAX_STEP_TIME_RANGE",
     "NominalStep",
+    "StanceCop",
     "StepAdjustment",
     "SteppingRun",
     "adjust_step",
@@ -94,6 +108,38 @@ class NominalStep:
             raise ParameterError(f"width must be > 0 m (got {self.width:g})")
 
 
+_DAQP_INF = 1e30
+"""DAQP's infinite bound."""
+
+
+@dataclass(frozen=True)
+class StanceCop:
+    """The stance foot's CoP as a decision variable of :func:`adjust_step` (module docstring).
+
+    Attributes
+    ----------
+    front, back : float
+        How far the CoP may go ahead of and behind the stance ankle, m (>= 0), in its frame.
+    side : float
+        How far it may go to either side, m (>= 0).
+    weight : float
+        ``a_q``, the cost of the DCM displacement ``q`` the CoP produces by touchdown, 1/m² like the
+        other weights (> 0).
+    """
+
+    front: float
+    back: float
+    side: float
+    weight: float = 1.0
+
+    def __post_init__(self) -> None:
+        for name in ("front", "back", "side", "weight"):
+            if _finite(name, getattr(self, name)) < 0:
+                raise ParameterError(f"{name} must be >= 0 (got {getattr(self, name)!r})")
+        if not self.weight > 0:
+            raise ParameterError(f"weight must be > 0 (got {self.weight!r})")
+
+
 def nominal_offset(step: NominalStep, *, omega: float, swing: Side) -> FloatArray:
     """The periodic gait's DCM offset at touchdown, ``b_nom``, in the stance foot's frame (x forward).
 
@@ -134,6 +180,9 @@ class StepAdjustment:
         DAQP's exit flag (1: optimal).
     cost : float
         The QP's objective at the answer (to choose between regions, e.g. a cross-over or not).
+    cop : ndarray (2,)
+        The stance CoP's offset from the stance ankle until touchdown, ``delta``, m (world frame;
+        zeros without :class:`StanceCop`).
     """
 
     footstep: FloatArray
@@ -142,6 +191,7 @@ class StepAdjustment:
     offset: FloatArray
     exit_flag: int
     cost: float = math.nan
+    cop: FloatArray = field(default_factory=lambda: np.zeros(2))
 
 
 def _rotation(yaw: float) -> FloatArray:
@@ -162,6 +212,7 @@ def adjust_step(
     max_step_time: float = 0.8,
     weights: tuple[float, float, float] = (1.0, 1e-3, 1000.0),
     lateral: tuple[float, float] | None = None,
+    cop: StanceCop | None = None,
 ) -> StepAdjustment:
     """Solve the step-adaptation QP (see the module docstring) for the measured DCM.
 
@@ -196,11 +247,15 @@ def adjust_step(
         (low < high); None: ``[limits.min_width, limits.max_width]``.  A negative range is a
         cross-over (the swing foot landing past the stance ankle, e.g. ``[-l_x, 0]`` with
         :meth:`~biped_balance.model.lateral_lip.LateralStepLimits.cross_reach`).
+    cop : StanceCop or None, keyword-only
+        The stance CoP as a decision variable (module docstring): its box and weight; None: the
+        point foot (the CoP held on the stance ankle).
 
     Returns
     -------
     StepAdjustment
-        The next footstep, the step time, ``tau`` and the predicted offset.
+        The next footstep, the step time, ``tau``, the predicted offset and, with ``cop``, the CoP
+        offset from the stance ankle.
 
     Raises
     ------
@@ -234,20 +289,34 @@ def adjust_step(
     tau_nom = math.exp(omega * nominal.time)
     b_nom = R @ nominal_offset(nominal, omega=omega, swing=swing)
     g = (xi - u0) * math.exp(-omega * t)  # u_T + b = u_0 + g tau
-    # unknowns z = (tau, u_x, u_y); b = u_0 + g tau - u
-    #   a_u |u - u_nom|^2 + a_tau (tau - tau_nom)^2 + a_b |g tau - u + (u_0 - b_nom)|^2
     c = u0 - b_nom
-    H = np.zeros((3, 3))
-    H[0, 0] = a_tau + a_b * float(g @ g)
-    H[0, 1:] = H[1:, 0] = -a_b * g
-    H[1:, 1:] = (a_u + a_b) * np.eye(2)
-    f = np.concatenate([[-a_tau * tau_nom + a_b * float(g @ c)], -a_u * u_nom - a_b * c])
+    if cop is None:
+        # unknowns z = (tau, u_x, u_y); b = u_0 + g tau - u
+        #   a_u |u - u_nom|^2 + a_tau (tau - tau_nom)^2 + a_b |g tau - u + (u_0 - b_nom)|^2
+        n = 3
+        H = np.zeros((3, 3))
+        H[0, 0] = a_tau + a_b * float(g @ g)
+        H[0, 1:] = H[1:, 0] = -a_b * g
+        H[1:, 1:] = (a_u + a_b) * np.eye(2)
+        f = np.concatenate([[-a_tau * tau_nom + a_b * float(g @ c)], -a_u * u_nom - a_b * c])
+    else:
+        # unknowns z = (tau, u_x, u_y, q_x, q_y); b = u_0 + g tau - q - u = M z + c, M = [g, -I, -I]
+        #   a_u |u - u_nom|^2 + a_tau (tau - tau_nom)^2 + a_b |M z + c|^2 + a_q |q|^2
+        n = 5
+        M = np.zeros((2, n))
+        M[:, 0] = g
+        M[:, 1:3] = M[:, 3:5] = -np.eye(2)
+        H = a_b * M.T @ M
+        H[0, 0] += a_tau
+        H[1:3, 1:3] += a_u * np.eye(2)
+        H[3:5, 3:5] += cop.weight * np.eye(2)
+        f = a_b * M.T @ c
+        f[0] -= a_tau * tau_nom
+        f[1:3] -= a_u * u_nom
     H, f = 2.0 * H, 2.0 * f
-    # bounds: tau (simple), then the step in the stance frame, R' (u - u_0)
+    # bounds: tau (simple), then the step in the stance frame, R' (u - u_0)[, then the CoP box]
     tau_low = math.exp(omega * max(limits.step_time, t))
     tau_high = math.exp(omega * t_max)
-    A = np.zeros((2, 3))
-    A[:, 1:] = R.T
     if lateral is None:
         lateral = (limits.min_width, limits.max_width)
     lo, hi = (_finite("lateral", v) for v in lateral)
@@ -255,19 +324,37 @@ def adjust_step(
         raise ParameterError(f"lateral must be a range (low < high), m (got {lateral!r})")
     lateral = (lo, hi) if sign > 0 else (-hi, -lo)
     offset0 = R.T @ u0
-    upper = np.array([tau_high, limits.step_length + offset0[0], lateral[1] + offset0[1]])
-    lower = np.array([tau_low, -limits.step_length_back + offset0[0], lateral[0] + offset0[1]])
+    rows = [np.concatenate([[0.0], R.T[0], np.zeros(n - 3)]), np.concatenate([[0.0], R.T[1], np.zeros(n - 3)])]
+    upper = [tau_high, limits.step_length + offset0[0], lateral[1] + offset0[1]]
+    lower = [tau_low, -limits.step_length_back + offset0[0], lateral[0] + offset0[1]]
+    if cop is not None:
+        e_t = math.exp(-omega * t)  # sigma = e_t tau
+        for axis, (low_reach, high_reach) in enumerate(((cop.back, cop.front), (cop.side, cop.side))):
+            q_row = np.concatenate([[0.0, 0.0, 0.0], R.T[axis]])
+            # (R' q)_axis <= high (sigma - 1)  and  (R' q)_axis >= -low (sigma - 1)
+            rows.append(q_row - np.concatenate([[high_reach * e_t], np.zeros(4)]))
+            upper.append(-high_reach)
+            lower.append(-_DAQP_INF)
+            rows.append(q_row + np.concatenate([[low_reach * e_t], np.zeros(4)]))
+            upper.append(_DAQP_INF)
+            lower.append(low_reach)
+    A = np.array(rows)
     daqp = import_daqp()
-    z, _, flag, _ = daqp.solve(H, f, A, upper, lower, np.zeros(3, dtype=np.int32))
+    z, _, flag, _ = daqp.solve(H, f, A, np.array(upper), np.array(lower), np.zeros(len(upper), dtype=np.int32))
     if flag < 1:
         raise ParameterError(f"the step-adjustment QP has no solution (DAQP exit flag {flag})")
     z = np.asarray(z, dtype=float)
     tau = float(z[0])
-    u = z[1:].copy()
-    b = u0 + g * tau - u
+    u = z[1:3].copy()
+    q = z[3:5].copy() if cop is not None else np.zeros(2)
+    b = u0 + g * tau - q - u
     cost = (
         a_u * float((u - u_nom) @ (u - u_nom)) + a_tau * (tau - tau_nom) ** 2 + a_b * float((b - b_nom) @ (b - b_nom))
     )
+    sigma = tau * math.exp(-omega * t)
+    if cop is not None:
+        cost += cop.weight * float(q @ q)
+    cop_offset = q / (sigma - 1.0) if cop is not None and sigma - 1.0 > 1e-12 else np.zeros(2)
     return StepAdjustment(
         footstep=u,
         step_time=math.log(tau) / omega,
@@ -275,6 +362,7 @@ def adjust_step(
         offset=b,
         exit_flag=int(flag),
         cost=cost,
+        cop=cop_offset,
     )
 
 

@@ -106,6 +106,9 @@ class WalkPushSpec:
         duration are the spec's own; :func:`protocol_spec` sets them).
     adaptation : str
         One of :data:`~biped_balance.mujoco.walk_adapt.ADAPTATIONS`.
+    stance_cop : bool
+        With an adaptation, the stance CoP in its QP (:data:`~biped_balance.mujoco.walk_adapt.STANCE_COP`,
+        commanded); False: the point-foot QP.
     """
 
     walk: WalkSpec = field(default_factory=WalkSpec)
@@ -117,10 +120,13 @@ class WalkPushSpec:
     duration: float = 0.05
     protocol: str = "quick"
     adaptation: str = "none"
+    stance_cop: bool = False
 
     def __post_init__(self) -> None:
         from biped_balance.mujoco.walk_adapt import ADAPTATIONS
 
+        if not isinstance(self.stance_cop, bool) or (self.stance_cop and self.adaptation == "none"):
+            raise ParameterError(f"stance_cop must be a bool, True only with an adaptation (got {self.stance_cop!r})")
         if self.protocol not in PROTOCOLS:
             raise ParameterError(f"protocol must be one of {', '.join(PROTOCOLS)} (got {self.protocol!r})")
         if self.adaptation not in ADAPTATIONS:
@@ -344,6 +350,7 @@ class WalkPushResult:
                 "duration": spec.duration,
                 "protocol": spec.protocol,
                 "adaptation": spec.adaptation,
+                "stance_cop": spec.stance_cop,
             },
             "timing": {
                 "none": "fixed (no step adjustment)",
@@ -500,6 +507,9 @@ def run(spec: WalkPushSpec, *, progress: bool = True) -> WalkPushResult:
     model = walk_model(hip_yaw=spec.walk.steered)
     mass = robot_mass(model)
     per_limit = 1 + bisections(spec)
+    from biped_balance.mujoco.walk_adapt import STANCE_COP
+
+    stance_cop = STANCE_COP if spec.stance_cop else None
     cells = [(d, p) for d in spec.directions for p in spec.phases]
     label = f"walk pushes ({spec.protocol}, {spec.adaptation})"
     bar = tqdm(total=1 + len(cells) * per_limit, desc=label, disable=not progress, unit="walk")
@@ -507,7 +517,7 @@ def run(spec: WalkPushSpec, *, progress: bool = True) -> WalkPushResult:
 
     def falls(push: WalkPush | None) -> tuple[bool, float]:
         nonlocal walks
-        result = run_walk(spec.walk, model=model, push=push, adaptation=spec.adaptation)
+        result = run_walk(spec.walk, model=model, push=push, adaptation=spec.adaptation, stance_cop=stance_cop)
         walks += 1
         bar.update(1)
         return result.fell, result.fall_time
