@@ -14,7 +14,6 @@ from biped_balance.mujoco.walk_adapt import (
     STANCE_COP,
     AdaptedStep,
     adapted_plan,
-    adapted_step,
 )
 
 OMEGA = math.sqrt(9.81 / 0.26)
@@ -23,7 +22,8 @@ PLAN_DCM = np.array([0.01, 0.02])  # the planned DCM from the (left) stance ankl
 
 
 def step_for(error, *, timing=False, cross_over=False, elapsed=0.1):
-    return adapted_step(
+    """(step, duration, crossed) of adapted_plan for a DCM ``error`` from the plan, m."""
+    answer = adapted_plan(
         PLAN_DCM + np.asarray(error, dtype=float),
         PLAN_DCM,
         planned=PLANNED,
@@ -34,6 +34,7 @@ def step_for(error, *, timing=False, cross_over=False, elapsed=0.1):
         timing=timing,
         cross_over=cross_over,
     )
+    return answer.step, answer.duration, answer.crossed
 
 
 def within_limits(step, crossed=False):

@@ -15,7 +15,7 @@ for the planned steered walk; the sideways (``lateral=0.04``), backward (``step_
 and turning (``turn=0.3``) walks, which walk without adaptation, fell within 6 steps (the
 backward one with HipYawPitch welded too), so they are refused.
 
-1. **Step adjustment** (:func:`adapted_step`).  Every control period of a single
+1. **Step adjustment** (:func:`adapted_plan`).  Every control period of a single
    support, before the swing is 95 % done (:data:`FREEZE`), the step-adjustment QP of
    Khadiv et al. (T-RO 2020, :func:`~biped_balance.control.gait.step_adjustment.adjust_step`)
    is solved in the stance foot's planned frame (its heading +x), about the *measured* stance ankle,
@@ -45,7 +45,7 @@ backward one with HipYawPitch welded too), so they are refused.
    test failed for one period made the swing's speed flip from period to period).  A cross-over
    (``cross_over``: a second QP with the landing up to ``l_x = 0.062`` m past the stance
    ankle, :meth:`~biped_balance.model.lateral_lip.LateralStepLimits.cross_reach`, the
-   cheaper answer taken) is in :func:`adapted_step` but off in the MuJoCo walk: NAO's soles
+   cheaper answer taken) is in :func:`adapted_plan` but off in the MuJoCo walk: NAO's soles
    collide there (see :func:`run_adaptive_walk`).
 2. **Swing re-planning**: the swing foot's horizontal path is re-anchored at
    each change, from where its target is to the new landing point with the
@@ -103,7 +103,6 @@ __all__ = [
     "Adaptation",
     "AdaptedStep",
     "adapted_plan",
-    "adapted_step",
     "run_adaptive_walk",
 ]
 
@@ -138,45 +137,6 @@ cells, 10 recovered the most; none beat the point-foot QP (docs/walking.md)."""
 CROSS_REACH = NAO_SIDE_STEPS.cross_reach()
 """How far past the stance ankle a cross-over may land, m (:data:`~biped_balance.model.lateral_lip.NAO_SIDE_STEPS`:
 0.16 - 0.098 = 0.062 m)."""
-
-
-def adapted_step(
-    dcm: FloatArray,
-    dcm_plan: FloatArray,
-    *,
-    planned: FloatArray,
-    elapsed: float,
-    step_time: float,
-    omega: float,
-    swing: Side,
-    timing: bool,
-    cross_over: bool = False,
-    cop: StanceCop | None = None,
-) -> tuple[FloatArray, float, bool]:
-    """:func:`adapted_plan`'s step, duration and whether it crosses over (its parameters).
-
-    Returns
-    -------
-    step : ndarray (2,)
-        Next footstep minus the stance ankle, m, within NAO's bounds.
-    duration : float
-        The single support's duration, s (``step_time`` without ``timing``).
-    crossed : bool
-        Whether the answer is a cross-over.
-    """
-    answer = adapted_plan(
-        dcm,
-        dcm_plan,
-        planned=planned,
-        elapsed=elapsed,
-        step_time=step_time,
-        omega=omega,
-        swing=swing,
-        timing=timing,
-        cross_over=cross_over,
-        cop=cop,
-    )
-    return answer.step, answer.duration, answer.crossed
 
 
 def adapted_plan(
@@ -364,6 +324,10 @@ def run_adaptive_walk(
         (a landing 0.062 m past the stance ankle overlaps the 0.088 m wide stance sole unless it is a
         foot length, 0.15 m, ahead or behind, past NAO's 0.08 m step) and the swing path does not go
         round the stance leg.
+    stance_cop : StanceCop or None, keyword-only
+        The stance CoP as a decision variable of the step QP, within the sole as ``StanceCop``
+        gives it (e.g. :data:`STANCE_COP`), and commanded through the online preview's ZMP
+        reference; None: the point-foot QP.
 
     Returns
     -------
