@@ -118,6 +118,24 @@ def test_bound_search_brackets_the_largest_optimum_of_its_starts(ankle_backward)
         bound_search(problem, NAO, direction="backward", height=TRUNK, settings=settings, starts={})
 
 
+def test_a_higher_optimum_that_does_not_resimulate_gives_way_to_one_that_does(ankle_backward, monkeypatch) -> None:
+    # Two starts' maxima: the higher one's torques (zeroed here) do not bring the robot to rest on
+    # the simulator; the lower one's (the real optimum) do. The bracket starts from the lower one.
+    from biped_balance.studies.bound import study
+
+    settings, rec = ankle_backward
+    good = rec.solution
+    bad = replace(good, impulse=1.2 * good.impulse, control=np.zeros_like(good.control))
+    answers = iter([bad, good])
+    monkeypatch.setattr(study._Search, "maximize", lambda self, warm: next(answers))
+    problem = RecoveryProblem(NAO, "ankle", settings.ocp)
+    found = bound_search(
+        problem, NAO, direction="backward", height=TRUNK, settings=settings, starts={"high": None, "true": None}
+    )
+    assert dict(found.optima) == {"high": bad.impulse, "true": good.impulse}
+    assert found.optimum == good.impulse and found.impulse >= good.impulse and found.verified
+
+
 def test_bound_search_refuses_bad_input() -> None:
     settings = BoundSettings(ocp=OcpSettings(**COARSE))
     problem = RecoveryProblem(NAO, "ankle", settings.ocp)
