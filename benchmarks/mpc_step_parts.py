@@ -105,10 +105,11 @@ def main() -> int:
         umax = mk._block(M, mk._O_UMAX, n)
         acc = 0.0
         for t in range(X.shape[0]):
-            U = mk._times_state(mk._block(M, mk._O_UNC, n * 4), X[t], n)
+            x_0, x_1, x_2, x_3 = X[t, 0], X[t, 1], X[t, 2], X[t, 3]
+            U = mk._times_state(mk._block(M, mk._O_UNC, n * 4), x_0, x_1, x_2, x_3, n)
             for i in range(n):
                 U[i] = min(max(U[i], -umax[i]), umax[i])
-            acc += shift(M, p, X[t].copy(), U, ncon, n, nu, sc, inputs)[0][0]
+            acc += shift(M, p, x_0, x_1, x_2, x_3, U, ncon, n, nu, sc, inputs)[0][0]
         return acc
 
     @numba.njit(fastmath={"contract"}, error_model="numpy")

@@ -72,8 +72,11 @@ _N_U, _N_ROWS, _HORIZON, _NU, _CC, _DELAY, _N_CONTACT, _N_PAIRS = range(8)
     _O_AT,
     _O_POS,
     _O_COLS,
-) = range(8, 32)
-_HEADER = 32
+    _O_CXC,
+    _O_LOC,
+    _O_HIC,
+) = range(8, 35)
+_HEADER = 35
 # _O_CONST block: cop_offset, fz0, friction limit, sole height, foot mass, foot com x, torque limits (2)
 _N_SCALARS = 8
 
@@ -104,7 +107,9 @@ def mpc_kernel_data(mpc: MPC) -> FloatArray:
         distinct (stage, predicted state) pairs of the corrected rows (pairs, 2),
         and the dual solver's rows laid out by columns for its violation scan
         (:func:`~biped_balance.control.dual_qp.column_layout`: (n, n + rows),
-        (n + rows,), (n, 2)).
+        (n + rows,), (n, 2)), then the corrected contact rows' part of the
+        fourth-last block and of the row bounds, in their order (4, contact),
+        (contact,) twice.
     """
     s = mpc.settings
     n, rows, nu = mpc.u_max.size, mpc.G.shape[0], mpc.inputs.size
@@ -156,6 +161,11 @@ def mpc_kernel_data(mpc: MPC) -> FloatArray:
         qp.AT,
         qp.pos,
         qp.cols,
+        # the corrected contact rows' columns of the CX block and their bounds, in their own (contact) order:
+        # their check after the correction then reads contiguous entries and vectorises (no gather by row)
+        np.ascontiguousarray((mpc.G @ mpc.unconstrained + mpc.Gx)[contact].T),
+        mpc.lower[contact],
+        mpc.upper[contact],
     ]
     header = np.zeros(_HEADER)
     header[[_N_U, _N_ROWS, _HORIZON, _NU, _CC, _DELAY, _N_CONTACT, _N_PAIRS]] = (
@@ -248,18 +258,19 @@ def mpc_step_terms(M: Any, p: Any, y1: float, y2: float, y3: float, y4: float, m
     sc = _block(M, _O_CONST, _N_SCALARS)
     inputs = _block(M, _O_INPUTS, nu)
     # the start state: the measurement, or with a delay its prediction with the move applied meanwhile
-    x0 = np.empty(4)
-    if delay == 0:
-        x0[0], x0[1], x0[2], x0[3] = y1, y2, y3, y4
-    else:
-        Ad = _block(M, _O_AD, 16).reshape((4, 4))
-        Bt = _block(M, _O_BDT, 8).reshape((4, 2))
-        for i in range(4):
-            x0[i] = (
-                Ad[i, 0] * y1 + Ad[i, 1] * y2 + Ad[i, 2] * y3 + Ad[i, 3] * y4 + Bt[i, 0] * mem[1] + Bt[i, 1] * mem[2]
-            )
+    # (scalars, not an array: each of the step's allocations costs about 35 ns, a tenth of a no-QP step's
+    # contact shift)
+    x_0, x_1, x_2, x_3 = y1, y2, y3, y4
+    if delay != 0:
+        Ad = _block(M, _O_AD, 16)  # (4, 4) and (4, 2), row-major, indexed flat
+        Bt = _block(M, _O_BDT, 8)
+        v1, v2 = mem[1], mem[2]
+        x_0 = Ad[0] * y1 + Ad[1] * y2 + Ad[2] * y3 + Ad[3] * y4 + Bt[0] * v1 + Bt[1] * v2
+        x_1 = Ad[4] * y1 + Ad[5] * y2 + Ad[6] * y3 + Ad[7] * y4 + Bt[2] * v1 + Bt[3] * v2
+        x_2 = Ad[8] * y1 + Ad[9] * y2 + Ad[10] * y3 + Ad[11] * y4 + Bt[4] * v1 + Bt[5] * v2
+        x_3 = Ad[12] * y1 + Ad[13] * y2 + Ad[14] * y3 + Ad[15] * y4 + Bt[6] * v1 + Bt[7] * v2
     umax = _block(M, _O_UMAX, n)
-    U = _times_state(_block(M, _O_UNC, n * 4), x0, n)
+    U = _times_state(_block(M, _O_UNC, n * 4), x_0, x_1, x_2, x_3, n)
     fresh = mem[0] == 0.0
     guess = np.empty(n)
     if fresh:
@@ -270,33 +281,31 @@ def mpc_step_terms(M: Any, p: Any, y1: float, y2: float, y3: float, y4: float, m
             guess[i] = mem[_PLAN + nu + i]
         for i in range(nu):
             guess[n - nu + i] = mem[_PLAN + n - nu + i]
-    lo_c, hi_c = _contact_shift(M, p, x0, guess, ncon, n, nu, sc, inputs)
+    lo_c, hi_c = _contact_shift(M, p, x_0, x_1, x_2, x_3, guess, ncon, n, nu, sc, inputs)
     fails = 0  # moves outside the torque box (a count: a loop without an exit vectorises)
     for i in range(n):
         fails += 0 if abs(U[i]) <= umax[i] else 1
     ok = fails == 0
     if ok:  # the rows at the unconstrained optimum: (G unc + Gx) x0 less the contact shift within the bounds
         CX = _block(M, _O_CX, 4 * rows)  # (4, rows), indexed flat (no reshape)
-        LO = _block(M, _O_LO, rows)
-        HI = _block(M, _O_HI, rows)
         LOM = _block(M, _O_LOM, rows)
         HIM = _block(M, _O_HIM, rows)
         # every row against its bound (the corrected contact rows' are infinite: they pass unless NaN), in one
         # loop without an exit (LLVM vectorises it), then the corrected contact rows against their shifted bounds
-        x_0, x_1, x_2, x_3 = x0[0], x0[1], x0[2], x0[3]
         for r in range(rows):
             v = CX[r] * x_0 + CX[rows + r] * x_1 + CX[2 * rows + r] * x_2 + CX[3 * rows + r] * x_3
             fails += 0 if (v <= HIM[r]) & (v >= LOM[r]) else 1
-        CI = _block(M, _O_CIDX, 6 * ncon)
+        CXC = _block(M, _O_CXC, 4 * ncon)  # CX's and the bounds' entries of the corrected rows, copied in order
+        LOC = _block(M, _O_LOC, ncon)
+        HIC = _block(M, _O_HIC, ncon)
         for c in range(ncon):
-            r = int(CI[6 * c])
-            v = CX[r] * x_0 + CX[rows + r] * x_1 + CX[2 * rows + r] * x_2 + CX[3 * rows + r] * x_3  # as above
-            fails += 0 if (v - hi_c[c] <= HI[r]) & (v - lo_c[c] >= LO[r]) else 1
+            v = CXC[c] * x_0 + CXC[ncon + c] * x_1 + CXC[2 * ncon + c] * x_2 + CXC[3 * ncon + c] * x_3  # as above
+            fails += 0 if (v - hi_c[c] <= HIC[c]) & (v - lo_c[c] >= LOC[c]) else 1
         ok = fails == 0
     status = 0
     if not ok:
         cidx = _block(M, _O_CIDX, 6 * ncon).reshape((ncon, 6))
-        shift = _times_state(_block(M, _O_GX, rows * 4), x0, rows)
+        shift = _times_state(_block(M, _O_GX, rows * 4), x_0, x_1, x_2, x_3, rows)
         base_lo = _block(M, _O_LO, rows) - shift  # the uncorrected bounds
         base_hi = _block(M, _O_HI, rows) - shift
         lower = base_lo.copy()
@@ -309,7 +318,7 @@ def mpc_step_terms(M: Any, p: Any, y1: float, y2: float, y3: float, y4: float, m
         AT = _block(M, _O_AT, n * (n + rows)).reshape((n, n + rows))
         pos = _block(M, _O_POS, n + rows)
         cols = _block(M, _O_COLS, n * 2).reshape((n, 2))
-        f = _times_state(_block(M, _O_F, n * 4), x0, n)
+        f = _times_state(_block(M, _O_F, n * 4), x_0, x_1, x_2, x_3, n)
         # the dual solver's factorisation of the last active set, kept in the memory (made at the first QP)
         oW = _PLAN + n
         Q = mem[oW + n + 1 : oW + n + 1 + n * n].reshape((n, n))
@@ -333,7 +342,7 @@ def mpc_step_terms(M: Any, p: Any, y1: float, y2: float, y3: float, y4: float, m
             if st == 1:
                 for i in range(n):
                     guess[i] = min(max(x[i], -umax[i]), umax[i])
-            lower, upper = _corrected(M, p, x0, guess, base_lo, base_hi, cidx, ncon, n, nu, sc, inputs)
+            lower, upper = _corrected(M, p, x_0, x_1, x_2, x_3, guess, base_lo, base_hi, cidx, ncon, n, nu, sc, inputs)
         for r in range(rows):
             lo_full[n + r], hi_full[n + r] = lower[r], upper[r]
         x, st, nw, _ = _core_source(Q, R, W, nw, A, AT, pos, cols, f, lo_full, hi_full, 1e-11, 2000)  # type: ignore[no-untyped-call]
@@ -344,30 +353,34 @@ def mpc_step_terms(M: Any, p: Any, y1: float, y2: float, y3: float, y4: float, m
         if st == 1:
             for i in range(n):
                 U[i] = min(max(x[i], -umax[i]), umax[i])
-    u = np.zeros(2)
+    u_0, u_1 = 0.0, 0.0
     if status >= 0:
         for col in range(nu):
-            u[int(inputs[col])] = U[col]
+            if int(inputs[col]) == 0:
+                u_0 = U[col]
+            else:
+                u_1 = U[col]
         mem[0] = 1.0
         for i in range(n):
             mem[_PLAN + i] = U[i]
     else:  # the discrete LQR's move, clipped; no plan for the next guess
-        K = _block(M, _O_K, 8).reshape((2, 4))
-        for i in range(2):
-            v = -(K[i, 0] * x0[0] + K[i, 1] * x0[1] + K[i, 2] * x0[2] + K[i, 3] * x0[3])
-            u[i] = min(max(v, -sc[6 + i]), sc[6 + i])
+        K = _block(M, _O_K, 8)  # (2, 4), row-major
+        v = -(K[0] * x_0 + K[1] * x_1 + K[2] * x_2 + K[3] * x_3)
+        u_0 = min(max(v, -sc[6]), sc[6])
+        v = -(K[4] * x_0 + K[5] * x_1 + K[6] * x_2 + K[7] * x_3)
+        u_1 = min(max(v, -sc[7]), sc[7])
         mem[0] = 0.0
-    mem[1], mem[2] = u[0], u[1]
-    return u[0], u[1], status
+    mem[1], mem[2] = u_0, u_1
+    return u_0, u_1, status
 
 
-def _times_state(B: Any, x0: Any, m: int) -> Any:
+def _times_state(B: Any, x_0: float, x_1: float, x_2: float, x_3: float, m: int) -> Any:
     """``B x0`` for a (m, 4) matrix ``B`` stored transposed and flat (4 m,), in a plain loop (no BLAS call).
 
     Transposed, each column is contiguous: the loop vectorises (the same sum per entry as row-major).
+    The state ``x0`` comes as its four entries (no array to allocate).
     """
     out = np.empty(m)
-    x_0, x_1, x_2, x_3 = x0[0], x0[1], x0[2], x0[3]
     for i in range(m):
         out[i] = B[i] * x_0 + B[m + i] * x_1 + B[2 * m + i] * x_2 + B[3 * m + i] * x_3
     return out
@@ -376,7 +389,10 @@ def _times_state(B: Any, x0: Any, m: int) -> Any:
 def _corrected(
     M: Any,
     p: Any,
-    x0: Any,
+    x_0: float,
+    x_1: float,
+    x_2: float,
+    x_3: float,
     guess: Any,
     base_lo: Any,
     base_hi: Any,
@@ -388,7 +404,7 @@ def _corrected(
     inputs: Any,
 ) -> Any:
     """The row bounds corrected along ``guess``: copies of ``base_lo``, ``base_hi`` with the contact shifts added."""
-    lo_c, hi_c = _contact_shift(M, p, x0, guess, ncon, n, nu, sc, inputs)
+    lo_c, hi_c = _contact_shift(M, p, x_0, x_1, x_2, x_3, guess, ncon, n, nu, sc, inputs)
     lower = base_lo.copy()
     upper = base_hi.copy()
     for c in range(ncon):
@@ -398,7 +414,20 @@ def _corrected(
     return lower, upper
 
 
-def _contact_shift(M: Any, p: Any, x0: Any, guess: Any, ncon: int, n: int, nu: int, sc: Any, inputs: Any) -> Any:
+def _contact_shift(
+    M: Any,
+    p: Any,
+    x_0: float,
+    x_1: float,
+    x_2: float,
+    x_3: float,
+    guess: Any,
+    ncon: int,
+    n: int,
+    nu: int,
+    sc: Any,
+    inputs: Any,
+) -> Any:
     """The corrections (lower, upper) of the corrected contact rows along ``guess`` (as ``MPC._contact_residual``).
 
     In three loops: each distinct (stage, predicted state) pair's state (by
@@ -426,9 +455,12 @@ def _contact_shift(M: Any, p: Any, x0: Any, guess: Any, ncon: int, n: int, nu: i
             c1 = col
         else:
             c2 = col
-    xs = np.empty((last + 1, 4))
-    s0, s1, s2, s3 = x0[0], x0[1], x0[2], x0[3]  # the state carried in registers, each stage stored
-    xs[0, 0], xs[0, 1], xs[0, 2], xs[0, 3] = s0, s1, s2, s3
+    # the predicted states (last + 1, 4) and, after them, the pairs' residuals (3, m) in one allocation (about
+    # 35 ns each): the wrench loop reads e, a separate array, so its stores into w still provably feed no load
+    xw = np.empty(4 * (last + 1) + 3 * m)
+    xs = xw  # state j at 4 j ... 4 j + 3 (flat: no reshape, no 2-d index arithmetic in the gather below)
+    s0, s1, s2, s3 = x_0, x_1, x_2, x_3  # the start state carried in registers, each stage stored
+    xs[0], xs[1], xs[2], xs[3] = s0, s1, s2, s3
     for j in range(1, last + 1):
         u1 = guess[(j - 1) * nu + c1] if c1 >= 0 else 0.0
         u2 = guess[(j - 1) * nu + c2] if c2 >= 0 else 0.0
@@ -437,21 +469,26 @@ def _contact_shift(M: Any, p: Any, x0: Any, guess: Any, ncon: int, n: int, nu: i
         t2 = Ad[8] * s0 + Ad[9] * s1 + Ad[10] * s2 + Ad[11] * s3 + Bt[4] * u1 + Bt[5] * u2
         t3 = Ad[12] * s0 + Ad[13] * s1 + Ad[14] * s2 + Ad[15] * s3 + Bt[6] * u1 + Bt[7] * u2
         s0, s1, s2, s3 = t0, t1, t2, t3
-        xs[j, 0], xs[j, 1], xs[j, 2], xs[j, 3] = s0, s1, s2, s3
+        xs[4 * j], xs[4 * j + 1], xs[4 * j + 2], xs[4 * j + 3] = s0, s1, s2, s3
     e = np.empty((6, m))  # per pair: x (4), u (2)
     for a in range(m):
-        k, j = int(pairs[2 * a]), int(pairs[2 * a + 1])
-        for i in range(4):
-            e[i, a] = xs[j, i]
-        e[4, a] = guess[k * nu + c1] if c1 >= 0 else 0.0
-        e[5, a] = guess[k * nu + c2] if c2 >= 0 else 0.0
+        o = 4 * int(pairs[2 * a + 1])
+        e[0, a], e[1, a], e[2, a], e[3, a] = xs[o], xs[o + 1], xs[o + 2], xs[o + 3]
+    # the torques in loops of their own, the test on the column outside (the same values as per pair)
+    for col, row in ((c1, 4), (c2, 5)):
+        if col >= 0:
+            for a in range(m):
+                e[row, a] = guess[int(pairs[2 * a]) * nu + col]
+        else:
+            for a in range(m):
+                e[row, a] = 0.0
     h, foot_mass, foot_x = sc[3], sc[4], sc[5]
     # per pair: the wrench, then the residuals of its CoP row and its force row (the nonlinear value less the
     # linearisation) and the force row's friction widening.  Into their own array: written into e while e is
     # read, LLVM cannot rule out that an iteration's stores feed a later one's loads (one array) and keeps the
     # loop scalar; so, with contact_wrench_terms inlined (the kernel registers it inline="always"), it runs 4
     # pairs a vector
-    w = np.empty((3, m))
+    w = xw[4 * (last + 1) :].reshape((3, m))
     for a in range(m):
         fx, fz, cop = contact_wrench_terms(
             e[0, a], e[1, a], e[2, a], e[3, a], e[4, a], e[5, a], p, h, foot_mass, foot_x
