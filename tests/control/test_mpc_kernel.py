@@ -116,3 +116,19 @@ def test_contact_wrench_is_accel_then_foot_wrench_at_random_states():
         a1, a2 = accel_terms(q1, q2, w1, w2, u1, u2, p)
         want = foot_wrench_terms(q1, q2, w1, w2, a1, a2, u1, 0.0, p, (foot.sole_height, foot.mass, foot.com_x))
         assert_allclose(got, want, rtol=1e-12, atol=1e-12)
+
+
+def test_packed_contact_check_blocks_are_the_corrected_rows_copied(mpc):
+    # the check after the contact correction reads these copies (contact order) instead of gathering by row: they
+    # must be the corrected rows' entries exactly, so that the check compares the very same values
+    from biped_balance.control import mpc_kernel as mk
+
+    M = mpc_kernel_data(mpc)
+    rows, ncon = int(M[mk._N_ROWS]), int(M[mk._N_CONTACT])
+    r = mk._block(M, mk._O_CIDX, 6 * ncon).reshape(ncon, 6)[:, 0].astype(int)
+    assert_array_equal(r, np.flatnonzero((mpc.kind <= 1) & (mpc.stage < mpc.settings.contact_correction)))
+    CX = mk._block(M, mk._O_CX, 4 * rows).reshape(4, rows)
+    assert_array_equal(mk._block(M, mk._O_CXC, 4 * ncon).reshape(4, ncon), CX[:, r])
+    assert_array_equal(mk._block(M, mk._O_LOC, ncon), mk._block(M, mk._O_LO, rows)[r])
+    assert_array_equal(mk._block(M, mk._O_HIC, ncon), mk._block(M, mk._O_HI, rows)[r])
+    assert np.isfinite(mk._block(M, mk._O_LOC, ncon)).any()  # real bounds, not the check's -inf placeholders
