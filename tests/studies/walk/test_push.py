@@ -215,3 +215,23 @@ def test_the_stance_cop_needs_an_adaptation_and_is_recorded():
         elapsed_s=1.0,
     )
     assert result.as_dict()["spec"]["stance_cop"] is True
+
+
+def test_an_adaptive_walk_s_recovery_is_monotone_in_dv_where_the_bisection_assumes_it():
+    # The bisection takes the limit to be the edge between recovered and fallen pushes. On the
+    # default walk with location + timing, quick backward at 45 % (the table's weakest cell, its
+    # limit 0.175 m/s): every push up to the first fall recovers and every push from it falls
+    # (also checked at 0.05 m/s from 0.05 to 0.8 on six cells of both protocols, docs/walking.md).
+    from biped_balance.mujoco.walk import walk_model
+    from biped_balance.studies.walk.push import protocol_spec
+
+    walk = WalkSpec()
+    spec = protocol_spec("quick", walk, adaptation="location+timing")
+    model = walk_model(hip_yaw=walk.steered)
+    grid = (0.05, 0.1, 0.15, 0.2, 0.3, 0.4)
+    fell = [
+        run_walk(walk, model=model, push=spec.push("backward", 0.45, dv), adaptation="location+timing").fell
+        for dv in grid
+    ]
+    first = fell.index(True)
+    assert 0 < first < len(grid) and all(fell[first:]) and not any(fell[:first]), fell
