@@ -11,9 +11,10 @@ while the robot walks.  Only the straight walk forward is adapted, welded or ste
 (``hip_yaw=True``).  Measured with ``adaptation="location"``, unpushed: steered, 4 steps end at
 heading -0.045 rad and 6 steps at -0.043 rad, but 10 steps at 0.40 rad (the feet's separation
 drifts to 0.06 m by step 8 and the robot turns there), against -0.066 rad welded and -0.016 rad
-for the planned steered walk; the sideways (``lateral=0.04``), backward (``step_length=-0.04``)
-and turning (``turn=0.3``) walks, which walk without adaptation, fell within 6 steps (the
-backward one with HipYawPitch welded too), so they are refused.
+for the planned steered walk.  The sideways (``lateral=0.04``), backward (``step_length=-0.04``)
+and turning (``turn=0.3``) walks are refused: they no longer fall (they did, within 6 steps,
+before the QP's DCM error was measured against the online reference), but they drift from their
+plan (backward: heading 0.19-0.36 rad after 10 steps; sideways: 0.084 m of 0.194 m; docs/walking.md).
 
 1. **Step adjustment** (:func:`adapted_plan`).  Every control period of a single
    support, before the swing is 95 % done (:data:`FREEZE`), the step-adjustment QP of
@@ -350,7 +351,7 @@ def run_adaptive_walk(
     if spec.turn != 0 or spec.lateral != 0 or spec.step_length < 0:
         raise ParameterError(
             f"adaptation {adaptation!r} needs the straight walk forward (turn 0, lateral 0, step_length >= 0; "
-            "sideways, backward and turning adaptive walks fall in MuJoCo) "
+            "sideways, backward and turning adaptive walks drift from their footstep plan in MuJoCo) "
             f"(got step_length={spec.step_length:g}, lateral={spec.lateral:g}, turn={spec.turn:g})"
         )
     timing = adaptation == "location+timing"
