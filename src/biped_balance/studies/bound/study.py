@@ -320,9 +320,10 @@ class _Search:
         # A maximisation that ran out of iterations still ends near the limit: start there.
         guess = opt.impulse if opt.impulse > 1e-3 else 0.5 * s.upper
         lo, hi, step = 0.0, s.upper, s.bracket
-        # P* itself counts when its own trajectory survives the re-simulation; else step down from
-        # just below it until an impulse is recoverable (the step doubles each time).
-        if self.verified(guess, opt):
+        # P* itself counts when its own trajectory survives the re-simulation (already replayed when
+        # bound_search ranked the starts: then it is the best); else step down from just below it
+        # until an impulse is recoverable (the step doubles each time).
+        if (self.best is not None and self.best[1] is opt and self.best[0] == guess) or self.verified(guess, opt):
             lo = guess
         else:
             down = guess * (1 - step)
