@@ -28,7 +28,7 @@ extensions = [
     "sphinx.ext.autosummary",
     "sphinx.ext.mathjax",
     "sphinx.ext.viewcode",
-    "numpydoc",
+    "numpydoc_once",  # numpydoc, its template compiled once (docs/_ext/numpydoc_once.py)
     "myst_parser",
     "sphinx_gallery.gen_gallery",
     "public_docstrings",

@@ -67,8 +67,8 @@ def _home(env: BuildEnvironment, obj: Any, leaf: str) -> str | None:
         return f"{module}.{qualname}" if module.startswith("biped_balance") else ""
     if isinstance(module, str) and not module.startswith("biped_balance"):
         return ""  # e.g. NDArray[np.float64]: a generic alias from numpy
-    for name in env.domains["py"].objects:  # a constant: the documented name bound to this object
-        if name.endswith(f".{leaf}") and _lookup(name) is obj:
+    for name, _ in _by_leaf(env.domains["py"].objects).get(leaf, ()):  # a constant: the documented name bound to it
+        if _lookup(name) is obj:
             return name
     return None
 
@@ -98,14 +98,30 @@ def _resolve(app: Sphinx, env: BuildEnvironment, node: pending_xref, contnode: n
         types = _ROLE_TYPES.get(node["reftype"])
         homes = [
             name
-            for name, entry in domain.objects.items()
-            if name.endswith(f".{target}") and not entry.aliased and (types is None or entry.objtype in types)
+            for name, entry in _by_leaf(domain.objects).get(target, ())
+            if not entry.aliased and (types is None or entry.objtype in types)
         ]
         if len(homes) == 1:
             return domain.resolve_xref(env, node["refdoc"], app.builder, node["reftype"], homes[0], node, contnode)
         if _type_checking_alias(node.get("py:module"), target):
             return contnode
     return None
+
+
+_leaves: dict[int, tuple[int, dict[str, list[tuple[str, Any]]]]] = {}
+
+
+def _by_leaf(objects: dict[str, Any]) -> dict[str, list[tuple[str, Any]]]:
+    """The documented objects by their last dotted part (kept while their number is unchanged: one
+    pass over ~6,000 names per reference was a tenth of the write phase)."""
+    count, index = _leaves.get(id(objects), (-1, {}))
+    if count != len(objects):
+        index = {}
+        for name, entry in objects.items():
+            if "." in name:
+                index.setdefault(name.rsplit(".", 1)[-1], []).append((name, entry))
+        _leaves[id(objects)] = (len(objects), index)
+    return index
 
 
 def _type_checking_alias(module_name: str | None, name: str) -> bool:
