@@ -124,9 +124,8 @@ def _cache_dir() -> str:
         path = Path(base) / name
         try:
             path.mkdir(parents=True, exist_ok=True)
-            probe = path / ".writable"
-            probe.write_text("")
-            probe.unlink()
+            with tempfile.NamedTemporaryFile(dir=path):  # a probe of its own: two processes start at once
+                pass
         except OSError:
             continue
         return str(path)

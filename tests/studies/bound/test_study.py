@@ -104,6 +104,7 @@ def test_bound_search_brackets_the_largest_optimum_of_its_starts(ankle_backward)
     from biped_balance.reports.bound import _with_hold_torque
 
     settings, ankle = ankle_backward
+    settings = replace(settings, ocp=replace(settings.ocp, jit=True))  # compiled: the same iterates, half the time
     problem = RecoveryProblem(NAO, "ankle+hip", settings.ocp)
     starts = {"ankle optimum": {"x": _with_hold_torque(ankle)}, "cold": None}
     rec = bound_search(problem, NAO, direction="backward", height=TRUNK, settings=settings, starts=starts)
