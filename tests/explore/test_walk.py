@@ -1,5 +1,7 @@
 """The walking view's state, its address form, and what it computes of a small MuJoCo walk."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -42,6 +44,7 @@ def test_the_address_round_trips():
         ({"lateral": "0.1"}, "lateral must lie in"),
         ({"direction": "sideways"}, "direction must be one of forward, backward, inward, outward"),
         ({"pushed": "yes"}, "pushed must be 0 or 1"),
+        ({"adaptation": "timing"}, "adaptation must be one of none, location, location+timing"),
         ({"dv": "nan"}, "dv must be a finite number"),
         ({"dv": "inf"}, "dv must be a finite number"),
         ({"dv": "lots"}, "dv must be a number in [0, 3]"),
@@ -113,3 +116,28 @@ def test_a_push_mid_walk_re_runs_it(walks):
     assert not np.allclose(view.com[-1], unpushed.com[view.t.size - 1], atol=0.01)
     assert r.fall_time > view.push_time
     assert walk_view(r).push_time == view.push_time
+
+
+def test_only_the_straight_walk_forward_is_adapted():
+    with pytest.raises(ConfigError, match="adaptation 'location' needs the straight walk forward"):
+        WalkConfig(adaptation="location", turn=0.02)
+    config, notices = WalkConfig.from_link({"turn": ["0.02"], "adaptation": ["location+timing"]})
+    assert (config.turn, config.adaptation) == (0.02, "none") and "ignored 'adaptation'" in notices[0]
+
+
+def test_an_adaptive_walk_is_drawn_on_its_adjusted_footsteps(walks):
+    # Pushed forward hard in step 2: the fixed walk falls (test above); the adaptive one steps ahead of the plan
+    # and walks on, and the view's soles are the footsteps it adjusted, not the plan's.
+    config = WalkConfig(steps=4, push_step=2, pushed=True, dv=0.3, phase=0.2, adaptation="location")
+    assert config.to_query()["adaptation"] == "location" and WalkConfig.from_query(config.to_query()) == config
+    fixed = walks.walk(replace(config, adaptation="none")).result(timeout=300)
+    view = walks.walk(config).result(timeout=300)
+    assert walks.walk(config) is walks.walk(config) and walks.walk(config, pushed=False) is not walks.walk(
+        replace(config, adaptation="none"), pushed=False
+    )  # the adaptation is part of the cache's key
+    r = view.result
+    plan = r.spec.plan()
+    assert np.allclose(view.soles.mean(axis=1), r.footsteps + np.array([0.025, 0.0]))
+    moved = np.linalg.norm(r.footsteps - np.asarray(plan.positions), axis=1)
+    assert moved.max() > 0.005  # a footstep moved from the plan
+    assert np.max(np.linalg.norm(fixed.soles.mean(axis=1) - fixed.result.footsteps - [0.025, 0.0], axis=1)) < 1e-12

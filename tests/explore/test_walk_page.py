@@ -74,3 +74,14 @@ def test_without_mujoco_the_page_says_so(monkeypatch):
         explorer.close()
     assert page.message.text == EXTRA_HINT.splitlines()[0] and "not computed" in page.status.text
     assert page.busy.text == "" and page.src["soles"].data["xs"] == []
+
+
+def test_the_adaptation_buttons_re_run_the_walk_adapted(walks):
+    page = _page(walks, {"steps": [b"4"], "push_step": [b"2"]})
+    assert page.widgets["adaptation"].labels == ["none", "location", "location+timing"]
+    assert page.widgets["adaptation"].active == 0
+    page.widgets["adaptation"].active = 1  # what the browser's click sets
+    assert page.config.adaptation == "location" and "adaptation=location" in page.url.text
+    assert page.last.result.spec == WalkConfig(steps=4).spec() and "did not fall" in page.status.text
+    page.change("turn", 0.02)  # the adaptive walk is the straight one forward
+    assert "adaptation 'location' needs the straight walk forward" in page.message.text and page.config.turn == 0.0

@@ -3,21 +3,25 @@
 The view (:mod:`biped_balance.explore.walk_page`, served at ``/walk``) shows NAO's
 MuJoCo walk (:func:`biped_balance.mujoco.walk.run_walk`) seen from above and over
 time.  Its state is one frozen :class:`WalkConfig`: the walk (steps, step length,
-sideways step, turn, stance width) and a push mid-walk (direction, Δv, onset as a
+sideways step, turn, stance width), what it adapts online (nothing, the footstep, or the
+footstep and the step time: :func:`~biped_balance.mujoco.walk_adapt.run_adaptive_walk`,
+the straight walk forward only) and a push mid-walk (direction, Δv, onset as a
 fraction of a step's single support, that step) applied or not.  Its query string
 (``/walk?turn=0.02&pushed=1&dv=0.3``) is :meth:`WalkConfig.to_query`; a shared link
 is read back by :meth:`WalkConfig.from_link`, which keeps each bad setting's default
 and names it (the page shows the notices; no address makes the server raise, and no
 value of an address is used before it is checked: there are only numbers, one of
-:data:`~biped_balance.mujoco.walk.PUSH_DIRECTIONS` and a yes/no).
+:data:`~biped_balance.mujoco.walk.PUSH_DIRECTIONS`, one of
+:data:`~biped_balance.mujoco.walk_adapt.ADAPTATIONS` and a yes/no).
 
 :func:`walk_view` turns a :class:`~biped_balance.mujoco.walk.WalkResult` into what
-the page draws (:class:`WalkView`): the planned footprints (ankle position, heading,
-NAO's sole) and the measured touch-downs, the CoM path (measured and planned), the
-CoP, the DCM ``xi = c + dc/dt / omega`` (``omega = sqrt(g / z_c)``, the plan's CoM
+the page draws (:class:`WalkView`): the footprints (ankle position, heading, NAO's sole:
+the plan's, or the adjusted ones of an adaptive walk) and the measured touch-downs, the
+CoM path (measured and planned), the CoP, the DCM ``xi = c + dc/dt / omega`` (``omega = sqrt(g / z_c)``, the plan's CoM
 height; the measured CoM's velocity by central differences of the 10 ms samples) and
-the support of the plan over time (the footprints on the ground in each phase:
-:func:`~biped_balance.control.gait.footsteps.support_phases`).  :class:`WalkExplorer`
+the support over time (the footprints on the ground in each phase of the plan's timeline:
+:func:`~biped_balance.control.gait.footsteps.support_phases`; a re-timed step of
+``location+timing`` is drawn on the planned times).  :class:`WalkExplorer`
 runs the walks on a worker thread (a walk of 8 steps takes a few seconds) and caches
 them: the unpushed walk per spec, so a push, and clearing it, re-runs only the pushed walk.
 """
@@ -40,6 +44,7 @@ from biped_balance.model.dynamics import FloatArray
 from biped_balance.model.nao import NAO_FOOT
 from biped_balance.model.params import ParameterError
 from biped_balance.mujoco.walk import PUSH_DIRECTIONS, WalkPush, WalkResult, WalkSpec, run_walk
+from biped_balance.mujoco.walk_adapt import ADAPTATIONS, check_adaptable
 
 __all__ = [
     "PUSH_DURATION",
@@ -88,6 +93,9 @@ class WalkConfig:
         Yaw per step, rad (+: turning left), within the walk's :func:`~biped_balance.mujoco.walk.turn_limit`.
     width : float
         Ankles' lateral distance, m, within [0.088, 0.16].
+    adaptation : str
+        One of :data:`~biped_balance.mujoco.walk_adapt.ADAPTATIONS`: what the walk adapts online
+        (``"none"``: the planned walk; the others only on the straight walk forward).
     pushed : bool
         Whether the push below is applied (the page's push button sets it).
     direction : str
@@ -105,6 +113,7 @@ class WalkConfig:
     lateral: float = 0.0
     turn: float = 0.0
     width: float = 0.1
+    adaptation: str = "none"
     pushed: bool = False
     direction: str = "forward"
     dv: float = 0.3
@@ -126,12 +135,14 @@ class WalkConfig:
             raise ConfigError(f"pushed must be 0 or 1 (got {self.pushed!r})")
         if self.direction not in PUSH_DIRECTIONS:
             raise ConfigError(f"direction must be one of {', '.join(PUSH_DIRECTIONS)} (got {_shown(self.direction)})")
+        if self.adaptation not in ADAPTATIONS:
+            raise ConfigError(f"adaptation must be one of {', '.join(ADAPTATIONS)} (got {_shown(self.adaptation)})")
         if self.push_step > self.steps:
             raise ConfigError(
                 f"push_step must be within [1, {int(self.steps)}], the walk's steps (got {self.push_step:g})"
             )
         try:
-            self.spec()
+            check_adaptable(self.spec(), self.adaptation)
         except ParameterError as exc:
             raise ConfigError(str(exc)) from None
 
@@ -288,7 +299,7 @@ def _parse(key: object, raw: object) -> object:
             raise ConfigError(f"{key} must be UTF-8 text (got {_shown(text)})") from None
     if not isinstance(text, str):
         raise ConfigError(f"{key} must be text (got {_shown(text)})")
-    if key == "direction":
+    if key in ("direction", "adaptation"):
         return text
     if key == "pushed":
         if text not in ("0", "1"):
@@ -313,7 +324,8 @@ class WalkView:
     result : WalkResult
         The walk itself.
     soles : ndarray (n, 4, 2)
-        Each planned footprint's sole corners (NAO's foot about the ankle, turned by the footstep's heading).
+        Each footstep's sole corners (NAO's foot about the ankle, turned by the footstep's heading): the
+        plan's, or an adaptive walk's adjusted footsteps.
     sides : tuple of str
         ``"left"`` / ``"right"`` per footstep.
     landings : ndarray (n - 2, 2)
@@ -391,7 +403,9 @@ def walk_view(result: WalkResult) -> WalkView:
     """
     spec = result.spec
     plan = spec.plan()
-    soles = np.array([_sole(float(x), float(y), float(a)) for (x, y), a in zip(plan.positions, plan.yaw, strict=True)])
+    soles = np.array(  # the footsteps walked to: the plan's, or an adaptive walk's adjusted ones
+        [_sole(float(x), float(y), float(a)) for (x, y), a in zip(result.footsteps, plan.yaw, strict=True)]
+    )
     t = np.asarray(result.t, dtype=float)
     omega = math.sqrt(G / spec.com_height)
     com, com_plan = np.asarray(result.com[:, :2], dtype=float), np.asarray(result.com_plan, dtype=float)
@@ -456,7 +470,7 @@ def simulate_walk(config: WalkConfig, *, pushed: bool | None = None) -> WalkView
         The walk's own checks (one line).
     """
     push = config.push() if pushed is None or pushed else None
-    return walk_view(run_walk(config.spec(), push=push))
+    return walk_view(run_walk(config.spec(), push=push, adaptation=config.adaptation))
 
 
 class WalkExplorer:
@@ -502,7 +516,7 @@ class WalkExplorer:
             Done at once when cached; the same future for the same walk.
         """
         push = config.push() if pushed is None or pushed else None
-        key: tuple[Any, ...] = ("pushed" if push else "unpushed", config.spec(), push)
+        key: tuple[Any, ...] = ("pushed" if push else "unpushed", config.spec(), config.adaptation, push)
         with self._lock:
             hit = self._cache.get(key)
             if hit is not None and not hit.cancelled():

@@ -1,7 +1,8 @@
 """The explorer's walking view at ``/walk``: NAO's MuJoCo walk from above and over time, and a push mid-walk.
 
 :func:`build_walk` fills one Bokeh document (one browser tab) with a :class:`WalkPage`:
-sliders for the walk (steps, step length, sideways step, turn, stance width) and the
+sliders for the walk (steps, step length, sideways step, turn, stance width), its online
+adaptation (none, the footstep, or the footstep and the step time; the straight walk forward) and the
 push (its direction, Δv, onset phase and step), a push button that re-runs the walk
 with that push (and a button that clears it), the status line (fell or not), and three
 figures: the footprints from above (planned soles, measured touch-downs, the CoM path
@@ -36,6 +37,7 @@ from biped_balance.explore.client import url_div
 from biped_balance.explore.config import ConfigError
 from biped_balance.explore.walk import WALK_FIELDS, WalkConfig, WalkExplorer, WalkView
 from biped_balance.mujoco.walk import PUSH_DIRECTIONS
+from biped_balance.mujoco.walk_adapt import ADAPTATIONS
 
 __all__ = ["LABELS", "WalkPage", "build_walk"]
 
@@ -144,6 +146,10 @@ class WalkPage:
             labels=list(PUSH_DIRECTIONS), active=PUSH_DIRECTIONS.index(c.direction), name="direction"
         )
         w["direction"].on_change("active", lambda a, o, n: self.change("direction", PUSH_DIRECTIONS[n]))
+        w["adaptation"] = RadioButtonGroup(
+            labels=list(ADAPTATIONS), active=ADAPTATIONS.index(c.adaptation), name="adaptation"
+        )
+        w["adaptation"].on_change("active", lambda a, o, n: self.change("adaptation", ADAPTATIONS[n]))
         return w
 
     def _slid(self, name: str, attr: str, old: Any, new: Any) -> None:
@@ -217,6 +223,8 @@ class WalkPage:
             w["lateral"],
             w["turn"],
             w["width"],
+            Div(text="<b>online adaptation</b> (the step QP; the straight walk forward)"),
+            w["adaptation"],
             Div(text="<b>push mid-walk</b> (0.05 s on the torso; inward: towards the stance foot)"),
             w["direction"],
             w["dv"],

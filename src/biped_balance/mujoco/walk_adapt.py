@@ -104,6 +104,7 @@ __all__ = [
     "Adaptation",
     "AdaptedStep",
     "adapted_plan",
+    "check_adaptable",
     "run_adaptive_walk",
 ]
 
@@ -296,6 +297,33 @@ def _saturated(step: FloatArray, sign: float, crossed: bool) -> bool:
     )
 
 
+def check_adaptable(spec: Any, adaptation: str) -> None:
+    """Refuse a walk that ``adaptation`` cannot adapt (module docstring): only the straight walk forward.
+
+    Parameters
+    ----------
+    spec : WalkSpec
+        The walk.
+    adaptation : str
+        One of :data:`ADAPTATIONS`; ``"none"`` adapts nothing and accepts every walk.
+
+    Returns
+    -------
+    None
+
+    Raises
+    ------
+    ParameterError
+        One line naming the walk's fields, for a turn, a sideways or a backward walk with an adaptation.
+    """
+    if adaptation != "none" and (spec.turn != 0 or spec.lateral != 0 or spec.step_length < 0):
+        raise ParameterError(
+            f"adaptation {adaptation!r} needs the straight walk forward (turn 0, lateral 0, step_length >= 0; "
+            "sideways, backward and turning adaptive walks drift from their footstep plan in MuJoCo) "
+            f"(got step_length={spec.step_length:g}, lateral={spec.lateral:g}, turn={spec.turn:g})"
+        )
+
+
 def run_adaptive_walk(
     spec: Any,
     *,
@@ -348,12 +376,7 @@ def run_adaptive_walk(
 
     if adaptation not in ("location", "location+timing"):
         raise ParameterError(f"adaptation must be one of {', '.join(ADAPTATIONS)} (got {adaptation!r})")
-    if spec.turn != 0 or spec.lateral != 0 or spec.step_length < 0:
-        raise ParameterError(
-            f"adaptation {adaptation!r} needs the straight walk forward (turn 0, lateral 0, step_length >= 0; "
-            "sideways, backward and turning adaptive walks drift from their footstep plan in MuJoCo) "
-            f"(got step_length={spec.step_length:g}, lateral={spec.lateral:g}, turn={spec.turn:g})"
-        )
+    check_adaptable(spec, adaptation)
     timing = adaptation == "location+timing"
     steered = bool(getattr(spec, "steered", False))
     plan: FootstepPlan = spec.plan()
