@@ -116,6 +116,7 @@ def main() -> None:
                 "failure": b.resimulated_failure,
                 "iterations": b.iterations,
                 "fixed_solves": b.fixed_solves,
+                "final_tolerance": settings.final_tolerance,  # the re-simulation's "at rest" test, rad, rad/s
                 "peak_tilt": b.peak_tilt,
                 "cpu_s": _cpu() - cpu,
                 "wall_s": time.perf_counter() - wall,

@@ -95,6 +95,9 @@ def test_the_re_simulation_catches_a_violated_limit(diagonal):
     v = _start(NAO, FRONTAL, math.radians(45.0), HEIGHT)
     final, failure, _ = resimulate(NAO, FRONTAL, b.impulse * v, b.tau, s)
     assert failure == "none" and np.all(np.abs(final) < 1e-6)
+    # the "at rest" test is final_tolerance's: below the replay's own final state it fails, and only it
+    strict = dataclasses.replace(s, final_tolerance=0.5 * float(np.abs(final).max()))
+    assert resimulate(NAO, FRONTAL, b.impulse * v, b.tau, strict)[1] == "final-state"
     assert resimulate(NAO, FRONTAL, 1.05 * b.impulse * v, b.tau, s)[1] != "none"  # not recovered
     # the same motion against a motor limit 1 % below its largest pitch torque: only the torque check fails
     tighter = dataclasses.replace(s, motor_limit=0.99 * float(np.abs(b.tau[:, :2]).max()))

@@ -46,6 +46,11 @@ FOOT = (NAO_FOOT.sole_height, NAO_FOOT.mass, NAO_FOOT.com_x, NAO.g)
         ({"backoffs": (1e-3, 1e-3)}, "backoffs"),
         ({"backoffs": [1e-3]}, "backoffs"),
         ({"backoffs": (math.nan,)}, "backoffs"),
+        ({"final_tolerance": 0.0}, "final_tolerance"),
+        ({"final_tolerance": 0.2}, "final_tolerance"),
+        ({"final_tolerance": math.nan}, "final_tolerance"),
+        ({"final_tolerance": "0.01"}, "final_tolerance"),
+        ({"final_tolerance": True}, "final_tolerance"),
     ],
 )
 def test_bad_settings_are_refused_in_one_line(kwargs, match):

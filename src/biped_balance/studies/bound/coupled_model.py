@@ -61,6 +61,12 @@ class CoupledSettings:
         Where the maximisation does not converge to a point that re-simulates, the pushes
         ``(1 - b)`` times its optimum tried in turn by fixed-push solves, each ``b`` in (0, 0.5),
         increasing; the first that converges and re-simulates is the bound.
+    final_tolerance : float
+        The re-simulation's "at rest" test: the largest ``|state|`` at the horizon, rad and rad/s, in
+        (0, 0.1] (default 0.01, the sagittal bound's test).  The replay integrates exactly as the NLP
+        does, but over the 2 s horizon the unstable pendulum amplifies the NLP's ~1e-10 constraint
+        residuals by about ``e^(2 s / 0.15 s)``: a 1e-6 test refused a converged optimum at 67.5 deg
+        (docs/polar.md).
     """
 
     sagittal: OcpSettings = field(default_factory=OcpSettings)
@@ -68,6 +74,7 @@ class CoupledSettings:
     margin: float = 1e-4
     max_iter: int = 3000
     backoffs: tuple[float, ...] = (1e-3, 3e-3, 1e-2, 3e-2)
+    final_tolerance: float = 1e-2
 
     def __post_init__(self) -> None:
         stance = self.sagittal.criteria.stance.kind
@@ -89,6 +96,9 @@ class CoupledSettings:
             and all(x < y for x, y in itertools.pairwise(b))
         ):
             raise ParameterError(f"backoffs must be a tuple of increasing floats in (0, 0.5) (got {b!r})")
+        tol = self.final_tolerance
+        if isinstance(tol, bool) or not isinstance(tol, (int, float)) or not 0 < tol <= 0.1:  # also nan
+            raise ParameterError(f"final_tolerance must be in (0, 0.1] rad, rad/s (got {self.final_tolerance!r})")
 
     @property
     def pitch_limit(self) -> float:
@@ -324,7 +334,7 @@ def resimulate(
                 np.all(np.abs(U) <= lim * (1 + 1e-9))
                 and np.all(np.abs(U[:, 0] + U[:, 1]) <= o.torque_limit[0] * (1 + 1e-9))
             ),
-            "final-state": bool(np.all(np.abs(z) < 1e-6)),
+            "final-state": bool(np.all(np.abs(z) < s.final_tolerance)),
         }
     failed = next((name for name in CHECKS if not checks[name]), "none")
     return z, failed, peak
