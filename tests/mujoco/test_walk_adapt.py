@@ -114,11 +114,13 @@ mujoco = pytest.importorskip("mujoco")
 from biped_balance.mujoco.walk import WalkPush, WalkSpec, run_walk, walk_model  # noqa: E402
 
 WALK = WalkSpec(steps=6)
-# found by trying, on step 3: a quick push forward (0.4 m/s for 0.05 s at 20 % of the single support) fells the
-# fixed-timing walk and the location adaptation, and the location + timing adaptation recovers it; a quick push
+# found by trying, on step 3: a quick push forward (0.5 m/s for 0.05 s at 20 % of the single support) fells the
+# fixed-timing walk and the location adaptation (which recovers 0.45), and the location + timing adaptation
+# recovers it (0.4 m/s before the nominal step was held to the plan); a quick push
 # forward at 45 % (0.45 m/s) and a long push forward (0.6 m/s for 0.32 s from 10 %) fell the fixed-timing walk and
 # the location adaptation recovers them
-QUICK = WalkPush(direction="forward", phase=0.2, dv=0.4, step=3)
+QUICK = WalkPush(direction="forward", phase=0.2, dv=0.5, step=3)
+LANDING_TOL = 0.05  # m per axis, a measured landing against the plan's footstep (the planned walks: within 0.048 m)
 MID = WalkPush(direction="forward", phase=0.45, dv=0.45, step=3)
 LONG = WalkPush(direction="forward", phase=0.1, dv=0.6, duration=0.32, step=3)
 
@@ -140,9 +142,10 @@ def test_the_adaptive_walk_unpushed_keeps_to_the_plan_and_commands_the_stance_co
     for stance_cop in (None, STANCE_COP):
         result = run_walk(WALK, model=model, adaptation="location+timing", stance_cop=stance_cop)
         assert not result.fell and result.steps_taken == WALK.steps + 1
-        # the footsteps creep ahead of the plan a little (the QP steps from the measured stance ankle; measured
-        # 0.045 m with the point foot and 0.052 m with the stance CoP after 6 steps)
-        assert np.abs(result.footsteps - planned).max() < 0.07
+        # the measured landings stay on the plan (the QP steps to the plan's footstep from the measured stance ankle;
+        # measured within 0.031 m with the point foot and 0.023 m with the stance CoP over 6 steps; the nominal step
+        # taken as the planned step from the measured ankle, the footsteps crept 0.045 m and 0.052 m ahead)
+        assert np.abs(result.landings - planned[2:]).max() < LANDING_TOL
     with pytest.raises(ParameterError, match="stance_cop needs an adaptation"):
         run_walk(WALK, model=model, stance_cop=STANCE_COP)
 
@@ -170,18 +173,36 @@ def test_a_push_that_fells_the_fixed_timing_walk_is_recovered_with_adaptation(mo
     assert np.all(np.abs(steps[:, 0]) <= NAO_GAIT.step_length + 0.02)  # NAO's step, with the landing tolerance
 
 
-@pytest.mark.parametrize(
-    "spec",
-    [
-        WalkSpec(steps=2, turn=0.1, width=0.13),
-        WalkSpec(steps=2, step_length=0.0, lateral=0.04),
-        WalkSpec(steps=2, step_length=-0.04),
-    ],
-    ids=["turn", "sideways", "backward"],
-)
-def test_a_walk_that_is_not_straight_forward_is_refused_by_the_adaptation(spec):
-    with pytest.raises(ParameterError, match="needs the straight walk forward"):
-        run_walk(spec, model=walk_model(hip_yaw=True), adaptation="location")
+# every direction but forward, unpushed: each walk with the largest measured landing's distance from its footstep
+# allowed, m (per axis); the torso's displacement and heading change against the plan's are held to
+# tests/mujoco/test_walk.py's tolerances for the planned walks.  Measured (landing, torso, heading): backward 6 steps
+# 0.038 m, 0.030 m, 0.040 rad; sideways 0.032 m, 0.022 m, 0.045 rad; turning 10 steps 0.065 m, 0.044 m, -0.056 rad
+# (mid-walk its heading lags the planned walk's by up to 0.20 rad).  With the nominal step taken as the planned step
+# from the measured ankle, the same walks ended 0.052, 0.064 and 0.170 m off, backward 0.220 rad off.
+DIRECTIONS = {
+    "backward": (WalkSpec(steps=6, step_length=-0.04), LANDING_TOL),
+    "left": (WalkSpec(steps=6, step_length=0.0, lateral=0.04), LANDING_TOL),
+    "turn-left": (WalkSpec(steps=10, turn=0.3, width=0.13), 0.07),
+}
+
+
+@pytest.fixture(scope="module")
+def steered_model():
+    return walk_model(hip_yaw=True)
+
+
+@pytest.mark.parametrize("name", list(DIRECTIONS))
+def test_adaptive_walks_in_every_direction_follow_their_plan(steered_model, name):
+    spec, landing_tol = DIRECTIONS[name]
+    plan = spec.plan()
+    result = run_walk(spec, model=steered_model, adaptation="location")
+    assert not result.fell and result.steps_taken == spec.steps + 1
+    assert np.abs(result.landings - plan.positions[2:]).max() < landing_tol
+    planned = 0.5 * (plan.positions[-1] + plan.positions[-2]) - 0.5 * (plan.positions[0] + plan.positions[1])
+    moved = result.torso[-1, :2] - result.torso[0, :2]
+    assert np.linalg.norm(moved - planned) < 0.05
+    heading = np.unwrap(result.heading)
+    assert abs(float(heading[-1] - heading[0]) - float(plan.yaw[-1])) < 0.15
 
 
 def test_a_steered_forward_walk_adapts_and_steers():

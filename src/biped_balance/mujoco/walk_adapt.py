@@ -7,33 +7,48 @@ servos, DCM measurement, push, recording and fall test) and, on steered walks (a
 sideways or backward walk), the same HipYawPitch steering (the swing foot's heading turns
 from its lift-off heading to the footstep's with the swing's smoothstep, corrected for the
 anchor foot's yaw slip: :func:`~biped_balance.mujoco.walk.run_walk`'s), with three changes
-while the robot walks.  Only the straight walk forward is adapted, welded or steered
-(``hip_yaw=True``).  Measured with ``adaptation="location"``, unpushed: steered, 4 steps end at
-heading -0.045 rad and 6 steps at -0.043 rad, but 10 steps at 0.40 rad (the feet's separation
-drifts to 0.06 m by step 8 and the robot turns there), against -0.066 rad welded and -0.016 rad
-for the planned steered walk.  The sideways (``lateral=0.04``), backward (``step_length=-0.04``)
-and turning (``turn=0.3``) walks are refused: they no longer fall (they did, within 6 steps,
-before the QP's DCM error was measured against the online reference), but they drift from their
-plan (backward: heading 0.19-0.36 rad after 10 steps; sideways: 0.084 m of 0.194 m; docs/walking.md).
+while the robot walks.  Every direction is adapted: forward (HipYawPitch welded, or steered with
+``hip_yaw=True``), backward, sideways and turning.  Unpushed, over 10 steps, with ``adaptation="location"``
+(docs/walking.md, measured on 2026-12-22), the measured landings stay within 0.032-0.065 m of the
+plan, the torso ends within 0.032-0.045 m of the planned displacement and 0.016-0.056 rad of the
+planned heading (the planned walks: 0.014-0.048 m, 0.014-0.042 m and 0.005-0.094 rad); the steered
+walk forward within 0.075 m, 0.074 m and -0.066 rad (it turned by 0.40 rad before).  The turning walk's
+heading lags the planned walk's by up to 0.20 rad mid-walk and catches up by the end.
 
 1. **Step adjustment** (:func:`adapted_plan`).  Every control period of a single
    support, before the swing is 95 % done (:data:`FREEZE`), the step-adjustment QP of
    Khadiv et al. (T-RO 2020, :func:`~biped_balance.control.gait.step_adjustment.adjust_step`)
-   is solved in the stance foot's planned frame (its heading +x), about the *measured* stance ankle,
+   is solved in the stance foot's frame (its heading +x), about the *measured* stance ankle,
    within NAO's step bounds (:data:`~biped_balance.control.gait.footsteps.NAO_GAIT`: ±0.08 m forward,
-   ankle separation [0.088, 0.16] m towards the swing side), its nominal gait the planned
-   step and single support.  It is given the DCM its own nominal gait expects at that
-   instant plus the error of the DCM measured in MuJoCo (whole-body CoM plus its velocity
-   over ``omega``) from the one the walk tracks at that instant, the online preview's (item 3,
-   over the adjusted footsteps and timeline): on the plan it answers the planned step.  (Taken
+   ankle separation [0.088, 0.16] m towards the swing side).  Its nominal step is the footstep plan's
+   next footstep seen from the measured stance ankle, in the stance foot's measured frame (its yaw
+   slip removed), and its nominal time the planned single support (Khadiv et al.'s nominal step
+   length, width and time, taken from the footstep plan).  The QP therefore steps back to the plan when a foot
+   lands off its footstep or slips.  The plan is the original footsteps moved by each step's
+   adjustment (the QP's step less the nominal one) beyond :data:`PLAN_REACH`, 0 m: an adjusted step
+   moves the rest of the plan with it, so a recovered push is not walked back to the old footsteps,
+   but where the feet land does not move it.  The step is commanded from the stance footstep the
+   IK's kinematic copy stands on (the copy's frame, which the measured stance ankle stands for), not
+   from the measured ankle.  (Before, the nominal step was the planned step from the measured ankle
+   and the landing was commanded at the measured ankle plus the step in the copy's frame, so a stance
+   foot that landed ``e`` off made the next footstep land about ``2 e`` off, and the landing errors
+   accumulated: unpushed, 10 steps forward crept 0.15 m ahead of the plan, backward turned 0.19 rad,
+   sideways and turning walks ended 0.17 m off.)  Holding the plan itself (``PLAN_REACH`` inf, or
+   0.02-0.04 m: a recovered push then walked back to the original footsteps) kept the unpushed walks
+   within 0.013-0.027 m of the plan but lost recovered pushes: quick outward 45 % with location +
+   timing fell from 0.15-0.175 m/s against 0.40 here, long outward with location from 0.45-0.50 m/s
+   against 0.75 (docs/walking.md).  The QP is given the DCM its own nominal gait expects at that
+   instant plus the error of the DCM measured in MuJoCo (whole-body CoM plus its velocity over
+   ``omega``, from the measured stance ankle) from the one the walk tracks at that instant, the
+   online preview's (item 3, over the adjusted footsteps and timeline, from the commanded stance
+   footstep, as the DCM feedback measures it): on the plan it answers the nominal step.  (Taken
    from the original plan instead, the error grew with every adjusted step: a step moved ahead
    made the online reference, and so the robot, go faster than the original plan, which the QP
    read as a larger error and answered with a step further ahead; measured, it held the
    recovered quick pushes well below the fixed walk's, docs/walking.md.)
    (The QP's nominal gait, a point-foot LIP without double support, is not
    the preview plan's: given the measured DCM alone it would move every step of an
-   unpushed walk by centimetres.)  Every later footstep moves with the adjusted one (the
-   walk goes on from where the foot lands).  ``location``: the step time is held (``tau``
+   unpushed walk by centimetres.)  ``location``: the step time is held (``tau``
    bounded to the planned one).  ``location+timing``: when the fixed-timing answer lies on
    a step bound even for the DCM error beyond what the stance ankle's CoP absorbs by
    touchdown (:data:`ANKLE_REACH`) and leaves the DCM more than :data:`TIMING_TRIGGER`
@@ -134,6 +149,9 @@ STANCE_COP = StanceCop(front=ANKLE_REACH, back=ANKLE_REACH, side=ANKLE_REACH, we
 :class:`~biped_balance.control.gait.step_adjustment.StanceCop`): :data:`ANKLE_REACH` each way from where the walk's own
 CoP is, weighted 10 (the step's location 1, the offset 1000).  Of the weights 0.1, 1 and 10 tried on four quick-push
 cells, 10 recovered the most; none beat the point-foot QP (docs/walking.md)."""
+
+PLAN_REACH = 0.0
+"""How far the nominal step may differ from the planned step, m per axis, before the rest of the plan moves."""
 
 CROSS_REACH = NAO_SIDE_STEPS.cross_reach()
 """How far past the stance ankle a cross-over may land, m (:data:`~biped_balance.model.lateral_lip.NAO_SIDE_STEPS`:
@@ -339,21 +357,13 @@ def run_adaptive_walk(
     Raises
     ------
     ParameterError
-        For an unknown adaptation, a walk that is not straight forward (a turn, a sideways or
-        backward walk: they fall, see the module docstring), a push past the walk's steps or an
-        unreachable CoM height.
+        For an unknown adaptation, a push past the walk's steps or an unreachable CoM height.
     """
     from biped_balance.mujoco.walk import _smooth, _steer, push_window
     from biped_balance.mujoco.walk_loop import WalkLoop
 
     if adaptation not in ("location", "location+timing"):
         raise ParameterError(f"adaptation must be one of {', '.join(ADAPTATIONS)} (got {adaptation!r})")
-    if spec.turn != 0 or spec.lateral != 0 or spec.step_length < 0:
-        raise ParameterError(
-            f"adaptation {adaptation!r} needs the straight walk forward (turn 0, lateral 0, step_length >= 0; "
-            "sideways, backward and turning adaptive walks drift from their footstep plan in MuJoCo) "
-            f"(got step_length={spec.step_length:g}, lateral={spec.lateral:g}, turn={spec.turn:g})"
-        )
     timing = adaptation == "location+timing"
     steered = bool(getattr(spec, "steered", False))
     plan: FootstepPlan = spec.plan()
@@ -366,7 +376,9 @@ def run_adaptive_walk(
     singles = [i for i, kind in enumerate(phases.kinds) if kind == "single"]
     pushed_phase = singles[push.step - 1] if push is not None else -1
     original = np.array(plan.positions)
-    positions = original.copy()  # adjusted footsteps
+    positions = original.copy()  # adjusted footsteps, as the IK's copy is commanded
+    goal = original.copy()  # the footstep plan the QP steers to (shifted after a landing too far off, _plan_shift)
+    moved = np.zeros(2)  # how far the adjusted step moves the rest of the plan (world), m
     omega = math.sqrt(9.81 / spec.com_height)
     side_of = [0 if s == "left" else 1 for s in plan.sides]
 
@@ -476,13 +488,18 @@ def run_adaptive_walk(
             side = 0 if plan.sides[b] == "left" else 1
             elapsed = max(0.0, t - (phases.starts[current] + shift))
             if progress < FREEZE:
-                # the DCM the walk tracks now: the online preview's, over the adjusted footsteps and timeline
-                dcm_plan = com_ref + vel_ref / omega - positions[stance]
                 heading = float(plan.yaw[stance])  # the QP works in the stance foot's planned frame
+                # the DCM the walk tracks now: the online preview's, over the adjusted footsteps and timeline,
+                # from the footstep the IK's copy stands on (as the DCM feedback above measures it)
+                dcm_plan = com_ref + vel_ref / omega - positions[stance]
+                # the plan's next footstep seen from the measured stance ankle, in its measured frame (item 1)
+                stance_xy = loop.ankle(1 - side)
+                turned = loop.yaw_slip(1 - side, heading) - heading  # world -> the measured stance foot's frame
+                nominal = _rotate(goal[b] - stance_xy, turned)
                 answer = adapted_plan(
                     _rotate(dcm, -heading),
                     _rotate(dcm_plan, -heading),
-                    planned=_rotate(original[b] - original[stance], -heading),
+                    planned=nominal,
                     elapsed=elapsed,
                     step_time=float(phases.ends[current] - phases.starts[current]),
                     omega=omega,
@@ -495,10 +512,13 @@ def run_adaptive_walk(
                 step, new_duration = answer.step, answer.duration
                 retimed = retimed or answer.retimed
                 cop_cmd = _rotate(answer.cop, heading)
-                stance_xy = np.array(loop.data.xpos[loop.feet_ids[1 - side], :2])
-                landing = stance_xy + _rotate(step, heading)
+                # commanded in the IK copy's frame: from its stance footstep, which the measured ankle stands for
+                landing = positions[stance] + _rotate(step, heading)
                 delta = landing - positions[b]
-                positions[b:] += delta
+                positions[b] = landing
+                # the step's adjustment beyond PLAN_REACH moves the rest of the plan with it (_plan_shift)
+                moved = _rotate(_plan_shift(step - nominal), -turned)
+                positions[b + 1 :] = goal[b + 1 :] + moved + positions[stance] - stance_xy
                 if np.any(delta):
                     anchor_xy, anchor_h = foot_xy[side].copy(), float(_smooth(progress))
                 swing_target = positions[b].copy()
@@ -515,6 +535,8 @@ def run_adaptive_walk(
             turning[side] = hy if progress < 1.0 else 0.0
             if progress >= 1.0:
                 foot_xy[side], foot_z[side], foot_yaw[side] = positions[b], FOOT_HEIGHT, float(plan.yaw[b])
+                goal[b + 1 :] += moved
+                moved = np.zeros(2)
                 shift += duration - float(phases.ends[current] - phases.starts[current])
                 if current == singles[-1]:
                     t_end = t + period
@@ -531,6 +553,23 @@ def run_adaptive_walk(
             break
         k += 1
     return loop.result(spec, positions, t_go, t_end, push)
+
+
+def _plan_shift(adjustment: FloatArray) -> FloatArray:
+    """The part of a step's adjustment that moves the rest of the plan: beyond :data:`PLAN_REACH`, per axis.
+
+    Parameters
+    ----------
+    adjustment : ndarray (2,)
+        The QP's step minus the nominal one, m (stance frame).
+
+    Returns
+    -------
+    ndarray (2,)
+        m (stance frame): zeros while each axis is within :data:`PLAN_REACH`.
+    """
+    adjustment = np.asarray(adjustment, dtype=float)
+    return np.asarray(adjustment - np.clip(adjustment, -PLAN_REACH, PLAN_REACH))
 
 
 def _rotate(v: FloatArray, angle: float) -> FloatArray:

@@ -220,7 +220,8 @@ def test_the_stance_cop_needs_an_adaptation_and_is_recorded():
 def test_an_adaptive_walk_s_recovery_is_monotone_in_dv_where_the_bisection_assumes_it():
     # The bisection takes the limit to be the edge between recovered and fallen pushes. On the
     # default walk with location + timing, quick backward at 45 % (the table's weakest cell, its
-    # limit 0.175 m/s): every push up to the first fall recovers and every push from it falls
+    # limit 0.225 m/s, 0.175 before the QP's nominal step was held to the plan): every push up to
+    # the first fall recovers and every push from it falls
     # (also checked at 0.05 m/s from 0.05 to 0.8 on six cells of both protocols, docs/walking.md).
     from biped_balance.mujoco.walk import walk_model
     from biped_balance.studies.walk.push import protocol_spec
