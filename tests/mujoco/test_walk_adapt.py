@@ -206,7 +206,7 @@ def test_adaptive_walks_in_every_direction_follow_their_plan(steered_model, name
 
 
 def test_a_steered_forward_walk_adapts_and_steers():
-    # HipYawPitch free: the adaptive walk steers the feet's heading as run_walk does (measured: -0.045 rad at the end)
+    # HipYawPitch free: the adaptive walk steers the feet's heading as run_walk does (measured: -0.028 rad at the end)
     model = walk_model(hip_yaw=True)
     result = run_walk(WalkSpec(steps=4, hip_yaw=True), model=model, adaptation="location")
     assert not result.fell and result.steps_taken == 5

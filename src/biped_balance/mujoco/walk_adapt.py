@@ -351,7 +351,8 @@ def run_adaptive_walk(
     Returns
     -------
     WalkResult
-        As :func:`~biped_balance.mujoco.walk.run_walk`'s; ``footsteps`` are the adjusted ones,
+        As :func:`~biped_balance.mujoco.walk.run_walk`'s; ``footsteps`` are the adjusted ones as commanded
+        (in the frame of the IK's copy, which stands on them; the measured touch-downs are ``landings``),
         ``com_plan`` the online preview reference.
 
     Raises
