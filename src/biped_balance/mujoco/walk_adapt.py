@@ -23,8 +23,8 @@ heading lags the planned walk's by up to 0.20 rad mid-walk and catches up by the
    ankle separation [0.088, 0.16] m towards the swing side).  Its nominal step is the footstep plan's
    next footstep seen from the measured stance ankle, in the stance foot's measured frame (its yaw
    slip removed), and its nominal time the planned single support (Khadiv et al.'s nominal step
-   length, width and time, taken from the footstep plan).  The QP therefore steps back to the plan when a foot
-   lands off its footstep or slips.  The plan is the original footsteps moved by each step's
+   length, width and time, taken from the footstep plan).  The QP therefore steps back to the plan
+   when a foot lands off its footstep or slips.  The plan is the original footsteps moved by each step's
    adjustment (the QP's step less the nominal one) beyond :data:`PLAN_REACH`, 0 m: an adjusted step
    moves the rest of the plan with it, so a recovered push is not walked back to the old footsteps,
    but where the feet land does not move it.  The step is commanded from the stance footstep the
@@ -151,7 +151,9 @@ CoP is, weighted 10 (the step's location 1, the offset 1000).  Of the weights 0.
 cells, 10 recovered the most; none beat the point-foot QP (docs/walking.md)."""
 
 PLAN_REACH = 0.0
-"""How far the nominal step may differ from the planned step, m per axis, before the rest of the plan moves."""
+"""How far a step's adjustment (the QP's step less the nominal one) may go, m per axis, before the rest of the plan
+moves with it (by the part beyond).  0: every adjustment moves the rest of the plan; inf: the original footsteps are
+held (a recovered push is then walked back to them, and the walk recovered less; module docstring, item 1)."""
 
 CROSS_REACH = NAO_SIDE_STEPS.cross_reach()
 """How far past the stance ankle a cross-over may land, m (:data:`~biped_balance.model.lateral_lip.NAO_SIDE_STEPS`:
@@ -378,7 +380,7 @@ def run_adaptive_walk(
     pushed_phase = singles[push.step - 1] if push is not None else -1
     original = np.array(plan.positions)
     positions = original.copy()  # adjusted footsteps, as the IK's copy is commanded
-    goal = original.copy()  # the footstep plan the QP steers to (shifted after a landing too far off, _plan_shift)
+    goal = original.copy()  # the footstep plan the QP steers to (moved by the adjustments beyond PLAN_REACH)
     moved = np.zeros(2)  # how far the adjusted step moves the rest of the plan (world), m
     omega = math.sqrt(9.81 / spec.com_height)
     side_of = [0 if s == "left" else 1 for s in plan.sides]
