@@ -118,13 +118,6 @@ def test_a_push_mid_walk_re_runs_it(walks):
     assert walk_view(r).push_time == view.push_time
 
 
-def test_only_the_straight_walk_forward_is_adapted():
-    with pytest.raises(ConfigError, match="adaptation 'location' needs the straight walk forward"):
-        WalkConfig(adaptation="location", turn=0.02)
-    config, notices = WalkConfig.from_link({"turn": ["0.02"], "adaptation": ["location+timing"]})
-    assert (config.turn, config.adaptation) == (0.02, "none") and "ignored 'adaptation'" in notices[0]
-
-
 def test_an_adaptive_walk_is_drawn_on_its_adjusted_footsteps(walks):
     # Pushed forward hard in step 2: the fixed walk falls (test above); the adaptive one steps ahead of the plan
     # and walks on, and the view's soles are the footsteps it adjusted, not the plan's.

@@ -83,5 +83,5 @@ def test_the_adaptation_buttons_re_run_the_walk_adapted(walks):
     page.widgets["adaptation"].active = 1  # what the browser's click sets
     assert page.config.adaptation == "location" and "adaptation=location" in page.url.text
     assert page.last.result.spec == WalkConfig(steps=4).spec() and "did not fall" in page.status.text
-    page.change("turn", 0.02)  # the adaptive walk is the straight one forward
-    assert "adaptation 'location' needs the straight walk forward" in page.message.text and page.config.turn == 0.0
+    page.change("adaptation", "sideways")
+    assert "adaptation must be one of none, location, location+timing" in page.message.text

@@ -4,8 +4,8 @@ The view (:mod:`biped_balance.explore.walk_page`, served at ``/walk``) shows NAO
 MuJoCo walk (:func:`biped_balance.mujoco.walk.run_walk`) seen from above and over
 time.  Its state is one frozen :class:`WalkConfig`: the walk (steps, step length,
 sideways step, turn, stance width), what it adapts online (nothing, the footstep, or the
-footstep and the step time: :func:`~biped_balance.mujoco.walk_adapt.run_adaptive_walk`,
-the straight walk forward only) and a push mid-walk (direction, Δv, onset as a
+footstep and the step time: :func:`~biped_balance.mujoco.walk_adapt.run_adaptive_walk`)
+and a push mid-walk (direction, Δv, onset as a
 fraction of a step's single support, that step) applied or not.  Its query string
 (``/walk?turn=0.02&pushed=1&dv=0.3``) is :meth:`WalkConfig.to_query`; a shared link
 is read back by :meth:`WalkConfig.from_link`, which keeps each bad setting's default
@@ -44,7 +44,7 @@ from biped_balance.model.dynamics import FloatArray
 from biped_balance.model.nao import NAO_FOOT
 from biped_balance.model.params import ParameterError
 from biped_balance.mujoco.walk import PUSH_DIRECTIONS, WalkPush, WalkResult, WalkSpec, run_walk
-from biped_balance.mujoco.walk_adapt import ADAPTATIONS, check_adaptable
+from biped_balance.mujoco.walk_adapt import ADAPTATIONS
 
 __all__ = [
     "PUSH_DURATION",
@@ -95,7 +95,7 @@ class WalkConfig:
         Ankles' lateral distance, m, within [0.088, 0.16].
     adaptation : str
         One of :data:`~biped_balance.mujoco.walk_adapt.ADAPTATIONS`: what the walk adapts online
-        (``"none"``: the planned walk; the others only on the straight walk forward).
+        (``"none"``: the planned walk).
     pushed : bool
         Whether the push below is applied (the page's push button sets it).
     direction : str
@@ -142,7 +142,7 @@ class WalkConfig:
                 f"push_step must be within [1, {int(self.steps)}], the walk's steps (got {self.push_step:g})"
             )
         try:
-            check_adaptable(self.spec(), self.adaptation)
+            self.spec()
         except ParameterError as exc:
             raise ConfigError(str(exc)) from None
 

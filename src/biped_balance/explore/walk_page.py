@@ -2,7 +2,7 @@
 
 :func:`build_walk` fills one Bokeh document (one browser tab) with a :class:`WalkPage`:
 sliders for the walk (steps, step length, sideways step, turn, stance width), its online
-adaptation (none, the footstep, or the footstep and the step time; the straight walk forward) and the
+adaptation (none, the footstep, or the footstep and the step time) and the
 push (its direction, Δv, onset phase and step), a push button that re-runs the walk
 with that push (and a button that clears it), the status line (fell or not), and three
 figures: the footprints from above (planned soles, measured touch-downs, the CoM path
@@ -223,7 +223,7 @@ class WalkPage:
             w["lateral"],
             w["turn"],
             w["width"],
-            Div(text="<b>online adaptation</b> (the step QP; the straight walk forward)"),
+            Div(text="<b>online adaptation</b> (the step QP, every 10 ms)"),
             w["adaptation"],
             Div(text="<b>push mid-walk</b> (0.05 s on the torso; inward: towards the stance foot)"),
             w["direction"],
