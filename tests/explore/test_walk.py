@@ -118,9 +118,9 @@ def test_a_push_mid_walk_re_runs_it(walks):
     assert walk_view(r).push_time == view.push_time
 
 
-def test_an_adaptive_walk_is_drawn_on_its_adjusted_footsteps(walks):
-    # Pushed forward hard in step 2: the fixed walk falls (test above); the adaptive one steps ahead of the plan
-    # and walks on, and the view's soles are the footsteps it adjusted, not the plan's.
+def test_an_adaptive_walk_is_drawn_on_its_plan_with_its_adjusted_landings(walks):
+    # Pushed forward in step 2, the adaptive walk moves its next footsteps; the view draws the plan's
+    # soles and the measured touch-downs, which leave the plan where the steps were adjusted.
     config = WalkConfig(steps=4, push_step=2, pushed=True, dv=0.3, phase=0.2, adaptation="location")
     assert config.to_query()["adaptation"] == "location" and WalkConfig.from_query(config.to_query()) == config
     fixed = walks.walk(replace(config, adaptation="none")).result(timeout=300)
@@ -128,9 +128,10 @@ def test_an_adaptive_walk_is_drawn_on_its_adjusted_footsteps(walks):
     assert walks.walk(config) is walks.walk(config) and walks.walk(config, pushed=False) is not walks.walk(
         replace(config, adaptation="none"), pushed=False
     )  # the adaptation is part of the cache's key
-    r = view.result
-    plan = r.spec.plan()
-    assert np.allclose(view.soles.mean(axis=1), r.footsteps + np.array([0.025, 0.0]))
-    moved = np.linalg.norm(r.footsteps - np.asarray(plan.positions), axis=1)
-    assert moved.max() > 0.005  # a footstep moved from the plan
-    assert np.max(np.linalg.norm(fixed.soles.mean(axis=1) - fixed.result.footsteps - [0.025, 0.0], axis=1)) < 1e-12
+    plan = np.asarray(view.result.spec.plan().positions)
+    assert np.allclose(view.soles.mean(axis=1), plan + np.array([0.025, 0.0]))
+    assert np.allclose(view.soles, fixed.soles)  # the same plan
+    assert fixed.result.fell and not view.result.fell  # 0.3 m/s at 20 %: past the fixed walk's 0.2 (docs/walking.md)
+    assert not np.isnan(view.landings).any()
+    both = ~np.isnan(fixed.landings[:, 0])
+    assert np.max(np.linalg.norm(view.landings[both] - fixed.landings[both], axis=1)) > 0.02  # adjusted steps

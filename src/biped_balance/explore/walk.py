@@ -15,13 +15,12 @@ value of an address is used before it is checked: there are only numbers, one of
 :data:`~biped_balance.mujoco.walk_adapt.ADAPTATIONS` and a yes/no).
 
 :func:`walk_view` turns a :class:`~biped_balance.mujoco.walk.WalkResult` into what
-the page draws (:class:`WalkView`): the footprints (ankle position, heading, NAO's sole:
-the plan's, or the adjusted ones of an adaptive walk) and the measured touch-downs, the
+the page draws (:class:`WalkView`): the planned footprints (ankle position, heading, NAO's
+sole) and the measured touch-downs (where an adaptive walk's adjusted steps landed), the
 CoM path (measured and planned), the CoP, the DCM ``xi = c + dc/dt / omega`` (``omega = sqrt(g / z_c)``, the plan's CoM
 height; the measured CoM's velocity by central differences of the 10 ms samples) and
-the support over time (the footprints on the ground in each phase of the plan's timeline:
-:func:`~biped_balance.control.gait.footsteps.support_phases`; a re-timed step of
-``location+timing`` is drawn on the planned times).  :class:`WalkExplorer`
+the support of the plan over time (the footprints on the ground in each phase:
+:func:`~biped_balance.control.gait.footsteps.support_phases`).  :class:`WalkExplorer`
 runs the walks on a worker thread (a walk of 8 steps takes a few seconds) and caches
 them: the unpushed walk per spec, so a push, and clearing it, re-runs only the pushed walk.
 """
@@ -324,8 +323,7 @@ class WalkView:
     result : WalkResult
         The walk itself.
     soles : ndarray (n, 4, 2)
-        Each footstep's sole corners (NAO's foot about the ankle, turned by the footstep's heading): the
-        plan's, or an adaptive walk's adjusted footsteps.
+        Each planned footprint's sole corners (NAO's foot about the ankle, turned by the footstep's heading).
     sides : tuple of str
         ``"left"`` / ``"right"`` per footstep.
     landings : ndarray (n - 2, 2)
@@ -403,9 +401,9 @@ def walk_view(result: WalkResult) -> WalkView:
     """
     spec = result.spec
     plan = spec.plan()
-    soles = np.array(  # the footsteps walked to: the plan's, or an adaptive walk's adjusted ones
-        [_sole(float(x), float(y), float(a)) for (x, y), a in zip(result.footsteps, plan.yaw, strict=True)]
-    )
+    # the plan's footsteps: an adaptive walk's adjusted ones are commanded in the frame of the IK's
+    # kinematic copy, not the world's; where its feet landed are the touch-downs
+    soles = np.array([_sole(float(x), float(y), float(a)) for (x, y), a in zip(plan.positions, plan.yaw, strict=True)])
     t = np.asarray(result.t, dtype=float)
     omega = math.sqrt(G / spec.com_height)
     com, com_plan = np.asarray(result.com[:, :2], dtype=float), np.asarray(result.com_plan, dtype=float)
