@@ -45,8 +45,9 @@ import numpy as np
 import scipy.sparse
 
 import biped_balance as bb
-from biped_balance.control.dual_qp import prepare_qp, solve_dual_qp
+from biped_balance.control.dual_qp import solve_dual_qp
 from biped_balance.control.mpc import build_mpc
+from biped_balance.control.mpc_kernel import mpc_dual_qp
 from biped_balance.control.mpc_policy import MPCPolicy, MPCSolver, MPCStep
 from biped_balance.control.mpc_settings import MPCSettings
 from biped_balance.control.strategies import StrategySettings, strategy_controller, strategy_law
@@ -155,7 +156,7 @@ def dual_resolve(mpc, log) -> tuple[dict | None, float, int]:  # type: ignore[no
     Returns the solve-time statistics, the largest difference of the input sequence from DAQP's (N·m) and how
     many of those QPs the solver did not call optimal.
     """
-    data = prepare_qp(mpc.H, np.vstack([np.eye(mpc.u_max.size), mpc.G]))
+    data = mpc_dual_qp(mpc)  # the compiled step's data: the scan's A x from the prediction layout
     n = mpc.u_max.size
     big = np.full(mpc.G.shape[0], np.inf)
     solve_dual_qp(data, np.zeros(n), np.concatenate([-mpc.u_max, -big]), np.concatenate([mpc.u_max, big]))  # compile

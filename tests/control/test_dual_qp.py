@@ -7,8 +7,9 @@ import pytest
 from numpy.testing import assert_allclose
 
 from biped_balance.control import qp
-from biped_balance.control.dual_qp import column_layout, prepare_qp, row_spans, solve_dual_qp
+from biped_balance.control.dual_qp import column_layout, prediction_layout, prepare_qp, row_spans, solve_dual_qp
 from biped_balance.control.mpc import build_mpc
+from biped_balance.control.mpc_kernel import mpc_dual_qp
 from biped_balance.control.mpc_policy import MPCPolicy, MPCSolver
 from biped_balance.control.mpc_settings import MPCSettings
 from biped_balance.control.strategies import StrategySettings
@@ -74,7 +75,8 @@ class _RecordingPolicy(MPCPolicy):
 def test_the_mpc_qps_match_daqp_warm_started():
     # The very QPs the MPC solves in closed loop after pushes (benchmarks/mpc.py's, shorter): every one DAQP solves
     # without a soft violation (status 1, where the soft QP is the hard one), solved again warm-started from the
-    # previous QP of the same trajectory: the whole input sequence within 1e-8 N·m of DAQP's.
+    # previous QP of the same trajectory: the whole input sequence within 1e-8 N·m of DAQP's, with the scan's A x by
+    # columns and from the prediction layout (the compiled step's).
     s = StrategySettings()
     mpc = build_mpc(NAO, MPCSettings())
     policy = _RecordingPolicy(mpc)
@@ -92,25 +94,28 @@ def test_the_mpc_qps_match_daqp_warm_started():
         band=s.band,
         compiled=False,  # the numpy loop with DAQP: the QPs it solves are logged
     )
-    data = prepare_qp(mpc.H, np.vstack([np.eye(mpc.u_max.size), mpc.G]))
-    active: dict[int, np.ndarray] = {}
-    compared, warm_iterations, cold_iterations = 0, 0, 0
-    for key, x0, bounds, step in policy.log:
-        lower, upper = bounds if bounds is not None else mpc.row_bounds(x0[None])
-        lo = np.concatenate([-mpc.u_max, np.ravel(lower)])
-        hi = np.concatenate([mpc.u_max, np.ravel(upper)])
-        got = solve_dual_qp(data, mpc.F @ x0, lo, hi, warm=active.get(key))
-        cold = solve_dual_qp(data, mpc.F @ x0, lo, hi)
-        if step.status == 1:
-            assert got.status == 1 and cold.status == 1
-            assert_allclose(got.x, step.U, rtol=0, atol=1e-8)
-            assert_allclose(cold.x, step.U, rtol=0, atol=1e-8)
-            compared += 1
-            warm_iterations += got.iterations
-            cold_iterations += cold.iterations
-        active[key] = got.active
-    assert compared >= 30
-    assert warm_iterations < cold_iterations  # the warm start saves active-set changes
+    by_columns = prepare_qp(mpc.H, np.vstack([np.eye(mpc.u_max.size), mpc.G]))
+    by_prediction = mpc_dual_qp(mpc)
+    assert by_prediction.prediction.size and np.array_equal(by_prediction.A, by_columns.A)
+    for data in (by_columns, by_prediction):
+        active: dict[int, np.ndarray] = {}
+        compared, warm_iterations, cold_iterations = 0, 0, 0
+        for key, x0, bounds, step in policy.log:
+            lower, upper = bounds if bounds is not None else mpc.row_bounds(x0[None])
+            lo = np.concatenate([-mpc.u_max, np.ravel(lower)])
+            hi = np.concatenate([mpc.u_max, np.ravel(upper)])
+            got = solve_dual_qp(data, mpc.F @ x0, lo, hi, warm=active.get(key))
+            cold = solve_dual_qp(data, mpc.F @ x0, lo, hi)
+            if step.status == 1:
+                assert got.status == 1 and cold.status == 1
+                assert_allclose(got.x, step.U, rtol=0, atol=1e-8)
+                assert_allclose(cold.x, step.U, rtol=0, atol=1e-8)
+                compared += 1
+                warm_iterations += got.iterations
+                cold_iterations += cold.iterations
+            active[key] = got.active
+        assert compared >= 30
+        assert warm_iterations < cold_iterations  # the warm start saves active-set changes
 
 
 def test_bad_data_is_refused():
@@ -195,3 +200,31 @@ def test_the_column_layout_gives_each_rows_sum_in_ascending_columns(wide):
                 if A[r, i] != 0.0:
                     want = want + float(A[r, i]) * float(x[i])
             assert got[r] == want  # the same products added in the same order (no fused multiply-add here)
+
+
+def test_the_prediction_layout_gives_the_rows_and_their_products():
+    # the MPC's rows [I; G] as forms of the predicted states and inputs: the layout stands for the very rows (to
+    # 1e-12, checked when the QP is made), its compiled product is A x to 1e-13 relative, and a layout of other rows
+    # is refused
+    from biped_balance.control import dual_qp
+
+    dual_qp._compiled()
+    mpc = build_mpc(NAO, MPCSettings())
+    data = mpc_dual_qp(mpc)
+    n, rows = mpc.u_max.size, mpc.G.shape[0]
+    assert_allclose(data.A[n:], mpc.G, rtol=0, atol=0)
+    rng = np.random.default_rng(2)
+    out = np.empty(n + rows)
+    for _ in range(20):
+        x = rng.normal(size=n) * 3.0
+        dual_qp._times_prediction(data.prediction, x, out)
+        want = data.A @ x
+        assert np.abs(out - want).max() <= 1e-13 * (np.abs(data.A) @ np.abs(x)).max()
+        assert np.array_equal(out[:n], x)
+    other = prediction_layout(
+        mpc.Ad, mpc.Bd, mpc.row_x, mpc.row_u, mpc.row_state, mpc.stage, 1.001 * mpc.row_scale, boxes=n
+    )
+    with pytest.raises(ValueError, match="prediction must"):
+        prepare_qp(mpc.H, data.A, prediction=other)
+    with pytest.raises(ValueError, match="4 states"):
+        prediction_layout(np.eye(3), np.ones((3, 1)), np.ones((1, 3)), np.ones((1, 1)), [1], [0], [1.0], boxes=1)

@@ -42,7 +42,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from biped_balance.model.dynamics import FloatArray
 
-__all__ = ["DenseQP", "QPResult", "column_layout", "prepare_qp", "row_spans", "solve_dual_qp"]
+__all__ = ["DenseQP", "QPResult", "column_layout", "prediction_layout", "prepare_qp", "row_spans", "solve_dual_qp"]
 
 OPTIMAL, INFEASIBLE, ITERATION_LIMIT = 1, -1, -2
 
@@ -63,6 +63,11 @@ class DenseQP:
         Each row's first and one-past-last nonzero column (as floats), so that
         the violation scan skips the zeros (a box row has one entry; an MPC's
         row at stage k only the moves up to k).
+    prediction : ndarray
+        Optional (empty: none): the rows as forms of a linear prediction
+        (:func:`prediction_layout`), from which the violation scan forms ``A x``
+        instead of the column layout; checked against ``A`` (to 1e-12 of its
+        largest entry).
     AT, pos, cols : ndarray
         The rows laid out by columns for the violation scan, made from ``A``
         and ``span`` (:func:`column_layout`).
@@ -72,6 +77,7 @@ class DenseQP:
     A: FloatArray
     J: FloatArray
     span: FloatArray
+    prediction: FloatArray = field(default_factory=lambda: np.zeros(0))
     AT: FloatArray = field(init=False, repr=False)
     pos: FloatArray = field(init=False, repr=False)
     cols: FloatArray = field(init=False, repr=False)
@@ -91,6 +97,10 @@ class DenseQP:
             and np.all(end[has] >= need[has, 1])
         ):
             raise ValueError("span must cover every row's nonzero columns within [0, n] (use row_spans(A))")
+        if self.prediction.size:
+            got = _prediction_rows(self.prediction, n)
+            if got.shape != (rows, n) or not np.all(np.abs(got - self.A) <= 1e-12 * max(np.abs(self.A).max(), 1.0)):
+                raise ValueError("prediction must give the rows A (prediction_layout of the rows' forms)")
         AT, pos, cols = column_layout(self.A, self.span)
         object.__setattr__(self, "AT", AT)
         object.__setattr__(self, "pos", pos)
@@ -119,7 +129,7 @@ class QPResult:
     iterations: int
 
 
-def prepare_qp(H: ArrayLike, A: ArrayLike) -> DenseQP:
+def prepare_qp(H: ArrayLike, A: ArrayLike, prediction: ArrayLike | None = None) -> DenseQP:
     """Factor the Hessian once for a family of QPs with these rows.
 
     Parameters
@@ -128,6 +138,9 @@ def prepare_qp(H: ArrayLike, A: ArrayLike) -> DenseQP:
         Symmetric positive definite Hessian.
     A : array_like, shape (rows, n)
         Constraint rows.
+    prediction : array_like, optional
+        The same rows as forms of a linear prediction (:func:`prediction_layout`),
+        for a cheaper violation scan.
 
     Returns
     -------
@@ -148,7 +161,8 @@ def prepare_qp(H: ArrayLike, A: ArrayLike) -> DenseQP:
     except np.linalg.LinAlgError:
         raise ValueError("H must be positive definite") from None
     J = np.ascontiguousarray(np.linalg.inv(L).T)  # R = L', J = R^-1 = L^-T
-    return DenseQP(H=H, A=A, J=J, span=row_spans(A))
+    pred = np.zeros(0) if prediction is None else np.ascontiguousarray(np.asarray(prediction, dtype=np.float64))
+    return DenseQP(H=H, A=A, J=J, span=row_spans(A), prediction=pred)
 
 
 def row_spans(A: ArrayLike) -> FloatArray:
@@ -212,6 +226,150 @@ def column_layout(A: ArrayLike, span: ArrayLike) -> tuple[FloatArray, FloatArray
         if inside.size:
             cols[i] = inside[0], inside[-1] + 1
     return np.ascontiguousarray(A[order].T), pos, cols
+
+
+def prediction_layout(
+    Ad: ArrayLike,
+    Bd: ArrayLike,
+    row_x: ArrayLike,
+    row_u: ArrayLike,
+    row_state: ArrayLike,
+    row_stage: ArrayLike,
+    scale: ArrayLike,
+    boxes: int,
+) -> FloatArray:
+    """Rows ``[I; G]`` given as forms of a linear prediction, so that the violation scan forms ``A x`` cheaply.
+
+    The variables ``x`` are the inputs ``u_0 ... u_{N-1}`` (``nu`` each) of the
+    prediction ``X_0 = 0``, ``X_{m+1} = Ad X_m + Bd u_m``; the first ``boxes``
+    rows are ``x_i`` (the box) and row ``r`` of ``G`` is
+    ``scale_r (row_x_r X_{j_r} + row_u_r u_{k_r})``, the MPC's condensed rows
+    (:class:`~biped_balance.control.mpc.MPC`).  The scan then costs the
+    recursion and a few products per row (about 2 500 for the MPC's 320 rows,
+    against 13 000 by columns), each row's value rounded differently from its
+    dense sum (the same to about 1e-16 of the terms).  The rows' distinct forms
+    are kept once: per predicted state the values of the distinct ``row_x``,
+    per stage those of the distinct ``row_u``, a row then one sum and one product.
+
+    Parameters
+    ----------
+    Ad : array_like, shape (4, 4)
+        State transition (four states: the scan keeps them in registers).
+    Bd : array_like, shape (4, nu)
+        Input matrix.
+    row_x : array_like, shape (rows, nx)
+        Each row's form of its predicted state.
+    row_u : array_like, shape (rows, nu)
+        Each row's form of its stage's inputs (a zero row: none).
+    row_state, row_stage : array_like of int, shape (rows,)
+        Each row's predicted state ``j`` (0 ... N) and stage ``k`` (0 ... N - 1 where ``row_u`` is not zero).
+    scale : array_like, shape (rows,)
+        Each row's factor.
+    boxes : int
+        The identity rows before ``G`` (the variables' count).
+
+    Returns
+    -------
+    ndarray
+        Flat: ``nx, nu, N, rows, boxes, forms of x, forms of u``, then ``Ad``,
+        ``Bd``, the distinct forms of ``x`` and of ``u`` (row-major), each row's
+        scale, its place among the predicted states' form values and among the
+        stages' (form by form, as floats; the stages' last place holds zero).
+    """
+    Ad = np.asarray(Ad, dtype=np.float64)
+    Bd = np.asarray(Bd, dtype=np.float64)
+    nx, nu = Bd.shape
+    if nx != 4 or Ad.shape != (4, 4):
+        raise ValueError(f"the prediction must have 4 states, Ad (4, 4) and Bd (4, nu) (got {Ad.shape}, {Bd.shape})")
+    row_x = np.asarray(row_x, dtype=np.float64).reshape(-1, nx)
+    row_u = np.asarray(row_u, dtype=np.float64).reshape(-1, nu)
+    j = np.asarray(row_state, dtype=np.int64)
+    k = np.asarray(row_stage, dtype=np.int64)
+    has_u = np.any(row_u != 0.0, axis=1)
+    steps = int(max(j.max(initial=0), k[has_u].max(initial=-1) + 1))
+    fx, ax = np.unique(row_x, axis=0, return_inverse=True)
+    fu, au = np.unique(row_u[has_u], axis=0, return_inverse=True)
+    # places: form a of state j at a (N + 1) + j, form b of stage k at b N + k (by form, the stages in a row); a
+    # row without a u form reads the zero after the stages' values
+    at_x = ax.ravel() * (steps + 1) + j
+    at_u = np.full(j.size, steps * fu.shape[0])
+    at_u[has_u] = au.ravel() * steps + k[has_u]
+    header = [nx, nu, steps, j.size, boxes, fx.shape[0], fu.shape[0]]
+    parts = [header, Ad, Bd, fx, fu, scale, at_x, at_u]
+    return np.concatenate([np.ravel(np.asarray(a, dtype=np.float64)) for a in parts])
+
+
+def _prediction_parts_source(P):  # type: ignore[no-untyped-def]
+    # prediction_layout's flat array split: its sizes nx, nu, N, rows, boxes, forms of x and of u, then its blocks
+    nx, nu, steps, rows, boxes, nfx, nfu = int(P[0]), int(P[1]), int(P[2]), int(P[3]), int(P[4]), int(P[5]), int(P[6])
+    o1 = 7 + nx * nx
+    o2 = o1 + nx * nu
+    o3 = o2 + nfx * nx
+    o4 = o3 + nfu * nu
+    o5 = o4 + rows
+    o6 = o5 + rows
+    blocks = (P[7:o1], P[o1:o2], P[o2:o3], P[o3:o4], P[o4:o5], P[o5:o6], P[o6 : o6 + rows])
+    return (nx, nu, steps, rows, boxes, nfx, nfu), blocks
+
+
+def _prediction_rows(P: FloatArray, n: int) -> FloatArray:
+    # the dense rows [I; G] that prediction_layout's P stands for (numpy, all n unit inputs at once; for the check)
+    (nx, nu, steps, _, boxes, nfx, nfu), (Ad, Bd, fx, fu, scale, at_x, at_u) = _prediction_parts_source(P)  # type: ignore[no-untyped-call]
+    Ad, Bd, fx, fu = Ad.reshape(nx, nx), Bd.reshape(nx, nu), fx.reshape(nfx, nx), fu.reshape(nfu, nu)
+    E = np.eye(n)
+    X = np.zeros((steps + 1, nx, n))
+    for m in range(steps):
+        X[m + 1] = Ad @ X[m] + Bd @ E[m * nu : (m + 1) * nu]
+    vx = np.einsum("ai,jin->ajn", fx, X).reshape(-1, n)
+    vu = np.einsum("bl,mln->bmn", fu, E[: steps * nu].reshape(steps, nu, n)).reshape(-1, n)
+    vu = np.vstack([vu, np.zeros((1, n))])
+    G = scale[:, None] * (vx[at_x.astype(np.int64)] + vu[at_u.astype(np.int64)])
+    return np.vstack([E[:boxes], G])
+
+
+def _times_prediction_source(P, x, out):  # type: ignore[no-untyped-def]
+    # out = A x in the rows' order from prediction_layout's P: the prediction recursion along x (four states in
+    # registers), the form values per predicted state and per stage (loops over the stages, which vectorise),
+    # then per row a sum and a product of two gathered values instead of its span's products
+    (_, nu, steps, rows, boxes, nfx, nfu), (Ad, Bd, fx, fu, scale, at_x, at_u) = _prediction_parts(P)
+    s1 = steps + 1
+    work = np.empty((4 + nfx) * s1 + nfu * steps + 1)  # one allocation: the states (4, N + 1), then the values
+    s_0, s_1, s_2, s_3 = 0.0, 0.0, 0.0, 0.0
+    work[0], work[s1], work[2 * s1], work[3 * s1] = 0.0, 0.0, 0.0, 0.0
+    for m in range(steps):
+        b_0, b_1, b_2, b_3 = 0.0, 0.0, 0.0, 0.0  # the inputs' part first, off the chain from stage to stage
+        for q in range(nu):
+            uq = x[m * nu + q]
+            b_0 += Bd[q] * uq
+            b_1 += Bd[nu + q] * uq
+            b_2 += Bd[2 * nu + q] * uq
+            b_3 += Bd[3 * nu + q] * uq
+        # each state's sum as two halves: a shorter chain of dependent products per stage
+        t_0 = (Ad[0] * s_0 + Ad[1] * s_1) + (Ad[2] * s_2 + Ad[3] * s_3 + b_0)
+        t_1 = (Ad[4] * s_0 + Ad[5] * s_1) + (Ad[6] * s_2 + Ad[7] * s_3 + b_1)
+        t_2 = (Ad[8] * s_0 + Ad[9] * s_1) + (Ad[10] * s_2 + Ad[11] * s_3 + b_2)
+        t_3 = (Ad[12] * s_0 + Ad[13] * s_1) + (Ad[14] * s_2 + Ad[15] * s_3 + b_3)
+        s_0, s_1, s_2, s_3 = t_0, t_1, t_2, t_3
+        work[m + 1], work[s1 + m + 1], work[2 * s1 + m + 1], work[3 * s1 + m + 1] = s_0, s_1, s_2, s_3
+    X = work[: 4 * s1]
+    vx = work[4 * s1 : (4 + nfx) * s1]
+    vu = work[(4 + nfx) * s1 :]
+    for a in range(nfx):
+        f_0, f_1, f_2, f_3 = fx[4 * a], fx[4 * a + 1], fx[4 * a + 2], fx[4 * a + 3]
+        o = vx[a * s1 : (a + 1) * s1]
+        for m in range(s1):
+            o[m] = f_0 * X[m] + f_1 * X[s1 + m] + f_2 * X[2 * s1 + m] + f_3 * X[3 * s1 + m]
+    for b in range(nfu):
+        for m in range(steps):
+            v = 0.0
+            for q in range(nu):
+                v += fu[b * nu + q] * x[m * nu + q]
+            vu[b * steps + m] = v
+    vu[nfu * steps] = 0.0
+    for i in range(boxes):
+        out[i] = x[i]
+    for r in range(rows):
+        out[boxes + r] = scale[r] * (vx[int(at_x[r])] + vu[int(at_u[r])])
 
 
 def _times_columns_source(AT, cols, x, out):  # type: ignore[no-untyped-def]
@@ -304,12 +462,14 @@ def _bound_source(lower, upper, code):  # type: ignore[no-untyped-def]
     return upper[r] if code % 2 == 0 else -lower[r]
 
 
-def _core_source(Q, R, W, nw, A, AT, pos, cols, f, lower, upper, tol, iter_limit):  # type: ignore[no-untyped-def]
+def _core_source(Q, R, W, nw, A, AT, pos, cols, pred, f, lower, upper, tol, iter_limit):  # type: ignore[no-untyped-def]
     # Goldfarb-Idnani from the factorisation Q A_W' = [R; 0] of the rows W[:nw] (Q = J' with H^-1 = Q'Q), both
-    # updated in place by Givens rotations; returns (x, status, active-set size, iterations).  AT, pos, cols:
-    # column_layout(A, span), for the scan's A x
+    # updated in place by Givens rotations; returns (x, status, active-set size, iterations).  The scan's A x:
+    # from pred (prediction_layout, rows in their order) where it is not empty, else AT, pos, cols
+    # (column_layout(A, span))
     n = f.size
     rows = A.shape[0]
+    by_prediction = pred.size > 0
     ax_cols = np.empty(rows)
     bW = np.empty(n + 1)
     for k in range(nw):
@@ -337,9 +497,12 @@ def _core_source(Q, R, W, nw, A, AT, pos, cols, f, lower, upper, tol, iter_limit
     while True:
         # the most violated row (relative to 1 + |bound|)
         worst, p = 0.0, -1
-        _times_columns(AT, cols, x, ax_cols)
+        if by_prediction:
+            _times_prediction(pred, x, ax_cols)
+        else:
+            _times_columns(AT, cols, x, ax_cols)
         for r in range(rows):  # in the rows' order (the first of equal violations wins, as row by row)
-            ax = ax_cols[int(pos[r])]
+            ax = ax_cols[r if by_prediction else int(pos[r])]
             if ax - upper[r] > tol * (1.0 + abs(upper[r])) and ax - upper[r] > worst:
                 worst, p = ax - upper[r], 2 * r
             if lower[r] - ax > tol * (1.0 + abs(lower[r])) and lower[r] - ax > worst:
@@ -419,14 +582,14 @@ def _factor_source(Q, R, W, A, lower, upper, warm, n):  # type: ignore[no-untype
     return nw
 
 
-def _solve_source(J, JT, A, AT, pos, cols, f, lower, upper, warm, tol, iter_limit):  # type: ignore[no-untyped-def]
+def _solve_source(J, JT, A, AT, pos, cols, pred, f, lower, upper, warm, tol, iter_limit):  # type: ignore[no-untyped-def]
     # a solve from the warm start's rows, the factorisation made afresh
     n = f.size
     Q = JT.copy()
     R = np.zeros((n, n))
     W = np.empty(n + 1, dtype=np.int64)
     nw = _factor(Q, R, W, A, lower, upper, warm, n)
-    x, status, nw, iterations = _core(Q, R, W, nw, A, AT, pos, cols, f, lower, upper, tol, iter_limit)
+    x, status, nw, iterations = _core(Q, R, W, nw, A, AT, pos, cols, pred, f, lower, upper, tol, iter_limit)
     return x, status, W[:nw].copy(), iterations
 
 
@@ -439,13 +602,16 @@ _drop: Any = None
 _multipliers: Any = None
 _bound: Any = None
 _times_columns: Any = None
+_times_prediction: Any = None
+_prediction_parts: Any = None
 _core: Any = None
 _factor: Any = None
 
 
 @functools.cache
 def _compiled() -> Any:
-    global _row, _givens, _add, _drop, _multipliers, _bound, _times_columns, _core, _factor
+    global _row, _givens, _add, _drop, _multipliers, _bound, _times_columns, _times_prediction, _prediction_parts
+    global _core, _factor
     # The small helpers called in inner loops (a rotation once per row of Q it turns) are inlined into their
     # callers (numba IR): a call of a compiled function with array arguments costs their reference counting,
     # about 50 ns, as much as a rotation of two 80-long rows.
@@ -456,6 +622,8 @@ def _compiled() -> Any:
     _multipliers = numba.njit(cache=True)(_multipliers_source)
     _bound = numba.njit(cache=True, inline="always")(_bound_source)
     _times_columns = numba.njit(cache=True)(_times_columns_source)
+    _times_prediction = numba.njit(cache=True)(_times_prediction_source)
+    _prediction_parts = numba.njit(cache=True, inline="always")(_prediction_parts_source)
     _core = numba.njit(cache=True)(_core_source)
     _factor = numba.njit(cache=True)(_factor_source)
     return numba.njit(cache=True)(_solve_source)
@@ -502,6 +670,6 @@ def solve_dual_qp(
     w = np.zeros(0, dtype=np.int64) if warm is None else np.asarray(warm, dtype=np.int64).ravel()
     JT = np.ascontiguousarray(qp.J.T)
     x, status, active, iterations = solve(
-        qp.J, JT, qp.A, qp.AT, qp.pos, qp.cols, f, lo, hi, w, float(tol), int(iter_limit)
+        qp.J, JT, qp.A, qp.AT, qp.pos, qp.cols, qp.prediction, f, lo, hi, w, float(tol), int(iter_limit)
     )
     return QPResult(x=np.asarray(x), status=int(status), active=np.asarray(active), iterations=int(iterations))

@@ -166,6 +166,10 @@ class MPC:
         The predicted state j a contact row evaluates (k or k + 1).
     row_scale : ndarray (rows,)
         The factor that brought each row to unit norm.
+    row_x, row_u : ndarray (rows, 4), (rows, nu)
+        Each row before scaling as a form of the predicted state ``x_j`` (``j = row_state``) and of the
+        inputs ``u_k`` of its stage (``k = stage``; zero for the state rows):
+        ``G = row_scale (row_x Gamma_j + row_u u_k)``, ``Gx = row_scale row_x Phi_j``.
     Phi, Gamma : ndarray (N+1, 4, 4), (N+1, 4, N nu)
         Prediction ``x_k = Phi_k x0 + Gamma_k U``.
     foot : Foot
@@ -199,6 +203,8 @@ class MPC:
     stage: NDArray[np.intp]
     row_state: NDArray[np.intp]
     row_scale: FloatArray
+    row_x: FloatArray
+    row_u: FloatArray
     Phi: FloatArray
     Gamma: FloatArray
     foot: Foot
@@ -452,6 +458,8 @@ def build_mpc(
         stage=rows.stage,
         row_state=rows.row_state,
         row_scale=rows.scale,
+        row_x=rows.row_x,
+        row_u=rows.row_u,
         Phi=Phi,
         Gamma=Gamma,
         foot=foot,
@@ -493,14 +501,17 @@ class _Rows:
     stage: NDArray[np.intp]
     row_state: NDArray[np.intp]
     scale: FloatArray
+    row_x: FloatArray
+    row_u: FloatArray
     cop_rows: FloatArray
     cop_x: FloatArray
     cop_offset: float
     cop_bounds: tuple[float, float]
 
 
-# One constraint row before scaling: (G, Gx, lower, upper, kind, stage k, predicted state j).
-_Row = tuple[FloatArray, FloatArray, float, float, int, int, int]
+# One constraint row before scaling: (G, Gx, lower, upper, kind, stage k, predicted state j, its form of x_j and
+# of u_k).
+_Row = tuple[FloatArray, FloatArray, float, float, int, int, int, FloatArray, FloatArray]
 
 
 def _constraint_rows(
@@ -531,12 +542,12 @@ def _constraint_rows(
         for row, lo, hi, kind in _stage_rows(s, cop_row, fx_row, fz0, cop_lo, cop_hi, k):
             for end in (k, k + 1):
                 G = row[:4] @ Gamma[end] + row[4:] @ E[k]
-                rows.append((G, row[:4] @ Phi[end], lo, hi, kind, k, end))
+                rows.append((G, row[:4] @ Phi[end], lo, hi, kind, k, end, row[:4], row[4:][inputs]))
         cop_G[k] = cop_row[:4] @ Gamma[k] + cop_row[4:] @ E[k]
         cop_X[k] = cop_row[:4] @ Phi[k]
     for k in range(1, N + 1):
         for row, lo, hi, kind in _state_rows(s, k):
-            rows.append((row @ Gamma[k], row @ Phi[k], lo, hi, kind, k, k))
+            rows.append((row @ Gamma[k], row @ Phi[k], lo, hi, kind, k, k, row, np.zeros(nu)))
     return _unit_rows(rows, N * nu, cop_G, cop_X, cop_offset, (back + shrink, front - shrink))
 
 
@@ -565,6 +576,8 @@ def _unit_rows(
         stage=np.array([r[5] for r in rows], dtype=np.intp)[keep],
         row_state=np.array([r[6] for r in rows], dtype=np.intp)[keep],
         scale=scale,
+        row_x=np.array([r[7] for r in rows]).reshape(len(rows), 4)[keep],
+        row_u=np.array([r[8] for r in rows]).reshape(len(rows), -1)[keep],
         cop_rows=cop_G,
         cop_x=cop_X,
         cop_offset=cop_offset,

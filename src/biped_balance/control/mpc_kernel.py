@@ -35,12 +35,20 @@ from typing import Any
 
 import numpy as np
 
-from biped_balance.control.dual_qp import _core_source, prepare_qp
+from biped_balance.control.dual_qp import DenseQP, _core_source, prediction_layout, prepare_qp
 from biped_balance.control.mpc import MPC, linear_contact_rows
 from biped_balance.model.dynamics import FloatArray
 from biped_balance.model.vector_math import exp_neg_terms, sincos_terms
 
-__all__ = ["LAW_CODE", "contact_wrench_terms", "memory_size", "memory_terms", "mpc_kernel_data", "mpc_step_terms"]
+__all__ = [
+    "LAW_CODE",
+    "contact_wrench_terms",
+    "memory_size",
+    "memory_terms",
+    "mpc_dual_qp",
+    "mpc_kernel_data",
+    "mpc_step_terms",
+]
 
 LAW_CODE = 2
 """The kernel's code of the MPC law (1: the capture point; 0: affine state feedback)."""
@@ -69,16 +77,36 @@ _N_U, _N_ROWS, _HORIZON, _NU, _CC, _DELAY, _N_CONTACT, _N_PAIRS = range(8)
     _O_LOM,
     _O_HIM,
     _O_PAIRS,
-    _O_AT,
-    _O_POS,
-    _O_COLS,
+    _O_PRED,
     _O_CXC,
     _O_LOC,
     _O_HIC,
-) = range(8, 35)
-_HEADER = 35
+) = range(8, 33)
+_HEADER = 33
 # _O_CONST block: cop_offset, fz0, friction limit, sole height, foot mass, foot com x, torque limits (2)
 _N_SCALARS = 8
+
+
+def mpc_dual_qp(mpc: MPC) -> DenseQP:
+    """The MPC's QP for the dual solver: the Hessian, the rows ``[I; G]`` and their prediction layout.
+
+    The violation scan forms ``A x`` from the rows' forms of the predicted
+    states and inputs (:func:`~biped_balance.control.dual_qp.prediction_layout`),
+    not from the dense rows.
+
+    Parameters
+    ----------
+    mpc : MPC
+        The MPC whose condensed QP it is.
+
+    Returns
+    -------
+    DenseQP
+        For :func:`~biped_balance.control.dual_qp.solve_dual_qp`; :func:`mpc_kernel_data` packs it for the step.
+    """
+    n = mpc.u_max.size
+    pred = prediction_layout(mpc.Ad, mpc.Bd, mpc.row_x, mpc.row_u, mpc.row_state, mpc.stage, mpc.row_scale, boxes=n)
+    return prepare_qp(mpc.H, np.vstack([np.eye(n), mpc.G]), prediction=pred)
 
 
 def mpc_kernel_data(mpc: MPC) -> FloatArray:
@@ -105,15 +133,14 @@ def mpc_kernel_data(mpc: MPC) -> FloatArray:
         the row bounds with the corrected rows' set to ``-inf``, ``inf`` (rows,
         twice), and the
         distinct (stage, predicted state) pairs of the corrected rows (pairs, 2),
-        and the dual solver's rows laid out by columns for its violation scan
-        (:func:`~biped_balance.control.dual_qp.column_layout`: (n, n + rows),
-        (n + rows,), (n, 2)), then the corrected contact rows' part of the
+        and the dual solver's rows as forms of the prediction for its violation
+        scan (:func:`~biped_balance.control.dual_qp.prediction_layout`), then the corrected contact rows' part of the
         fourth-last block and of the row bounds, in their order (4, contact),
         (contact,) twice.
     """
     s = mpc.settings
     n, rows, nu = mpc.u_max.size, mpc.G.shape[0], mpc.inputs.size
-    qp = prepare_qp(mpc.H, np.vstack([np.eye(n), mpc.G]))
+    qp = mpc_dual_qp(mpc)
     cop_row, cop_offset, fx_row, fz0 = linear_contact_rows(mpc.model, mpc.foot)
     contact = np.flatnonzero((mpc.kind <= 1) & (mpc.stage < s.contact_correction))
     # the row bounds for the unconstrained check with the corrected contact rows left out (checked after
@@ -158,9 +185,7 @@ def mpc_kernel_data(mpc: MPC) -> FloatArray:
         lower_plain,
         upper_plain,
         pairs,
-        qp.AT,
-        qp.pos,
-        qp.cols,
+        qp.prediction,
         # the corrected contact rows' columns of the CX block and their bounds, in their own (contact) order:
         # their check after the correction then reads contiguous entries and vectorises (no gather by row)
         np.ascontiguousarray((mpc.G @ mpc.unconstrained + mpc.Gx)[contact].T),
@@ -315,9 +340,11 @@ def mpc_step_terms(M: Any, p: Any, y1: float, y2: float, y3: float, y4: float, m
             lower[r] += lo_c[c]
             upper[r] += hi_c[c]
         A = _block(M, _O_A, (n + rows) * n).reshape((n + rows, n))
-        AT = _block(M, _O_AT, n * (n + rows)).reshape((n, n + rows))
-        pos = _block(M, _O_POS, n + rows)
-        cols = _block(M, _O_COLS, n * 2).reshape((n, 2))
+        # the scan's A x from the prediction layout (its size is the block's distance to the next); no column layout
+        pred = M[int(M[_O_PRED]) : int(M[_O_CXC])]
+        AT = M[:0].reshape((0, 0))
+        pos = M[:0]
+        cols = AT
         f = _times_state(_block(M, _O_F, n * 4), x_0, x_1, x_2, x_3, n)
         # the dual solver's factorisation of the last active set, kept in the memory (made at the first QP)
         oW = _PLAN + n
@@ -338,14 +365,14 @@ def mpc_step_terms(M: Any, p: Any, y1: float, y2: float, y3: float, y4: float, m
         if fresh:  # no previous plan: correct the rows along the uncorrected QP's plan
             for r in range(rows):
                 lo_full[n + r], hi_full[n + r] = base_lo[r], base_hi[r]
-            x, st, nw, _ = _core_source(Q, R, W, nw, A, AT, pos, cols, f, lo_full, hi_full, 1e-11, 2000)  # type: ignore[no-untyped-call]
+            x, st, nw, _ = _core_source(Q, R, W, nw, A, AT, pos, cols, pred, f, lo_full, hi_full, 1e-11, 2000)  # type: ignore[no-untyped-call]
             if st == 1:
                 for i in range(n):
                     guess[i] = min(max(x[i], -umax[i]), umax[i])
             lower, upper = _corrected(M, p, x_0, x_1, x_2, x_3, guess, base_lo, base_hi, cidx, ncon, n, nu, sc, inputs)
         for r in range(rows):
             lo_full[n + r], hi_full[n + r] = lower[r], upper[r]
-        x, st, nw, _ = _core_source(Q, R, W, nw, A, AT, pos, cols, f, lo_full, hi_full, 1e-11, 2000)  # type: ignore[no-untyped-call]
+        x, st, nw, _ = _core_source(Q, R, W, nw, A, AT, pos, cols, pred, f, lo_full, hi_full, 1e-11, 2000)  # type: ignore[no-untyped-call]
         mem[3] = nw
         for k in range(nw):
             mem[oW + k] = float(W[k])

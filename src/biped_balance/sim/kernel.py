@@ -91,6 +91,8 @@ _JITABLE = (
     _dual_qp._multipliers_source,
     _dual_qp._bound_source,
     _dual_qp._times_columns_source,
+    _dual_qp._times_prediction_source,
+    _dual_qp._prediction_parts_source,
     _dual_qp._core_source,
     _dual_qp._factor_source,
     _dual_qp._solve_source,
