@@ -28,10 +28,13 @@ def mpc(request):
     return build_mpc(NAO, MPCSettings(delay=request.param))
 
 
-def test_each_step_matches_the_daqp_step(mpc):
+@pytest.mark.parametrize("start", [0.0, 0.2], ids=["push-at-0", "push-later"])
+def test_each_step_matches_the_daqp_step(mpc, start):
     # Along a closed-loop trajectory after a hard push (the benchmark's case), the compiled step from the same
     # measured states and memory gives DAQP's plan: the whole input sequence within 1e-8 N·m on every step whose
-    # QP DAQP solved without a soft violation, the same shortcut (no QP) on the others.
+    # QP DAQP solved without a soft violation, the same shortcut (no QP) on the others.  The trajectory's first QP
+    # (warm-started from the rows the unconstrained optimum violates) at its first step, with no plan yet, and
+    # after 0.2 s of steps without a QP, with one.
     s = StrategySettings()
     ref = MPCPolicy(mpc)
     run = run_policy_batch(
@@ -41,7 +44,7 @@ def test_each_step_matches_the_daqp_step(mpc):
         duration=1.0,
         dt=s.dt,
         period=mpc.settings.period,
-        pushes=[Push("impulse", 2.4, TRUNK)],
+        pushes=[Push("impulse", 2.4, TRUNK, start=start)],
         criteria=s.criteria,
         band=s.band,
         record=True,

@@ -35,7 +35,14 @@ from typing import Any
 
 import numpy as np
 
-from biped_balance.control.dual_qp import DenseQP, _core_source, prediction_layout, prepare_qp
+from biped_balance.control.dual_qp import (
+    DenseQP,
+    _core_source,
+    _factor_source,
+    _times_prediction_source,
+    prediction_layout,
+    prepare_qp,
+)
 from biped_balance.control.mpc import MPC, linear_contact_rows
 from biped_balance.model.dynamics import FloatArray
 from biped_balance.model.vector_math import exp_neg_terms, sincos_terms
@@ -350,7 +357,8 @@ def mpc_step_terms(M: Any, p: Any, y1: float, y2: float, y3: float, y4: float, m
         oW = _PLAN + n
         Q = mem[oW + n + 1 : oW + n + 1 + n * n].reshape((n, n))
         R = mem[oW + n + 1 + n * n : oW + n + 1 + 2 * n * n].reshape((n, n))
-        if mem[4] == 0.0:
+        cold = mem[4] == 0.0  # the trajectory's first QP: no factorisation yet
+        if cold:
             Q[:, :] = _block(M, _O_JT, n * n).reshape((n, n))
             R[:, :] = 0.0
             mem[3], mem[4] = 0.0, 1.0
@@ -365,6 +373,9 @@ def mpc_step_terms(M: Any, p: Any, y1: float, y2: float, y3: float, y4: float, m
         if fresh:  # no previous plan: correct the rows along the uncorrected QP's plan
             for r in range(rows):
                 lo_full[n + r], hi_full[n + r] = base_lo[r], base_hi[r]
+            if cold:
+                nw = _violated_start(Q, R, W, A, pred, U, lo_full, hi_full, n)
+                cold = False
             x, st, nw, _ = _core_source(Q, R, W, nw, A, AT, pos, cols, pred, f, lo_full, hi_full, 1e-11, 2000)  # type: ignore[no-untyped-call]
             if st == 1:
                 for i in range(n):
@@ -372,6 +383,8 @@ def mpc_step_terms(M: Any, p: Any, y1: float, y2: float, y3: float, y4: float, m
             lower, upper = _corrected(M, p, x_0, x_1, x_2, x_3, guess, base_lo, base_hi, cidx, ncon, n, nu, sc, inputs)
         for r in range(rows):
             lo_full[n + r], hi_full[n + r] = lower[r], upper[r]
+        if cold:
+            nw = _violated_start(Q, R, W, A, pred, U, lo_full, hi_full, n)
         x, st, nw, _ = _core_source(Q, R, W, nw, A, AT, pos, cols, pred, f, lo_full, hi_full, 1e-11, 2000)  # type: ignore[no-untyped-call]
         mem[3] = nw
         for k in range(nw):
@@ -399,6 +412,30 @@ def mpc_step_terms(M: Any, p: Any, y1: float, y2: float, y3: float, y4: float, m
         mem[0] = 0.0
     mem[1], mem[2] = u_0, u_1
     return u_0, u_1, status
+
+
+def _violated_start(Q: Any, R: Any, W: Any, A: Any, pred: Any, U: Any, lower: Any, upper: Any, n: int) -> int:
+    """The first QP's warm start in a trajectory: the rows the unconstrained optimum ``U`` violates, factored.
+
+    Those rows (in row order; dependent ones skipped) make a start the dual
+    solver makes dual feasible by dropping negative multipliers, instead of
+    adding the rows one by one from the unconstrained optimum: fewer
+    iterations, each with a scan, on the trajectory's first QP.  The optimum is
+    the same (a strictly convex QP), reached along other iterates.  Returns the
+    rows' number.
+    """
+    ax = np.empty(lower.size)
+    _times_prediction_source(pred, U, ax)  # type: ignore[no-untyped-call]
+    codes = np.empty(lower.size, dtype=np.int64)
+    c = 0
+    for r in range(lower.size):
+        if ax[r] > upper[r]:
+            codes[c] = 2 * r
+            c += 1
+        elif ax[r] < lower[r]:
+            codes[c] = 2 * r + 1
+            c += 1
+    return int(_factor_source(Q, R, W, A, lower, upper, codes[:c], n))  # type: ignore[no-untyped-call]
 
 
 def _times_state(B: Any, x_0: float, x_1: float, x_2: float, x_3: float, m: int) -> Any:

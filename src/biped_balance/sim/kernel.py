@@ -102,6 +102,7 @@ _JITABLE = (
     exp_neg_terms,
     _mpc_kernel._corrected,
     _mpc_kernel._times_state,
+    _mpc_kernel._violated_start,
     _mpc_kernel._block,
     _mpc_kernel.memory_terms,
     _mpc_kernel.mpc_step_terms,
