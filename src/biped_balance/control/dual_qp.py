@@ -333,9 +333,12 @@ def _times_prediction_source(P, x, out):  # type: ignore[no-untyped-def]
     # then per row a sum and a product of two gathered values instead of its span's products
     (_, nu, steps, rows, boxes, nfx, nfu), (Ad, Bd, fx, fu, scale, at_x, at_u) = _prediction_parts(P)
     s1 = steps + 1
-    work = np.empty((4 + nfx) * s1 + nfu * steps + 1)  # one allocation: the states (4, N + 1), then the values
+    # the states (4, N + 1) in an allocation of their own: the form values' loop stores into one array while it
+    # loads from the other (in one, LLVM cannot rule out that a store feeds a later load and keeps it scalar)
+    X = np.empty(4 * s1)
+    work = np.empty(nfx * s1 + nfu * steps + 1)
     s_0, s_1, s_2, s_3 = 0.0, 0.0, 0.0, 0.0
-    work[0], work[s1], work[2 * s1], work[3 * s1] = 0.0, 0.0, 0.0, 0.0
+    X[0], X[s1], X[2 * s1], X[3 * s1] = 0.0, 0.0, 0.0, 0.0
     for m in range(steps):
         b_0, b_1, b_2, b_3 = 0.0, 0.0, 0.0, 0.0  # the inputs' part first, off the chain from stage to stage
         for q in range(nu):
@@ -350,10 +353,9 @@ def _times_prediction_source(P, x, out):  # type: ignore[no-untyped-def]
         t_2 = (Ad[8] * s_0 + Ad[9] * s_1) + (Ad[10] * s_2 + Ad[11] * s_3 + b_2)
         t_3 = (Ad[12] * s_0 + Ad[13] * s_1) + (Ad[14] * s_2 + Ad[15] * s_3 + b_3)
         s_0, s_1, s_2, s_3 = t_0, t_1, t_2, t_3
-        work[m + 1], work[s1 + m + 1], work[2 * s1 + m + 1], work[3 * s1 + m + 1] = s_0, s_1, s_2, s_3
-    X = work[: 4 * s1]
-    vx = work[4 * s1 : (4 + nfx) * s1]
-    vu = work[(4 + nfx) * s1 :]
+        X[m + 1], X[s1 + m + 1], X[2 * s1 + m + 1], X[3 * s1 + m + 1] = s_0, s_1, s_2, s_3
+    vx = work[: nfx * s1]
+    vu = work[nfx * s1 :]
     for a in range(nfx):
         f_0, f_1, f_2, f_3 = fx[4 * a], fx[4 * a + 1], fx[4 * a + 2], fx[4 * a + 3]
         o = vx[a * s1 : (a + 1) * s1]
