@@ -114,6 +114,7 @@ __all__ = [
     "CROSS_REACH",
     "FREEZE",
     "MAX_STEP_TIME",
+    "RECOVERY_ERROR",
     "STANCE_COP",
     "TIMING_TRIGGER",
     "Adaptation",
@@ -154,6 +155,13 @@ PLAN_REACH = 0.0
 """How far a step's adjustment (the QP's step less the nominal one) may go, m per axis, before the rest of the plan
 moves with it (by the part beyond).  0: every adjustment moves the rest of the plan; inf: the original footsteps are
 held (a recovered push is then walked back to them, and the walk recovered less; module docstring, item 1)."""
+
+RECOVERY_ERROR = 0.02
+"""DCM error, m (the norm of the measured DCM less the one the walk tracks), from which a single support is taken as
+recovering a push.  From then until its touchdown the plan follows the stance foot (its next footstep is the planned
+step from the measured stance ankle, and the rest of the plan moves with it) and the QP's nominal step is the planned
+step, so a pushed foot's landing error is not stepped back to the plan while the push is caught (module docstring,
+item 1).  Unpushed walks, 10 steps in every direction, stay under it (measured at most 0.017 m): they are unchanged."""
 
 CROSS_REACH = NAO_SIDE_STEPS.cross_reach()
 """How far past the stance ankle a cross-over may land, m (:data:`~biped_balance.model.lateral_lip.NAO_SIDE_STEPS`:
@@ -422,6 +430,7 @@ def run_adaptive_walk(
     yaw_from = foot_yaw.copy()  # the swing foot's heading at lift-off
     t_go = t_end = math.nan
     retimed = False
+    recovering = False  # the DCM error passed RECOVERY_ERROR in this single support
     cop_cmd = np.zeros(2)  # the QP's stance CoP offset (world frame), commanded through the preview's ZMP reference
     k = 0
     end = float(phases.ends[-1])
@@ -445,6 +454,7 @@ def run_adaptive_walk(
         if phases.kinds[i] == "single" and i > completed and current != i and tp < phases.ends[i]:
             current, duration, progress = i, float(phases.ends[i] - phases.starts[i]), 0.0
             retimed = False  # the step time freed in this single support (adapted_plan's retimed)
+            recovering = False
             b = int(phases.feet[i, 0]) + 1
             side = 0 if plan.sides[b] == "left" else 1
             anchor_xy, anchor_h = foot_xy[side].copy(), 0.0
@@ -498,7 +508,14 @@ def run_adaptive_walk(
                 # the plan's next footstep seen from the measured stance ankle, in its measured frame (item 1)
                 stance_xy = loop.ankle(1 - side)
                 turned = loop.yaw_slip(1 - side, heading) - heading  # world -> the measured stance foot's frame
+                planned_step = original[b] - original[stance]
+                if not recovering and np.linalg.norm(dcm - dcm_plan) > RECOVERY_ERROR:
+                    # a push being caught: the plan follows the stance foot, the landing error not stepped back
+                    recovering = True
+                    goal[b:] += stance_xy + planned_step - goal[b]
                 nominal = _rotate(goal[b] - stance_xy, turned)
+                if recovering:
+                    nominal = _rotate(planned_step, -heading)
                 answer = adapted_plan(
                     _rotate(dcm, -heading),
                     _rotate(dcm_plan, -heading),
