@@ -173,6 +173,20 @@ def test_a_push_that_fells_the_fixed_timing_walk_is_recovered_with_adaptation(mo
     assert np.all(np.abs(steps[:, 0]) <= NAO_GAIT.step_length + 0.02)  # NAO's step, with the landing tolerance
 
 
+# found by trying, on step 3: a quick push forward at 70 % of the single support (0.4 m/s, location + timing) fells
+# the walk whose QP steps a landing error back to the plan even while the push is caught (RECOVERY_ERROR inf, the
+# code before it), and is recovered when the plan follows the stance foot from a DCM error of 0.02 m
+LATE = WalkPush(direction="forward", phase=0.7, dv=0.4, step=3)
+
+
+def test_while_a_push_is_caught_the_plan_follows_the_stance_foot(model, monkeypatch):
+    import biped_balance.mujoco.walk_adapt as walk_adapt
+
+    assert not run_walk(WALK, model=model, push=LATE, adaptation="location+timing").fell
+    monkeypatch.setattr(walk_adapt, "RECOVERY_ERROR", math.inf)
+    assert run_walk(WALK, model=model, push=LATE, adaptation="location+timing").fell
+
+
 # every direction but forward, unpushed: each walk with the largest measured landing's distance from its footstep
 # allowed, m (per axis); the torso's displacement and heading change against the plan's are held to
 # tests/mujoco/test_walk.py's tolerances for the planned walks.  Measured (landing, torso, heading): backward 6 steps

@@ -27,12 +27,14 @@ def test_an_adaptive_walk_is_the_one_before_the_loop(model):
     # re-pinned when the adaptive walk's DCM error came to be measured from the online reference and its freed step
     # time to stay free (walk_adapt; before: distance -0.0024651386982023765, footstep 0.08884871272042301), and
     # again when its nominal step was held to the plan and the step commanded from the IK copy's stance footstep
-    # (before: distance 0.06996356234641815, torso y 0.00343899607236419, footstep 0.07887682514182456)
+    # (before: distance 0.06996356234641815, torso y 0.00343899607236419, footstep 0.07887682514182456), and again
+    # when the plan came to follow the stance foot while the push is caught (walk_adapt.RECOVERY_ERROR; before:
+    # distance 0.09832169049836936, torso y -0.01306558748637115, footstep 0.0805040166352852)
     push = WalkPush(direction="forward", phase=0.2, dv=0.4, step=2)
     r = run_walk(WalkSpec(steps=3), model=model, push=push, adaptation="location+timing")
-    assert r.distance == 0.09832169049836936
-    assert float(r.torso[-1, 1]) == -0.01306558748637115
-    assert float(r.footsteps[3, 0]) == 0.0805040166352852  # the adjusted footstep
+    assert r.distance == 0.10392939784954267
+    assert float(r.torso[-1, 1]) == -0.0021316559448703435
+    assert float(r.footsteps[3, 0]) == 0.08070979777853785  # the adjusted footstep
     assert not r.fell
     assert r.heading is not None and r.qpos is not None  # recorded by the loop now (were None)
 

@@ -27,7 +27,13 @@ heading lags the planned walk's by up to 0.20 rad mid-walk and catches up by the
    when a foot lands off its footstep or slips.  The plan is the original footsteps moved by each step's
    adjustment (the QP's step less the nominal one) beyond :data:`PLAN_REACH`, 0 m: an adjusted step
    moves the rest of the plan with it, so a recovered push is not walked back to the old footsteps,
-   but where the feet land does not move it.  The step is commanded from the stance footstep the
+   but where the feet land does not move it, except while a push is caught: from the period the DCM error
+   (below) passes :data:`RECOVERY_ERROR`, 0.02 m, until touchdown, the plan follows the stance foot (its next
+   footstep is the planned step from the measured stance ankle, the rest moved with it) and the nominal step is
+   the planned step.  (Stepping a pushed foot's landing error back to the plan fought the recovery: quick forward
+   pushes at 70 % of the single support, caught by stepping back after the pushed foot lands ahead, were
+   recovered up to 0.375 m/s with location against 0.475 before the plan was held, and 0.450 with this rule.
+   Unpushed walks' errors stay under 0.017 m, so they are unchanged; docs/walking.md.)  The step is commanded from the stance footstep the
    IK's kinematic copy stands on (the copy's frame, which the measured stance ankle stands for), not
    from the measured ankle.  (Before, the nominal step was the planned step from the measured ankle
    and the landing was commanded at the measured ankle plus the step in the copy's frame, so a stance
