@@ -30,15 +30,15 @@ heading lags the planned walk's by up to 0.20 rad mid-walk and catches up by the
    but where the feet land does not move it, except while a push is caught: from the period the DCM error
    (below) passes :data:`RECOVERY_ERROR`, 0.02 m, until touchdown, the plan follows the stance foot (its next
    footstep is the planned step from the measured stance ankle, the rest moved with it) and the nominal step is
-   the planned step.  (Stepping a pushed foot's landing error back to the plan fought the recovery: quick forward
-   pushes at 70 % of the single support, caught by stepping back after the pushed foot lands ahead, were
+   the planned step.  (Stepping a pushed foot's landing error back to the plan fought the recovery: quick
+   forward pushes at 70 % of the single support, caught by stepping back after the pushed foot lands ahead, were
    recovered up to 0.375 m/s with location against 0.475 before the plan was held, and 0.450 with this rule.
-   Unpushed walks' errors stay under 0.017 m, so they are unchanged; docs/walking.md.)  The step is commanded from the stance footstep the
-   IK's kinematic copy stands on (the copy's frame, which the measured stance ankle stands for), not
-   from the measured ankle.  (Before, the nominal step was the planned step from the measured ankle
-   and the landing was commanded at the measured ankle plus the step in the copy's frame, so a stance
-   foot that landed ``e`` off made the next footstep land about ``2 e`` off, and the landing errors
-   accumulated: unpushed, 10 steps forward crept 0.15 m ahead of the plan, backward turned 0.19 rad,
+   Unpushed walks' errors stay under 0.017 m, so they are unchanged; docs/walking.md.)  The step is commanded
+   from the stance footstep the IK's kinematic copy stands on (the copy's frame, which the measured stance ankle
+   stands for), not from the measured ankle.  (Before, the nominal step was the planned step from the measured
+   ankle and the landing was commanded at the measured ankle plus the step in the copy's frame, so a stance foot
+   that landed ``e`` off made the next footstep land about ``2 e`` off, and the landing errors accumulated:
+   unpushed, 10 steps forward crept 0.15 m ahead of the plan, backward turned 0.19 rad,
    sideways and turning walks ended 0.17 m off.)  Holding the plan itself (``PLAN_REACH`` inf, or
    0.02-0.04 m: a recovered push then walked back to the original footsteps) kept the unpushed walks
    within 0.013-0.027 m of the plan but lost recovered pushes: quick outward 45 % with location +
