@@ -40,6 +40,7 @@ import platform
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import scipy.sparse
@@ -188,6 +189,23 @@ def _per_trajectory(fn, members: int, repeat: int = 3) -> float:  # type: ignore
     return best / members
 
 
+def _interleaved_best(fns: dict[str, Any], members: int, rounds: int) -> dict[str, float]:
+    """Best wall time per member of each of ``fns``, s, over ``rounds`` rounds that run each once in turn.
+
+    A kernel batch lasts milliseconds, and its two threads reach their best time only now and then
+    (measured: the kernel LQR's batch of 32 took 0.136-0.152 ms a trajectory as the best of 5 runs
+    in a row, 0.081 ms as the best of 100 interleaved, on the quiet machine): interleaved, every
+    kernel sees the same moments of the machine, so their ratios compare.
+    """
+    best = dict.fromkeys(fns, np.inf)
+    for _ in range(rounds):
+        for name, fn in fns.items():
+            start = time.perf_counter()
+            fn()
+            best[name] = min(best[name], time.perf_counter() - start)
+    return {name: t / members for name, t in best.items()}
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true")
@@ -239,12 +257,13 @@ def main() -> int:
     run_closed_loop(PARAMS, momentum, xs[:1], **one_common)
     compiled_mpc = MPCPolicy(mpc)  # the kernel's law data made once per policy, as a study makes it
     run_closed_loop(PARAMS, compiled_mpc, xs[:1], **one_common)
+    kernels = {
+        "kernel_lqr": lambda: run_batch(PARAMS, lqr, xs, period=settings.period, **batch_common),
+        "kernel_capture_point": lambda: run_closed_loop(PARAMS, momentum, xs, **batch_common),
+        "kernel_mpc": lambda: run_closed_loop(PARAMS, compiled_mpc, xs, **batch_common),
+    }
     batch_s = {
-        "kernel_lqr": _per_trajectory(
-            lambda: run_batch(PARAMS, lqr, xs, period=settings.period, **batch_common), nb, 5
-        ),
-        "kernel_capture_point": _per_trajectory(lambda: run_closed_loop(PARAMS, momentum, xs, **batch_common), nb, 5),
-        "kernel_mpc": _per_trajectory(lambda: run_closed_loop(PARAMS, compiled_mpc, xs, **batch_common), nb, 5),
+        **_interleaved_best(kernels, nb, 10 if args.quick else 60),
         "policy_loop_capture_point": loop_batch,
         "policy_loop_mpc": mpc_batch,
     }
