@@ -71,7 +71,7 @@ def test_nao_at_its_defaults_has_the_shipped_records_from_forward_to_backward():
     certified = [r for r in records if r.verified]
     assert all(0 < r.impulse <= r.maximised for r in certified)
     assert all(math.isnan(r.impulse) for r in records if not r.verified)  # no number claimed
-    assert len(certified) >= len(records) - 1  # 67.5 deg is the one not certified (docs/polar.md)
+    assert len(certified) == len(records)  # every direction, 67.5 deg since the 0.01 at-rest test (docs/polar.md)
     # the file's per-plane figure is the combination of the same two bounds (polar's bound curve)
     b = _shipped_nao()
     axes = PlaneLimits(b.forward, b.backward, data["lateral_bound"], data["lateral_bound"], ("bound",) * 4)
