@@ -181,12 +181,7 @@ def dual_resolve(mpc, log) -> tuple[dict | None, float, int]:  # type: ignore[no
 
 def _per_trajectory(fn, members: int, repeat: int = 3) -> float:  # type: ignore[no-untyped-def]
     """Best of ``repeat`` wall times of ``fn()`` per member, s (the least disturbed by other jobs)."""
-    best = np.inf
-    for _ in range(repeat):
-        start = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - start)
-    return best / members
+    return _interleaved_best({"fn": fn}, members, repeat)["fn"]
 
 
 def _interleaved_best(fns: dict[str, Any], members: int, rounds: int) -> dict[str, float]:

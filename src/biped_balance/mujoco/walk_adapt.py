@@ -519,9 +519,10 @@ def run_adaptive_walk(
                     # a push being caught: the plan follows the stance foot, the landing error not stepped back
                     recovering = True
                     goal[b:] += stance_xy + planned_step - goal[b]
-                nominal = _rotate(goal[b] - stance_xy, turned)
                 if recovering:
                     nominal = _rotate(planned_step, -heading)
+                else:
+                    nominal = _rotate(goal[b] - stance_xy, turned)
                 answer = adapted_plan(
                     _rotate(dcm, -heading),
                     _rotate(dcm_plan, -heading),
