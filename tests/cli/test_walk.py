@@ -158,6 +158,59 @@ def imported_nao(tmp_path_factory):
     return model, robot, sagittal
 
 
+@pytest.fixture(scope="module")
+def yaw_robot(tmp_path_factory):
+    """NAO's MJCF with a vertical hip yaw hinge per leg (uncoupled), imported naming them (--hip-yaw-joints)."""
+    import re
+
+    from biped_balance.cli import main
+
+    folder = tmp_path_factory.mktemp("yawwalk")
+    model = folder / "yaw.xml"
+    text = re.sub(r'(name="[lr]_hip_yaw_pitch" type="hinge" axis=)"0 1 -?1(?:\.0)?"', r'\1"0 0 1"', nao_mjcf_yaw())
+    model.write_text(re.sub(r"<equality>.*?</equality>", "", text))
+    names = "--ankle-joints l_ankle_pitch,r_ankle_pitch --hip-joints l_hip_pitch,r_hip_pitch --knee-joints "
+    names += "l_knee_pitch,r_knee_pitch --hip-roll-joints l_hip_roll,r_hip_roll --ankle-roll-joints "
+    names += "l_ankle_roll,r_ankle_roll --l2 0.33"
+    robot = folder / "yaw.toml"
+    argv = ["robot", "import", str(model), *names.split(), "--out", str(robot)]
+    assert main([*argv, "--hip-yaw-joints", "l_hip_yaw_pitch,r_hip_yaw_pitch"]) == 0
+    return model, robot, argv
+
+
+def nao_mjcf_yaw() -> str:
+    """NAO's MJCF with its roll joints and HipYawPitch."""
+    from biped_balance.mujoco.nao import nao_mjcf
+
+    return nao_mjcf(roll=True, hip_yaw=True)
+
+
+def test_walk_steers_an_imported_robot_with_hip_yaw_joints(run_cli, yaw_robot, tmp_path):
+    model, robot, _ = yaw_robot
+    out_dir = tmp_path / "w"
+    argv = ["--robot", str(robot), "--model", str(model), "--steps", "2", "--no-animation", "--out", str(out_dir)]
+    code, out, _ = run_cli("walk", *argv, "--step-length", "-0.03", "--turn", "0.2", "--width", "0.13")
+    assert code == 0 and "did not fall" in out
+    data = json.loads((out_dir / "walk.json").read_text())
+    assert data["spec"]["robot"]["hip_yaw"] == ["l_hip_yaw_pitch", "r_hip_yaw_pitch"]
+    assert data["summary"]["steps_taken"] == 3 and data["summary"]["fell"] is False
+
+
+def test_a_hip_yaw_joint_the_model_lacks_is_refused_in_one_line(run_cli, yaw_robot, tmp_path):
+    model, robot, argv = yaw_robot
+    for names, needle in (("nope,r_hip_yaw_pitch", "no joint named 'nope'"), ("root,r_hip_yaw_pitch", "not a hinge")):
+        code, _, err = run_cli(*argv[:-1], str(tmp_path / "bad.toml"), "--hip-yaw-joints", names)
+        lines = err.strip().splitlines()
+        assert code == 2 and len(lines) == 1 and "--hip-yaw-joints" in lines[0] and needle in lines[0], err
+    # a robot file naming one (edited by hand): the walk refuses it in one line, before writing
+    edited = tmp_path / "edited.toml"
+    edited.write_text(robot.read_text().replace('"l_hip_yaw_pitch"', '"l_hip_yaw"'))
+    code, _, err = run_cli("walk", "--robot", str(edited), "--model", str(model), "--out", str(tmp_path / "w"))
+    lines = err.strip().splitlines()
+    assert code == 2 and len(lines) == 1 and "--hip-yaw-joints: no joint named 'l_hip_yaw'" in lines[0], err
+    assert not (tmp_path / "w").exists()
+
+
 def test_walk_runs_an_imported_robot_on_its_own_model(run_cli, imported_nao, tmp_path):
     model, robot, _ = imported_nao
     out_dir = tmp_path / "w"

@@ -134,6 +134,13 @@ def test_the_frontal_table_round_trips_with_its_joint_names(tmp_path):
     assert read_robot(write_robot(robot, tmp_path / "free.toml")).frontal == free
 
 
+def test_hip_yaw_joints_round_trip_and_are_optional(tmp_path):
+    yawed = dataclasses.replace(WITH_FRONTAL, joints=dataclasses.replace(WITH_FRONTAL.joints, hip_yaw=("LYaw", "RYaw")))
+    path = write_robot(yawed, tmp_path / "yaw.toml")
+    assert read_robot(path) == yawed and tomllib.loads(path.read_text())["joints"]["hip_yaw"] == ["LYaw", "RYaw"]
+    assert "hip_yaw" not in tomllib.loads(write_robot(WITH_FRONTAL, tmp_path / "no.toml").read_text())["joints"]
+
+
 def test_a_frontal_table_with_only_the_required_fields_takes_the_defaults(tmp_path):
     def drop(d):
         for key in ("coulomb", "viscous", "alpha", "g"):

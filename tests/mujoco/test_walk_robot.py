@@ -1,5 +1,6 @@
 """Which robot walks: NAO's WalkRobot is the walk as it was; an imported robot's is derived from its files and walks."""
 
+import dataclasses
 import math
 import re
 
@@ -160,3 +161,81 @@ def test_a_foot_whose_origin_is_off_the_ankle_tracks_the_ankle_pitch_anchor(nao_
         assert_allclose(data.xanchor[model.joint(name).id], feet[s], atol=1e-6)
     result = run_walk(spec, model=model)
     assert not result.fell and result.steps_taken == 3
+
+
+def _yaw_nao_mjcf() -> str:
+    """NAO's MJCF with HipYawPitch a vertical hinge per leg, uncoupled: hip yaw joints as a G1's, a T1's, an OP3's."""
+    text = nao_mjcf(roll=True, hip_yaw=True)
+    text, n = re.subn(r'(name="[lr]_hip_yaw_pitch" type="hinge" axis=)"0 1 -?1(?:\.0)?"', r'\1"0 0 1"', text)
+    assert n == 2
+    return re.sub(r"<equality>.*?</equality>", "", text)  # one motor for both legs no more
+
+
+@pytest.fixture(scope="module")
+def yaw_file(tmp_path_factory):
+    """That robot imported as any robot, its hip yaw joints found in the model, and its steered walking model."""
+    path = tmp_path_factory.mktemp("yawwalk") / "yaw.xml"
+    path.write_text(_yaw_nao_mjcf())
+    robot = import_robot(path, **NAO_JOINTS, **NAO_ROLLS, l2=0.33).robot
+    model, walker = robot_walk(path, robot, hip_yaw=True)
+    return path, robot, model, walker
+
+
+def test_hip_yaw_joints_are_found_in_the_model_freed_as_servos_and_steer_every_walk(yaw_file):
+    path, robot, model, w = yaw_file
+    assert robot.joints.hip_yaw is None  # not recorded: found (vertical hinges above each knee, not the waist)
+    assert w.hip_yaw == ("l_hip_yaw_pitch", "r_hip_yaw_pitch") and not w.yaw_coupled and NAO_WALK.yaw_coupled
+    welded, same = robot_walk(path, robot)
+    assert same == w and welded.nu == 10 and model.nu == 12  # the WalkRobot is one; the steered model has two more
+    yaw = [model.actuator(f"{s}_hip_yaw").id for s in "lr"]
+    assert_allclose(np.abs(model.actuator_forcerange[yaw, 1]), robot.frontal.hip_torque)  # no limit in the file
+    ik = DifferentialIK(model, robot=w)
+    assert ik.hip_yaw and ik._coupling is None and len(ik.joints) == 12  # one column per leg, no coupling
+    assert robot_spec(w).steered and not robot_spec(w, hip_yaw=False).steered
+
+
+# Steered walks of the imported robot: 4 steps each (CI's time), as NAO's directions (test_walk.py) are measured.
+ROBOT_DIRECTIONS = {  # measured: landings within 9-18 mm of the plan, heading within 0.03-0.08 rad
+    "backward": {"step_length": -0.04},
+    "sideways": {"step_length": 0.0, "lateral": 0.04},
+    "turning": {"turn": 0.3, "width": 0.13},
+}
+
+
+@pytest.mark.parametrize("name", list(ROBOT_DIRECTIONS))
+def test_an_imported_robot_with_hip_yaw_walks_backward_sideways_and_turning(yaw_file, name):
+    _, _, model, w = yaw_file
+    spec = robot_spec(w, steps=4, **ROBOT_DIRECTIONS[name])
+    plan = spec.plan()
+    result = run_walk(spec, model=model)
+    assert not result.fell and result.steps_taken == spec.steps + 1
+    assert np.nanmax(np.linalg.norm(result.landings - result.footsteps[2:], axis=1)) < 0.03
+    heading = np.unwrap(result.heading)
+    assert abs(heading[-1] - heading[0] - float(plan.yaw[-1])) < 0.15
+    assert result.max_torque <= 1.0 + 1e-9
+
+
+def test_a_named_hip_yaw_joint_must_be_a_hinge_of_the_model_and_beats_the_search(yaw_file, nao_file, tmp_path):
+    path, robot, _, w = yaw_file
+
+    for names, needle in (
+        (("nope", "r_hip_yaw_pitch"), "no joint named 'nope'"),
+        (("root", "r_hip_yaw_pitch"), "not a hinge"),
+    ):
+        bad = dataclasses.replace(robot, joints=dataclasses.replace(robot.joints, hip_yaw=names))
+        with pytest.raises(RobotImportError, match=rf"^--hip-yaw-joints: .*{needle}"):
+            robot_walk(path, bad)
+        with pytest.raises(RobotImportError, match=r"^--hip-yaw-joints: "):
+            import_robot(path, **NAO_JOINTS, **NAO_ROLLS, l2=0.33, hip_yaw_joints=names)
+    # NAO's own HipYawPitch (45° from vertical) is not found, but named it is (uncoupled here)
+    tilted = tmp_path / "tilted.xml"
+    tilted.write_text(re.sub(r"<equality>.*?</equality>", "", nao_mjcf(roll=True, hip_yaw=True)))
+    assert robot_walk(tilted, import_robot(tilted, **NAO_JOINTS, **NAO_ROLLS, l2=0.33).robot)[1].hip_yaw is None
+    named = import_robot(tilted, **NAO_JOINTS, **NAO_ROLLS, l2=0.33, hip_yaw_joints=w.hip_yaw).robot
+    assert named.joints.hip_yaw == w.hip_yaw and robot_walk(tilted, named)[1].hip_yaw == w.hip_yaw
+    # without hip yaw joints: no steered model, and the walk stays straight forward (the one-line refusal)
+    nao_path, nao_robot, _, nao_w = nao_file
+    with pytest.raises(RobotImportError, match="has no hip yaw joints to free"):
+        robot_walk(nao_path, nao_robot, hip_yaw=True)
+    with pytest.raises(ParameterError, match=r"^turn must be 0 for robot .*straight forward only \(no hip yaw joints"):
+        robot_spec(nao_w, turn=0.1)

@@ -85,6 +85,12 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     )
     imp.add_argument("--ankle-roll-joints", default=None, metavar="L,R", help="left and right ankle roll joints")
     imp.add_argument(
+        "--hip-yaw-joints",
+        default=None,
+        metavar="L,R",
+        help="left and right hip yaw joints, which the MuJoCo walk steers with (default: found in the file, if any)",
+    )
+    imp.add_argument(
         "--knee-angle", default="0", help="knee angle held, rad, or 'pose' for the pose's own (default 0: straight)"
     )
     imp.add_argument("--pose", default="keyframe", help="keyframe (the first; zero without one), zero, or a key name")
@@ -181,6 +187,7 @@ def _import(args: argparse.Namespace) -> int:
         hip_roll_joints=_names(args.hip_roll_joints, "--hip-roll-joints"),
         ankle_roll_joints=_names(args.ankle_roll_joints, "--ankle-roll-joints"),
         roll_velocity_limit=_pair(args.roll_velocity_limit, "--roll-velocity-limit", "velocity"),
+        hip_yaw_joints=_names(args.hip_yaw_joints, "--hip-yaw-joints"),
     )
     for warning in result.warnings:
         print(f"warning: {warning}")

@@ -128,7 +128,8 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         metavar="FILE",
         help="walk this robot instead of NAO: a robot file with a [frontal] table (robot import ... --hip-roll-joints "
         "--ankle-roll-joints) and knee joints; its gait is NAO's scaled (biped_balance.mujoco.walk_robot); the ranges "
-        "above are NAO's; straight forward only; needs --model",
+        "above are NAO's; backward, sideways and turning with hip yaw joints (found in --model, or robot import "
+        "--hip-yaw-joints), else straight forward only; needs --model",
     )
     parser.add_argument(
         "--model", default=None, metavar="FILE", help="with --robot: the URDF/MJCF file the robot was imported from"
@@ -159,7 +160,7 @@ def run(args: argparse.Namespace) -> int:
     from biped_balance.mujoco.walk_spec import robot_spec
     from biped_balance.reports import walk
 
-    model, walker = _robot(args)
+    model, walker, robot = _robot(args)
 
     options = {
         "steps": "--steps",
@@ -199,6 +200,10 @@ def run(args: argparse.Namespace) -> int:
         except ParameterError as exc:
             raise UsageError(f"--pushes: {exc}; --steps must be at least {WalkPushSpec().step}") from None
     output_dir(args, args.robot, args.model)
+    if walker is not None and spec.steered:  # its hip yaw joints free (robot_walk(hip_yaw=True))
+        from biped_balance.mujoco.walk_robot import robot_walk
+
+        model, _ = robot_walk(args.model, robot, hip_yaw=True)
     result = run_walk(spec, model=model)
     frames = None
     if args.animation:
@@ -233,8 +238,8 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _robot(args: argparse.Namespace) -> tuple[Any, Any]:
-    """``--robot FILE --model FILE``: the robot's walking model and :class:`WalkRobot`, or (None, None) for NAO.
+def _robot(args: argparse.Namespace) -> tuple[Any, Any, Any]:
+    """``--robot FILE --model FILE``: the robot's walking model, :class:`WalkRobot` and robot file, or Nones for NAO.
 
     Parameters
     ----------
@@ -243,8 +248,9 @@ def _robot(args: argparse.Namespace) -> tuple[Any, Any]:
 
     Returns
     -------
-    (mujoco.MjModel, WalkRobot) or (None, None)
-        From :func:`~biped_balance.mujoco.walk_robot.robot_walk`.
+    (mujoco.MjModel, WalkRobot, RobotFile) or (None, None, None)
+        From :func:`~biped_balance.mujoco.walk_robot.robot_walk` (its hip yaw joints welded: the
+        steered walks rebuild it with ``hip_yaw=True``) and the robot file.
 
     Raises
     ------
@@ -259,7 +265,7 @@ def _robot(args: argparse.Namespace) -> tuple[Any, Any]:
     if args.robot is None:
         if args.model is not None:
             raise UsageError("--model is the file a --robot was imported from; give --robot FILE too")
-        return None, None
+        return None, None, None
     if args.model is None:
         raise UsageError(f"--robot {args.robot} needs --model FILE: the URDF or MJCF file it was imported from")
     if not Path(args.model).is_file():
@@ -274,7 +280,7 @@ def _robot(args: argparse.Namespace) -> tuple[Any, Any]:
     require_frontal(robot, command="walk --robot")
     check_model_hash(args, robot, Path(args.model))  # another file is another robot
     try:
-        return robot_walk(args.model, robot)
+        return (*robot_walk(args.model, robot), robot)
     except RobotImportError as exc:
         raise UsageError(f"--model {args.model}: {exc}") from None
 

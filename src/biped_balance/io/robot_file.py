@@ -19,7 +19,8 @@ Layout (all SI)::
     [frontal]       optional: the frontal (lateral) model, every field of
                     biped_balance.model.frontal_params.FrontalParams by its name (ranges as
                     [lo, hi]; inf: no velocity limit, [-inf, inf]: no range); absent = none
-    [joints]        the names in the source file (optional; hip_roll, ankle_roll with [frontal])
+    [joints]        the names in the source file (optional; hip_roll, ankle_roll with [frontal];
+                    hip_yaw: the hip yaw joints the MuJoCo walk steers with, optional)
     [source]        file, sha256, date, and optionally repository, commit, licence, url, notes
 
 The format string stays "biped-balance robot 1" with ``[frontal]``: every file
@@ -106,7 +107,9 @@ class Offsets:
 class JointNames:
     """The source file's names: (left, right) pairs, the knee angle held (rad; None: as posed), the pose used.
 
-    ``hip_roll`` and ``ankle_roll`` are the roll joints the ``[frontal]`` table was lumped between.
+    ``hip_roll`` and ``ankle_roll`` are the roll joints the ``[frontal]`` table was lumped between;
+    ``hip_yaw`` the hip yaw hinges the MuJoCo walk frees to steer the feet
+    (:func:`~biped_balance.mujoco.walk_robot.robot_walk`; None: none recorded, the walk looks for them).
     """
 
     ankle: tuple[str, str] = ("", "")
@@ -117,6 +120,7 @@ class JointNames:
     pose: str = "zero"
     hip_roll: tuple[str, str] | None = None
     ankle_roll: tuple[str, str] | None = None
+    hip_yaw: tuple[str, str] | None = None
 
 
 @dataclass(frozen=True)
@@ -304,6 +308,7 @@ def robot_from_dict(doc: dict[str, Any]) -> RobotFile:
         pose=str(jn.get("pose", "zero")),
         hip_roll=_names("joints", "hip_roll", jn["hip_roll"]) if "hip_roll" in jn else None,
         ankle_roll=_names("joints", "ankle_roll", jn["ankle_roll"]) if "ankle_roll" in jn else None,
+        hip_yaw=_names("joints", "hip_yaw", jn["hip_yaw"]) if "hip_yaw" in jn else None,
     )
     prov_keys = tuple(x.name for x in fields(Provenance))
     src = _keys("source", doc["source"], prov_keys[:3], prov_keys[3:])
@@ -369,7 +374,7 @@ def robot_to_dict(robot: RobotFile) -> dict[str, Any]:
         joints["knee"] = list(j.knee)
     if j.foot_body is not None:
         joints["foot_body"] = list(j.foot_body)
-    for key, pair in (("hip_roll", j.hip_roll), ("ankle_roll", j.ankle_roll)):
+    for key, pair in (("hip_roll", j.hip_roll), ("ankle_roll", j.ankle_roll), ("hip_yaw", j.hip_yaw)):
         if pair is not None:
             joints[key] = list(pair)
     frontal: dict[str, Any] = {}

@@ -28,6 +28,7 @@ __all__ = [
     "StandingModel",
     "collision_geoms",
     "geom_box",
+    "hip_yaw_joints",
     "joint_effort",
     "joint_pair",
     "load_spec",
@@ -158,7 +159,8 @@ def joint_pair(mujoco: Any, model: Any, option: str, names: tuple[str, str]) -> 
             hinges = [
                 model.joint(i).name for i in range(model.njnt) if model.jnt_type[i] == mujoco.mjtJoint.mjJNT_HINGE
             ]
-            words = ("roll" if "roll" in option else "pitch", option.split("-")[0])
+            kind = next((w for w in ("roll", "yaw") if w in option), "pitch")
+            words = (kind, option.split("-")[0])
             near = [h for h in hinges if any(w in h.lower() for w in words)][:8]
             raise RobotImportError(
                 f"--{option}: no joint named {n!r}; hinge joints include {', '.join(near or hinges[:8])}"
@@ -231,6 +233,73 @@ def standing_model(spec: Any, joints: JointNames, *, name: str, warnings: tuple[
     mujoco.mj_kinematics(model, data)
     mujoco.mj_comPos(model, data)
     return StandingModel(model=model, data=data, qpos=qpos, joints=ids, warnings=warnings)
+
+
+YAW_AXIS_TOLERANCE = math.radians(20.0)
+"""A hinge counts as a hip yaw joint (:func:`hip_yaw_joints`) when its axis is within this of vertical, rad."""
+
+
+def hip_yaw_joints(mujoco: Any, model: Any, data: Any, joints: JointNames) -> tuple[str, str] | None:
+    """Each leg's hip yaw hinge: the robot file's (``joints.hip_yaw``, checked), else one found in the model.
+
+    Found: per leg, the hinges on the bodies above its knee (its ankle without knee joints) up to
+    the root, except those above both legs (a waist) and the joints ``joints`` names, whose axis is
+    within :data:`YAW_AXIS_TOLERANCE` of vertical at the posed state ``data``; exactly one per leg,
+    else none (name them: ``robot import --hip-yaw-joints``).
+
+    Parameters
+    ----------
+    mujoco : module
+        The ``mujoco`` package.
+    model : mujoco.MjModel
+        The source file's compiled model (every joint).
+    data : mujoco.MjData
+        Its kinematics at the standing pose.
+    joints : JointNames
+        The robot file's joints.
+
+    Returns
+    -------
+    (str, str) or None
+        Left, right joint names; None: not recorded and not found.
+
+    Raises
+    ------
+    RobotImportError
+        One line: a recorded joint the model lacks or that is not a hinge (``--hip-yaw-joints``).
+    """
+    if joints.hip_yaw is not None:
+        ids = joint_pair(mujoco, model, "hip-yaw-joints", joints.hip_yaw)
+        return model.joint(ids[0]).name, model.joint(ids[1]).name
+    named = {
+        n for pair in (joints.ankle, joints.hip, joints.knee, joints.hip_roll, joints.ankle_roll) if pair for n in pair
+    }
+    lower = joints.knee if joints.knee is not None else joints.ankle
+    chains = []
+    for name in lower:
+        j = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
+        if j < 0:
+            return None
+        chain, b = [], int(model.body_parentid[int(model.jnt_bodyid[j])])
+        while b > 0:
+            chain.append(b)
+            b = int(model.body_parentid[b])
+        chains.append(chain)
+    shared = set(chains[0]) & set(chains[1])
+    found = []
+    for chain in chains:
+        hits = [
+            model.joint(i).name
+            for i in range(model.njnt)
+            if int(model.jnt_bodyid[i]) in set(chain) - shared
+            and model.jnt_type[i] == mujoco.mjtJoint.mjJNT_HINGE
+            and model.joint(i).name not in named
+            and abs(float(data.xaxis[i][2])) >= math.cos(YAW_AXIS_TOLERANCE)
+        ]
+        if len(hits) != 1:
+            return None
+        found.append(hits[0])
+    return found[0], found[1]
 
 
 def subtree(model: Any, root: int) -> set[int]:

@@ -57,6 +57,7 @@ from biped_balance.mujoco.humanoid import (
     collision_geoms,
     geom_box,
     joint_effort,
+    joint_pair,
     load_spec,
     standing_model,
 )
@@ -150,6 +151,7 @@ def import_robot(
     hip_roll_joints: tuple[str, str] | None = None,
     ankle_roll_joints: tuple[str, str] | None = None,
     roll_velocity_limit: tuple[float, float] | None = None,
+    hip_yaw_joints: tuple[str, str] | None = None,
 ) -> ImportedRobot:
     """The two-link equivalent of the humanoid in ``path`` (URDF or MJCF; see the module docstring).
 
@@ -191,6 +193,10 @@ def import_robot(
         :func:`biped_balance.mujoco.frontal_lumping.frontal_params`).
     roll_velocity_limit : (ankle, hip), optional, keyword-only
         Velocity limit of one roll joint, rad/s, overriding the file's (a URDF's; MJCF has none).
+    hip_yaw_joints : (str, str), optional, keyword-only
+        Left and right hip yaw hinges, recorded for the MuJoCo walk's steering
+        (``JointNames.hip_yaw``; :func:`~biped_balance.mujoco.walk_robot.robot_walk`, which
+        otherwise looks for them); the lumping does not use them.
 
     Returns
     -------
@@ -204,6 +210,19 @@ def import_robot(
     joints = _joint_names(ankle_joints, hip_joints, knee_joints, knee_angle, foot_bodies, pose)
     joints = dataclasses.replace(joints, hip_roll=hip_roll_joints, ankle_roll=ankle_roll_joints)
     sm = standing_model(spec, joints, name=source.name, warnings=warnings)
+    if hip_yaw_joints is not None:
+        named = {
+            n
+            for pair in (ankle_joints, hip_joints, knee_joints, hip_roll_joints, ankle_roll_joints)
+            if pair
+            for n in pair
+        }
+        joint_pair(load_mujoco(), sm.model, "hip-yaw-joints", hip_yaw_joints)  # hinges of the file
+        if named & set(hip_yaw_joints):
+            raise RobotImportError(
+                f"--hip-yaw-joints: {', '.join(sorted(named & set(hip_yaw_joints)))} is named by another option"
+            )
+        joints = dataclasses.replace(joints, hip_yaw=hip_yaw_joints)
     g = _gravity(sm.model, source.name)
     signs, A, H = _pitch_joints(sm, symmetry_tolerance)
     parts = body_groups(sm, symmetry_tolerance)

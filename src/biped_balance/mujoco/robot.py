@@ -38,6 +38,7 @@ from biped_balance.mujoco.humanoid import (
     RobotImportError,
     collision_geoms,
     geom_box,
+    hip_yaw_joints,
     joint_effort,
     joint_pair,
     load_spec,
@@ -97,6 +98,10 @@ class RobotModel:
         Same keys -> standing joint angles, rad.
     roll_limits : dict
         Same keys -> (left, right) torque limits, N·m.
+    hip_yaw : (str, str) or None
+        With ``roll=True``: each leg's hip yaw hinge (the robot file's, else found in the model:
+        :func:`~biped_balance.mujoco.humanoid.hip_yaw_joints`), free only when built with
+        ``hip_yaw=True``; None: none.
     """
 
     model: Any
@@ -116,6 +121,7 @@ class RobotModel:
     roll_signs: dict[str, tuple[float, float]] = field(default_factory=dict)
     roll_theta0: dict[str, tuple[float, float]] = field(default_factory=dict)
     roll_limits: dict[str, tuple[float, float]] = field(default_factory=dict)
+    hip_yaw: tuple[str, str] | None = None
 
 
 def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -180,6 +186,7 @@ def robot_model(
     knee_servo: tuple[float, float] = KNEE_SERVO,
     roll: bool = False,
     servo: tuple[float, float] | None = None,
+    hip_yaw: bool = False,
 ) -> RobotModel:
     """The standing multi-body model of ``robot`` from its source file ``path`` (see module docstring).
 
@@ -211,6 +218,11 @@ def robot_model(
         error, as NAO's walking servos do), its force saturated at that limit and its target
         unlimited (the walking model of :func:`~biped_balance.mujoco.walk_robot.robot_walk`);
         None (default): as above.
+    hip_yaw : bool, keyword-only
+        With ``roll``: keep each leg's hip yaw hinge too (:attr:`RobotModel.hip_yaw`), with a
+        motor ``{l,r}_hip_yaw`` at its own torque limit (the file's; where it gives none, the
+        ``[frontal]`` table's hip-roll limit), a position servo with ``servo``; default False:
+        welded at the pose.
 
     Returns
     -------
@@ -221,7 +233,9 @@ def robot_model(
     ------
     RobotImportError
         No ankle and hip joints named; with ``roll``, no ``[frontal]`` table or roll joints
-        (one line naming the import options that add them), or roll joints not in the file.
+        (one line naming the import options that add them), or roll joints not in the file;
+        ``hip_yaw`` without ``roll`` or without hip yaw joints, or a robot file's hip yaw joints
+        not in the file or not hinges.
     """
     mujoco = load_mujoco()
     j = robot.joints
@@ -251,6 +265,19 @@ def robot_model(
     keep = {n for pair in names.values() for n in pair}
     rolls = _roll_joints(mujoco, model0, data0, sm.qpos, robot) if roll else {}
     keep |= {n for value in rolls.values() for n in value[0]}
+    yaw_names = hip_yaw_joints(mujoco, model0, data0, j) if roll else None
+    yaw_limits: tuple[float, ...] = ()
+    if hip_yaw:
+        if yaw_names is None or robot.frontal is None:
+            raise RobotImportError(
+                f"robot {robot.name!r} has no hip yaw joints to free (none recorded, none found): name them with "
+                "'biped-balance robot import FILE ... --hip-yaw-joints LEFT,RIGHT'"
+            )
+        keep |= set(yaw_names)
+        fallback = robot.frontal.hip_torque
+        yaw_limits = tuple(
+            fallback if math.isnan(v := joint_effort(mujoco, model0, model0.joint(n).id)) else v for n in yaw_names
+        )
     _weld(spec, model0, sm.qpos, keep)
     for element in [*spec.actuators, *spec.sensors, *spec.tendons, *spec.equalities, *spec.keys]:
         spec.delete(element)
@@ -278,6 +305,12 @@ def robot_model(
             act.set_to_motor()
             act.ctrlrange = [-lim, lim]
             act.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
+    if hip_yaw and yaw_names is not None:
+        for side, n, lim in zip("lr", yaw_names, yaw_limits, strict=True):
+            act = spec.add_actuator(name=f"{side}_hip_yaw", target=n, trntype=mujoco.mjtTrn.mjTRN_JOINT)
+            act.set_to_motor()
+            act.ctrlrange = [-lim, lim]
+            act.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
     if servo is not None:
         for act in spec.actuators:  # each limit: a motor's control range, a knee servo's force range
             lim = float(act.ctrlrange[1] if act.ctrllimited == mujoco.mjtLimited.mjLIMITED_TRUE else act.forcerange[1])
@@ -291,7 +324,8 @@ def robot_model(
         model = spec.compile()
     except Exception as exc:
         raise RobotImportError(f"cannot compile the standing model of {Path(path).name}: {exc}") from None
-    rm = _addresses(mujoco, model, robot, names, theta0, signs, limits, sole_names, rolls)
+    yaw_angles = {n: float(sm.qpos[model0.jnt_qposadr[model0.joint(n).id]]) for n in yaw_names or ()} if hip_yaw else {}
+    rm = _addresses(mujoco, model, robot, names, theta0, signs, limits, sole_names, rolls, yaw_angles)
     if not rolls:
         return rm
     ids = {k: (model.joint(v[0][0]).id, model.joint(v[0][1]).id) for k, v in rolls.items()}
@@ -302,6 +336,7 @@ def robot_model(
         roll_signs={k: v[1] for k, v in rolls.items()},
         roll_theta0={k: v[2] for k, v in rolls.items()},
         roll_limits={k: v[3] for k, v in rolls.items()},
+        hip_yaw=yaw_names,
     )
 
 
@@ -372,6 +407,7 @@ def _addresses(
     limits: dict[str, tuple[float, ...]],
     sole_names: list[str],
     rolls: dict[str, _RollJoints],
+    free: dict[str, float],
 ) -> RobotModel:
     joints = {k: (model.joint(n[0]).id, model.joint(n[1]).id) for k, n in names.items()}
     acts = {k: (model.actuator(f"l_{k}").id, model.actuator(f"r_{k}").id) for k in names}
@@ -382,6 +418,8 @@ def _addresses(
     for pair, _, angles, _ in rolls.values():  # the roll joints at their standing angles
         for n, t in zip(pair, angles, strict=True):
             data.qpos[model.jnt_qposadr[model.joint(n).id]] = t
+    for n, t in free.items():  # other kept joints (the hip yaw ones) at their standing angles
+        data.qpos[model.jnt_qposadr[model.joint(n).id]] = t
     mujoco.mj_kinematics(model, data)
     soles = {model.geom(n).id for n in sole_names}
     lowest = min(float(np.min(geom_box(data, model, g)[:, 2])) for g in soles)

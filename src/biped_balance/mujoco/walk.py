@@ -274,9 +274,13 @@ def run_walk(
         what = "its model (robot_walk)" if model is None else "adaptation 'none' (the adaptive walk is NAO's)"
         raise ParameterError(f"a walk of robot {robot.label} needs {what}")
     model = walk_model(hip_yaw=steered) if model is None else model
-    has_yaw = all(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j) >= 0 for j in HIP_YAW)
+    yaw_joints = HIP_YAW if spec.robot is None else robot.hip_yaw or ()
+    has_yaw = bool(yaw_joints) and all(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j) >= 0 for j in yaw_joints)
     if steered != has_yaw:
-        need = "a walk_model(hip_yaw=True)" if steered else "a walk_model() without HipYawPitch"
+        if spec.robot is None:
+            need = "a walk_model(hip_yaw=True)" if steered else "a walk_model() without HipYawPitch"
+        else:
+            need = "a robot_walk(hip_yaw=True)" if steered else "a robot_walk() model without its hip yaw joints"
         raise ParameterError(f"model must be {need} for hip_yaw={spec.hip_yaw!r}, turn={spec.turn:g}")
     plan = spec.plan()
     if adaptation != "none":

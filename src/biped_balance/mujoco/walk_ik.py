@@ -63,7 +63,9 @@ class DifferentialIK:
     On a model with HipYawPitch (:data:`HIP_YAW`) the two hinges share one
     column: ``dq`` is ``T dz`` with ``T`` adding the left hinge's step to the
     right one (NAO's one motor), and the right hinge is set to the left one's
-    angle after each step; the feet's yaw targets then steer the legs.
+    angle after each step; the feet's yaw targets then steer the legs.  Another
+    robot's hip yaw hinges (``robot.hip_yaw`` in the model, ``robot.yaw_coupled``
+    False) are two more columns, one per leg, uncoupled.
 
     Attributes
     ----------
@@ -115,7 +117,7 @@ class DifferentialIK:
         self._jp = np.zeros((3, m.nv))
         self._jr = np.zeros((3, m.nv))
         self._coupling: FloatArray | None = None
-        if self.hip_yaw:
+        if self.hip_yaw and robot.yaw_coupled:
             left, right = (int(m.jnt_dofadr[j]) for j in yaw)
             T = np.delete(np.eye(m.nv), right, axis=1)
             T[right, left - (left > right)] = 1.0
@@ -143,7 +145,7 @@ class DifferentialIK:
         self.mujoco.mj_comPos(self.model, self.data)
 
     def joint_angles(self) -> FloatArray:
-        """The ten leg angles of the copy, rad, in the order of :data:`LEGS` (then :data:`HIP_YAW`'s two if free)."""
+        """The ten leg angles of the copy, rad, in the order of ``robot.legs`` (then ``robot.hip_yaw``'s if free)."""
         return np.array(self.data.qpos[self.qadr])
 
     def solve(self, com: FloatArray, feet: FloatArray, yaw: FloatArray | None = None) -> float:

@@ -9,7 +9,8 @@ Another robot's comes from its robot file (``biped-balance robot import ... --hi
 --ankle-roll-joints``: a ``[frontal]`` table) and the MJCF/URDF file it was imported from:
 :func:`robot_walk` builds its 3D model (:func:`~biped_balance.mujoco.robot.robot_model` with
 ``roll=True``: the hip, knee and ankle pitch joints and the hip-roll and ankle-roll joints free,
-everything else welded at the robot file's pose) with every one of those ten joints a position
+with ``hip_yaw=True`` the hip yaw joints too, everything else welded at the robot file's pose)
+with every one of those ten (twelve) joints a position
 servo saturated at its own torque limit, and derives the gait from NAO's by these rules
 (``lam = l / l_NAO``, ``l`` the robot file's leg length ``params.l1``, ankle to hip, and
 ``l_NAO = THIGH + TIBIA = 0.2029`` m; ``h0`` the standing CoM height above the sole,
@@ -21,7 +22,14 @@ servo saturated at its own torque limit, and derives the gait from NAO's by thes
   (shortest 0.25 ``sqrt(lam)``), its double support 0.1 ``sqrt(lam)`` s;
 * the stance: the default width is the robot's standing ankle separation ``w0``, its range NAO's
   [0.088, 0.16] m times ``w0 / 0.1`` (NAO stands with its ankles 0.1 m apart); the turn bound is
-  NAO's 0.5 rad (turning needs NAO's HipYawPitch steering: another robot walks straight forward);
+  NAO's 0.5 rad, and the leg-collision margin of its own feet
+  (:func:`~biped_balance.mujoco.walk_spec.turn_limit`);
+* the hip yaw joints: the robot file's ``[joints] hip_yaw`` (``robot import --hip-yaw-joints``),
+  else per leg the one hinge above the knee (not above both legs: a waist) within 20° of vertical
+  (:func:`~biped_balance.mujoco.humanoid.hip_yaw_joints`: the OP3's, the T1's and the G1's are
+  found); with them the robot walks every way, each freed as a position servo by the rule below,
+  one per leg, uncoupled (``robot_walk(hip_yaw=True)``, on every walk by default:
+  :attr:`~biped_balance.mujoco.walk_spec.WalkSpec.steered`); without them it walks straight forward only;
 * the CoM height: below the standing one by NAO's margins times ``lam``: ``h0 - 0.0163 lam``
   (NAO: 0.26 m) within ``[h0 - 0.0463 lam, h0 - 0.0063 lam]`` (NAO: [0.23, 0.27] m);
 * the servos: NAO's (100 N·m/rad, 0.5 N·m·s/rad at its 3.023 N·m) per N·m of each joint's own
@@ -109,12 +117,16 @@ class WalkRobot:
     foot : Foot
         Sole geometry about the ankle (reports' footprints).
     hip_yaw : (str, str) or None
-        Coupled hip-yaw hinges the walk may free to steer (NAO's HipYawPitch); None: none, and
-        the robot walks straight forward only.
+        Left, right hip-yaw hinges the walk frees to steer the feet on its steered walks (NAO's
+        HipYawPitch; an imported robot's hip yaw joints); None: none, and the robot walks straight
+        forward only.
     mass : float
         The robot's mass, kg.
     servo_per_limit : bool
         Whether ``servo`` is per N·m of each joint's limit (imported robots).
+    yaw_coupled : bool
+        Whether the two ``hip_yaw`` hinges are one degree of freedom (NAO's one HipYawPitch motor:
+        the IK moves them together); False: independent, one per leg (imported robots).
     """
 
     name: str
@@ -143,6 +155,7 @@ class WalkRobot:
     hip_yaw: tuple[str, str] | None
     mass: float
     servo_per_limit: bool = False
+    yaw_coupled: bool = False
 
     @property
     def label(self) -> str:
@@ -178,6 +191,7 @@ NAO_WALK = WalkRobot(
     foot=NAO_FOOT,
     hip_yaw=("l_hip_yaw_pitch", "r_hip_yaw_pitch"),
     mass=NAO_V5_MASS,
+    yaw_coupled=True,
 )
 """NAO's walk: the ten leg hinges of :func:`~biped_balance.mujoco.nao.nao_mjcf` (``roll=True``), 100 N·m/rad
 servos, its 10 ms DCM period, :data:`~biped_balance.control.gait.footsteps.NAO_GAIT`, CoM 0.23 to 0.27 m (below
@@ -190,7 +204,12 @@ def _level(quat: Any) -> bool:
 
 
 def robot_walk(
-    path: str | Path, robot: RobotFile, *, mu: float = 0.7, servo: tuple[float, float] | None = None
+    path: str | Path,
+    robot: RobotFile,
+    *,
+    mu: float = 0.7,
+    servo: tuple[float, float] | None = None,
+    hip_yaw: bool = False,
 ) -> tuple[Any, WalkRobot]:
     """An imported robot's walking model and its :class:`WalkRobot` (the rules of the module docstring).
 
@@ -205,18 +224,26 @@ def robot_walk(
     servo : (float, float) or None, keyword-only
         Servo gains per N·m of each joint's torque limit, 1/rad and s/rad, instead of the rule's
         (:data:`~biped_balance.mujoco.robot.KNEE_SERVO`).
+    hip_yaw : bool, keyword-only
+        Free the hip yaw joints too (``WalkRobot.hip_yaw``), position servos by the same rule: the
+        model of the steered walks (:attr:`~biped_balance.mujoco.walk_spec.WalkSpec.steered`:
+        backward, sideways, turning); False (default): welded, the model of the straight walk
+        forward.  The :class:`WalkRobot` is the same either way.
 
     Returns
     -------
     model : mujoco.MjModel
-        The robot standing (``qpos0``), its ten leg joints position servos (physics step 1 ms).
+        The robot standing (``qpos0``), its ten leg joints (twelve with ``hip_yaw``) position
+        servos (physics step 1 ms).
     walker : WalkRobot
         Its walk.
 
     Raises
     ------
     RobotImportError
-        One line: no ``[frontal]`` table or roll joints, no knee joints, or joints the file lacks.
+        One line: no ``[frontal]`` table or roll joints, no knee joints, joints the file lacks (the
+        robot file's hip yaw joints included, or not hinges), or ``hip_yaw`` for a robot without
+        hip yaw joints.
     """
     from biped_balance.mujoco.engine import load_mujoco
     from biped_balance.mujoco.humanoid import RobotImportError, subtree
@@ -235,7 +262,7 @@ def robot_walk(
     com_height = h0 - (NAO_STANDING_COM - NAO_WALK.com_height) * lam
     mass = float(robot.offsets.total_mass)
     servo = KNEE_SERVO if servo is None else servo
-    rm = robot_model(path, robot, mu=mu, roll=True, servo=servo)
+    rm = robot_model(path, robot, mu=mu, roll=True, servo=servo, hip_yaw=hip_yaw)
     mujoco = load_mujoco()
     model = rm.model
     data = mujoco.MjData(model)
@@ -298,7 +325,7 @@ def robot_walk(
         lift_height=NAO_WALK.lift_height * lam,
         width=w0,
         foot=robot.foot,
-        hip_yaw=None,
+        hip_yaw=rm.hip_yaw,
         mass=mass,
         servo_per_limit=True,
     )

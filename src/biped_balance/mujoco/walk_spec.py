@@ -17,11 +17,14 @@ from biped_balance.control.gait.footsteps import (
     LEG_MARGIN,
     NAO_GAIT,
     FootstepPlan,
+    GaitLimits,
     sole_clearance,
     support_phases,
     walk_plan,
 )
 from biped_balance.model.dynamics import FloatArray
+from biped_balance.model.foot import Foot
+from biped_balance.model.nao import NAO_FOOT
 from biped_balance.model.params import ParameterError
 from biped_balance.mujoco.walk_robot import NAO_WALK, WalkRobot
 
@@ -102,16 +105,20 @@ class WalkSpec:
         :data:`~biped_balance.control.gait.footsteps.LEG_MARGIN` (:func:`turn_limit`: about
         0.03 rad at the default width, 0.3 rad at 0.13 m).
     hip_yaw : bool or None
-        Free NAO's HipYawPitch and steer the feet's yaw with it (:func:`~biped_balance.mujoco.walk_ik.walk_model`); None
+        Free NAO's HipYawPitch (another robot's hip yaw joints) and steer the feet's yaw with it
+        (:func:`~biped_balance.mujoco.walk_ik.walk_model`); None
         (default): for every walk but a straight one forward (``turn``, ``lateral`` or a negative
         ``step_length``), so that the forward walk, the default, stays the one of the model
-        without it (its results, the push table's included, unchanged).
+        without it (its results, the push table's included, unchanged); another robot's hip yaw
+        joints are free on every walk (:attr:`steered`).
     robot : WalkRobot or None
         The robot whose ranges bound the fields above (the ones named here are NAO's) and whose
         gait bounds the plan (:mod:`biped_balance.mujoco.walk_robot`); None (default): NAO
-        (:data:`~biped_balance.mujoco.walk_robot.NAO_WALK`).  A robot without NAO's HipYawPitch
-        steering walks straight forward only (``turn``, ``lateral`` 0, ``step_length`` >= 0,
-        ``hip_yaw`` not True); :func:`robot_spec` gives its default walk.
+        (:data:`~biped_balance.mujoco.walk_robot.NAO_WALK`).  A robot without hip yaw joints to
+        steer with (``WalkRobot.hip_yaw`` None) walks straight forward only (``turn``, ``lateral``
+        0, ``step_length`` >= 0, ``hip_yaw`` not True); one with them walks every way, ``hip_yaw``
+        freeing its own (one per leg), the turn bounded by its gait and its feet
+        (:func:`turn_limit`); :func:`robot_spec` gives its default walk.
     """
 
     steps: int = 10
@@ -144,15 +151,15 @@ class WalkSpec:
         room = round(gait.max_width - float(self.width), 12)
         _number("lateral", self.lateral, 0.0 - room, room, closed_low=True)  # 0.0 - room: no "-0" at 0.16 m
         _number("turn", self.turn, -gait.max_turn, gait.max_turn, closed_low=True)
-        if walker.hip_yaw is None:  # no HipYawPitch to steer with: straight forward only
+        if walker.hip_yaw is None:  # no hip yaw joints to steer with: straight forward only
             straight = {"turn": self.turn == 0, "lateral": self.lateral == 0, "step_length": self.step_length >= 0}
             straight["hip_yaw"] = self.hip_yaw is not True
             for name, ok in straight.items():
                 if not ok:
                     raise ParameterError(
                         f"{name} must be {'>= 0' if name == 'step_length' else 'off' if name == 'hip_yaw' else 0} "
-                        f"for robot {walker.label}: it walks straight forward only (steering is NAO's HipYawPitch) "
-                        f"(got {getattr(self, name)!r})"
+                        f"for robot {walker.label}: it walks straight forward only (no hip yaw joints to steer "
+                        f"with: robot import --hip-yaw-joints) (got {getattr(self, name)!r})"
                     )
         # a bool (numpy's too), not any value equal to one: 0 or 1.0 would pass ``in (None, True, False)`` and
         # ``hip_yaw=0`` then slipped past the ``is False`` test below, a turning walk with HipYawPitch welded
@@ -163,16 +170,18 @@ class WalkSpec:
         if self.turn != 0:
             if self.hip_yaw is False:
                 raise ParameterError("hip_yaw must be True or None for a turning walk (turn != 0)")
-            limit = turn_limit(float(self.step_length), float(self.lateral), float(self.width), float(self.turn))
+            step, lateral = float(self.step_length), float(self.lateral)
+            limit = turn_limit(step, lateral, float(self.width), float(self.turn), limits=gait, foot=walker.foot)
             if abs(self.turn) > limit:
-                # the bound is the soles' clearance or, at long steps, NAO's step length (a turned step reaches
-                # further): name what would allow more
-                widest = NAO_GAIT.max_width - abs(float(self.lateral))
-                wider = turn_limit(float(self.step_length), float(self.lateral), widest, float(self.turn)) > limit
+                # the bound is the soles' clearance or, at long steps, the robot's step length (a turned step
+                # reaches further): name what would allow more
+                widest = gait.max_width - abs(lateral)
+                wider = turn_limit(step, lateral, widest, float(self.turn), limits=gait, foot=walker.foot) > limit
                 hint = "a wider stance allows more" if wider else "a shorter step allows more"
+                whose = "NAO's" if self.robot is None else "its"
                 raise ParameterError(
                     f"turn must be within ±{limit:.3g} rad at width {self.width:g} m (the soles "
-                    f"{LEG_MARGIN * 100:g} cm apart, each step within NAO's bounds; {hint}) (got {self.turn!r})"
+                    f"{LEG_MARGIN * 100:g} cm apart, each step within {whose} bounds; {hint}) (got {self.turn!r})"
                 )
 
     @property
@@ -182,10 +191,14 @@ class WalkSpec:
 
     @property
     def steered(self) -> bool:
-        """Whether the walk frees HipYawPitch and steers the feet's yaw: ``hip_yaw``, or when None every walk
-        but a straight one forward (a turn, a sideways or a backward walk)."""
+        """Whether the walk frees HipYawPitch (another robot's hip yaw joints) and steers the feet's yaw: ``hip_yaw``,
+        or when None, for NAO every walk but a straight one forward (a turn, a sideways or a backward walk), for
+        another robot every walk if it has hip yaw joints (with them welded the feet's yaw is not the IK's to
+        set: the G1 and the T1 cannot start), none if not."""
         if self.hip_yaw is not None:
             return bool(self.hip_yaw)
+        if self.robot is not None:
+            return self.robot.hip_yaw is not None
         return self.turn != 0 or self.lateral != 0 or self.step_length < 0
 
     def plan(self) -> FootstepPlan:
@@ -237,7 +250,15 @@ def robot_spec(robot: WalkRobot, **changes: Any) -> WalkSpec:
     return WalkSpec(**fields, robot=None if robot == NAO_WALK else robot)
 
 
-def turn_limit(step_length: float, lateral: float, width: float, turn: float = 1.0) -> float:
+def turn_limit(
+    step_length: float,
+    lateral: float,
+    width: float,
+    turn: float = 1.0,
+    *,
+    limits: GaitLimits = NAO_GAIT,
+    foot: Foot = NAO_FOOT,
+) -> float:
     """The largest yaw per step of a walk whose steps keep the soles ``LEG_MARGIN`` apart and within NAO's bounds, rad.
 
     ``LEG_MARGIN``: :data:`~biped_balance.control.gait.footsteps.LEG_MARGIN`.
@@ -257,27 +278,31 @@ def turn_limit(step_length: float, lateral: float, width: float, turn: float = 1
         The walk's, m (as in :class:`WalkSpec`).
     turn : float
         Only its sign counts: the turning direction.
+    limits : GaitLimits, keyword-only
+        The step bounds (another robot's: its ``WalkRobot.gait``), NAO's by default.
+    foot : Foot, keyword-only
+        The sole about the ankle (another robot's: its robot file's), NAO's by default.
 
     Returns
     -------
     float
         The bound on ``|turn|``, rad (0 when even a straight walk is closer than the margin, or when
-        any turn puts a step out of NAO's bounds).
+        any turn puts a step out of the bounds).
     """
     sign = 1.0 if turn >= 0 else -1.0
 
     def ok(t: float) -> bool:
         try:
-            plan = walk_plan(4, step_length=step_length, lateral=lateral, turn=sign * t, width=width, limits=NAO_GAIT)
-        except ParameterError:  # a turned step out of NAO_GAIT: its separation, or its forward reach
+            plan = walk_plan(4, step_length=step_length, lateral=lateral, turn=sign * t, width=width, limits=limits)
+        except ParameterError:  # a turned step out of the bounds: its separation, or its forward reach
             return False
-        return bool(sole_clearance(plan).min() >= LEG_MARGIN)
+        return bool(sole_clearance(plan, foot).min() >= LEG_MARGIN)
 
-    if ok(NAO_GAIT.max_turn):
-        return NAO_GAIT.max_turn
+    if ok(limits.max_turn):
+        return limits.max_turn
     if not ok(0.0):
         return 0.0
-    low, high = 0.0, NAO_GAIT.max_turn
+    low, high = 0.0, limits.max_turn
     while high - low > 1e-4:
         mid = 0.5 * (low + high)
         low, high = (mid, high) if ok(mid) else (low, mid)
