@@ -290,10 +290,19 @@ def turn_limit(
         any turn puts a step out of the bounds).
     """
     sign = 1.0 if turn >= 0 else -1.0
+    single = max(0.3, limits.step_time)  # the geometry is checked: a step the bounds' timing allows (NAO's 0.3 s)
 
     def ok(t: float) -> bool:
         try:
-            plan = walk_plan(4, step_length=step_length, lateral=lateral, turn=sign * t, width=width, limits=limits)
+            plan = walk_plan(
+                4,
+                step_length=step_length,
+                lateral=lateral,
+                turn=sign * t,
+                width=width,
+                single_support=single,
+                limits=limits,
+            )
         except ParameterError:  # a turned step out of the bounds: its separation, or its forward reach
             return False
         return bool(sole_clearance(plan, foot).min() >= LEG_MARGIN)
