@@ -66,7 +66,7 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         type=_number("±0.5 rad"),
         default=0.0,
         help="yaw per step, rad, + left, within ±0.5 and the leg-collision margin of the width "
-        "(±0.033 at 0.1 m, ±0.5 from 0.13 m); frees HipYawPitch (default 0)",
+        "(±0.033 at 0.1 m, ±0.5 from 0.13 m); frees HipYawPitch (with --robot: its hip yaw joints) (default 0)",
     )
     parser.add_argument(
         "--width",

@@ -36,8 +36,8 @@ servo saturated at its own torque limit, and derives the gait from NAO's by thes
   torque limit (:data:`~biped_balance.mujoco.robot.KNEE_SERVO`, as the imported robots' knees:
   every servo saturates at the same 0.03 rad of error), each torque clipped at that limit (the
   model file's, else the robot file's).  On the OP3 (5 N·m: 165 N·m/rad) the touch-downs land
-  within 22 mm of the plan; NAO's gains scaled by the weight moment ``m g h / (m g h)_NAO``
-  instead (59 N·m/rad) also walked, 41 mm off;
+  within 22 mm of the plan with its hip yaw welded (7 mm steered); NAO's gains scaled by the
+  weight moment ``m g h / (m g h)_NAO`` instead (59 N·m/rad) also walked, 41 mm off;
 * the control period is the robot file's ``dcm_period``; the IK's start is NAO's crouch
   (hip -0.4, knee 0.8, ankle -0.4 rad of pitch about +y, the foot flat), each joint's angle
   signed by its axis at the standing pose;
