@@ -240,7 +240,7 @@ def test_walk_refuses_a_robot_in_one_line_before_writing(run_cli, imported_nao, 
         (["--robot", str(sagittal), "--model", str(model)], "no [frontal] table"),
         (["--robot", str(robot), "--model", str(other)], "--model"),
         (["--robot", str(robot), "--model", str(tmp_path / "none.xml")], "is not a file"),
-        (["--robot", str(robot), "--model", str(model), "--pushes"], "--pushes"),
+        (["--robot", str(robot), "--model", str(model), "--pushes", "--adaptation", "location"], "--adaptation"),
         (["--robot", str(robot), "--model", str(model), "--turn", "0.1"], "--turn"),
     ]
     for argv, needle in cases:
@@ -249,3 +249,31 @@ def test_walk_refuses_a_robot_in_one_line_before_writing(run_cli, imported_nao, 
         lines = err.strip().splitlines()
         assert code == 2 and len(lines) == 1 and needle in lines[0], (argv, err)
         assert not out_dir.exists() and out == ""
+
+
+def test_walk_pushes_an_imported_robot_on_its_own_steered_model(run_cli, yaw_robot, tmp_path, monkeypatch):
+    import biped_balance.cli.walk as cli_walk
+    from biped_balance.io.robot_file import read_robot
+    from biped_balance.mujoco.walk_robot import robot_walk
+    from biped_balance.mujoco.walk_spec import robot_spec
+    from biped_balance.studies.walk.push import WalkPushSpec
+
+    model, robot, _ = yaw_robot
+    # the CLI's own study: NAO's top of the search, 1.6 m/s, at the robot's CoM height's same dv/sqrt(gh)
+    walk = robot_spec(robot_walk(model, read_robot(robot))[1])
+    assert cli_walk.push_study(walk).dv_max == pytest.approx(1.6 * (walk.com_height / 0.26) ** 0.5, abs=1e-3)
+
+    def small(spec, **kw):  # one cell, a coarse bisection
+        return WalkPushSpec(walk=spec, step=1, directions=("forward",), phases=(0.45,), tolerance=0.8, **kw)
+
+    monkeypatch.setattr(cli_walk, "push_study", small)
+    argv = ["walk", "--robot", str(robot), "--model", str(model), "--steps", "2", "--pushes", "--no-animation"]
+    code, out, err = run_cli(*argv, "--quiet", "--out", str(tmp_path / "w"))
+    assert code == 0 and "| forward |" in out, err
+    data = json.loads((tmp_path / "w" / "walk_pushes.json").read_text())
+    (limit,) = data["limits"]
+    assert limit["bracketed"] is True and data["spec"]["walk"]["robot"]["hip_yaw"] == [
+        "l_hip_yaw_pitch",
+        "r_hip_yaw_pitch",
+    ]
+    assert data["mass"] == pytest.approx(data["spec"]["walk"]["robot"]["mass"], rel=1e-6)

@@ -214,7 +214,7 @@ def run(args: argparse.Namespace) -> int:
     if push_specs:
         from biped_balance.studies.walk.push import run as run_pushes
 
-        runs = [run_pushes(s, progress=not args.quiet) for s in push_specs]
+        runs = [run_pushes(s, progress=not args.quiet, model=model) for s in push_specs]
         pushes = runs[0] if len(runs) == 1 else runs
     with writing(args) as tmp:
         walk.write(result, tmp)
@@ -257,8 +257,8 @@ def _robot(args: argparse.Namespace) -> tuple[Any, Any, Any]:
     UsageError
         One line, before anything is written: ``--robot`` without ``--model`` (or the reverse), a
         model that is not a file or not the file the robot file records (its sha256), a robot file
-        without ``[frontal]``, ``--pushes`` (NAO's study), or a model lacking the robot file's leg
-        joints.
+        without ``[frontal]``, ``--pushes`` with an ``--adaptation`` (the adaptive walk is NAO's), or a
+        model lacking the robot file's leg joints (or its hip yaw joints).
     """
     from pathlib import Path
 
@@ -270,8 +270,8 @@ def _robot(args: argparse.Namespace) -> tuple[Any, Any, Any]:
         raise UsageError(f"--robot {args.robot} needs --model FILE: the URDF or MJCF file it was imported from")
     if not Path(args.model).is_file():
         raise UsageError(f"--model {args.model!r} is not a file; give the URDF or MJCF file --robot was imported from")
-    if args.pushes:
-        raise UsageError("--pushes pushes NAO's walk; drop it with --robot")
+    if args.pushes and args.adaptation != "none":
+        raise UsageError("--adaptation: with --robot only none (the adaptive walk is NAO's)")
     from biped_balance.cli.common import check_model_hash, require_frontal, robot_file
     from biped_balance.mujoco.humanoid import RobotImportError
     from biped_balance.mujoco.walk_robot import robot_walk
@@ -301,13 +301,18 @@ def push_study(spec: Any, *, protocol: str = "quick", adaptation: str = "none") 
     -------
     WalkPushSpec
         Step 4 pushed, the four directions; quick: at 20, 45 and 70 % of its single support for
-        0.05 s; long: from 10 % of it for 0.8 × its duration.
+        0.05 s; long: from 10 % of it for 0.8 × its duration.  Another robot's (``spec.robot``):
+        the search's top 1.6 m/s × √(h / 0.26 m), ``h`` its walk's CoM height (NAO's 1.6 m/s at the
+        same Δv/√(gh)).
 
     Raises
     ------
     ParameterError
         When the walk has fewer steps than the step pushed.
     """
-    from biped_balance.studies.walk.push import protocol_spec
+    from biped_balance.studies.walk.push import WalkPushSpec, protocol_spec
 
-    return protocol_spec(protocol, spec, adaptation=adaptation)
+    if spec.robot is None:
+        return protocol_spec(protocol, spec, adaptation=adaptation)
+    dv_max = round(WalkPushSpec().dv_max * (spec.com_height / WalkPushSpec().walk.com_height) ** 0.5, 3)
+    return protocol_spec(protocol, spec, adaptation=adaptation, dv_max=dv_max)

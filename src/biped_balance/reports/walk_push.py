@@ -39,8 +39,9 @@ def render(result: WalkPushResult) -> str:
         The protocol, the per-phase table and the comparison with Atlas.
     """
     spec, walk = result.spec, result.spec.walk
+    who = _who(result)
     lines = [
-        f"# Pushes while NAO walks in MuJoCo ({_PROTOCOL[spec.protocol]}, {_TIMING[spec.adaptation]}"
+        f"# Pushes while {who} walks in MuJoCo ({_PROTOCOL[spec.protocol]}, {_TIMING[spec.adaptation]}"
         + (", stance CoP in the step QP)" if spec.stance_cop else ")"),
         "",
         f"Step {spec.step} of a walk of {walk.steps} steps of {walk.step_length:g} m in {walk.step_time:g} s, "
@@ -72,18 +73,24 @@ def render(result: WalkPushResult) -> str:
             + " / ".join(f"{v:.3f}" for v in tops)
             + " |"
         )
+    if walk.robot is None:
+        sole = "NAO's sole (toe 0.10 m, heel 0.05 m, half-width 0.044 m), step bounds (±0.08 m, ankle "
+        sole += "separation 0.088-0.16 m, no cross-over) and 0.25 s shortest step"
+    else:
+        f, g = walk.walker.foot, walk.walker.gait
+        sole = f"its sole (toe {f.toe:.3g} m, heel {f.heel:.3g} m, half-width {f.width / 2:.3g} m), step bounds "
+        sole += f"(±{g.step_length:.3g} m, ankle separation {g.min_width:.3g}-{g.max_width:.3g} m, no cross-over) "
+        sole += f"and {g.step_time:.3g} s shortest step"
     lines += [
         "",
         "LIP ceiling: the largest Δv any stepping strategy captures on the linear inverted pendulum of the walk's "
-        "CoM height with NAO's sole (toe 0.10 m, heel 0.05 m, half-width 0.044 m), step bounds (±0.08 m, ankle "
-        "separation 0.088-0.16 m, no cross-over) and 0.25 s shortest step, unlimited steps "
-        "(biped_balance.control.gait.ceiling).",
+        f"CoM height with {sole}, unlimited steps (biped_balance.control.gait.ceiling).",
         "",
         "",
-        "Worst phase against Atlas (Δv/√(gh): NAO's h the walk's CoM height, Atlas's "
+        f"Worst phase against Atlas (Δv/√(gh): {who}'s h the walk's CoM height, Atlas's "
         f"g/ω0² = {ATLAS_COM_HEIGHT:.2f} m):",
         "",
-        "| direction | NAO Δv, m/s | NAO Δv/√(gh) | Atlas Δv, m/s | Atlas Δv/√(gh) | NAO / Atlas "
+        f"| direction | {who} Δv, m/s | {who} Δv/√(gh) | Atlas Δv, m/s | Atlas Δv/√(gh) | {who} / Atlas "
         "| LIP ceiling, m/s | LIP ceiling Δv/√(gh) | beating Atlas possible |",
         "|---|---:|---:|---:|---:|---:|---:|---:|---|",
     ]
@@ -99,6 +106,12 @@ def render(result: WalkPushResult) -> str:
             f"{atlas} | {atlas_n} | {ratio} | {_ceiling(row)} |"
         )
     return "\n".join(lines) + "\n"
+
+
+def _who(result: WalkPushResult) -> str:
+    """The robot pushed, as the tables name it: NAO, or the imported robot's name."""
+    walk = result.spec.walk
+    return "NAO" if walk.robot is None else walk.walker.name
 
 
 def _ceiling(row: dict[str, object]) -> str:
@@ -119,13 +132,14 @@ def render_all(results: Sequence[WalkPushResult]) -> str:
     str
         The summary table (Δv m/s and Δv/√(gh) beside Atlas's) followed by :func:`render` of each.
     """
+    who = _who(results[0]) if results else "NAO"
     lines = [
-        "# Pushes while NAO walks in MuJoCo: summary",
+        f"# Pushes while {who} walks in MuJoCo: summary",
         "",
         "Worst phase per direction, largest recovered Δv in m/s (Δv/√(gh)), beside Atlas's figure "
         f"(Atlas's h = g/ω0² = {ATLAS_COM_HEIGHT:.2f} m):",
         "",
-        "| protocol | adaptation | direction | NAO Δv, m/s | NAO Δv/√(gh) | Atlas Δv/√(gh) | NAO / Atlas "
+        f"| protocol | adaptation | direction | {who} Δv, m/s | {who} Δv/√(gh) | Atlas Δv/√(gh) | {who} / Atlas "
         "| LIP ceiling, m/s | LIP ceiling Δv/√(gh) | beating Atlas possible |",
         "|---|---|---|---:|---:|---:|---:|---:|---:|---|",
     ]

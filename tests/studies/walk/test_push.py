@@ -236,3 +236,32 @@ def test_an_adaptive_walk_s_recovery_is_monotone_in_dv_where_the_bisection_assum
     ]
     first = fell.index(True)
     assert 0 < first < len(grid) and all(fell[first:]) and not any(fell[:first]), fell
+
+
+def test_an_imported_robot_s_walk_is_pushed_with_its_own_mass_and_model(tmp_path):
+    from biped_balance.mujoco.importer import import_robot
+    from biped_balance.mujoco.nao import nao_mjcf
+    from biped_balance.mujoco.walk import robot_mass
+    from biped_balance.mujoco.walk_robot import robot_walk
+    from biped_balance.mujoco.walk_spec import robot_spec
+    from biped_balance.reports.walk_push import render
+
+    path = tmp_path / "nao.xml"
+    path.write_text(nao_mjcf(roll=True))
+    pairs = ("ankle_pitch", "hip_pitch", "knee_pitch", "hip_roll", "ankle_roll")
+    names = ("ankle_joints", "hip_joints", "knee_joints", "hip_roll_joints", "ankle_roll_joints")
+    robot = import_robot(path, **{n: (f"l_{j}", f"r_{j}") for n, j in zip(names, pairs, strict=True)}, l2=0.33).robot
+    model, walker = robot_walk(path, robot)
+    spec = WalkPushSpec(
+        walk=robot_spec(walker, steps=2), step=1, directions=("forward",), phases=(0.45,), tolerance=0.8
+    )
+    with pytest.raises(ParameterError, match=r"needs its model \(robot_walk\)"):
+        run(spec, progress=False)
+    with pytest.raises(ParameterError, match=r"adaptation must be none for robot .*the adaptive walk is NAO's"):
+        WalkPushSpec(walk=spec.walk, step=1, adaptation="location")
+    result = run(spec, progress=False, model=model)
+    (lim,) = result.limits
+    assert not result.unpushed_fell and lim.bracketed and 0.0 <= lim.recovered < lim.fell <= spec.dv_max
+    assert result.mass == pytest.approx(robot_mass(model)) == pytest.approx(walker.mass, rel=1e-6)
+    text = render(result)
+    assert f"while {walker.name} walks" in text and "its sole (toe" in text and "NAO Δv" not in text

@@ -1,4 +1,4 @@
-"""The largest push NAO's MuJoCo walk recovers from, per direction and phase: spec, trials, result.
+"""The largest push NAO's (or an imported robot's) MuJoCo walk recovers from, per direction and phase.
 
 IHMC's quick push protocol (``AvatarQuickPushRecoveryWalkingTest``, ihmc-open-robotics-software):
 the torso is pushed for 0.05 s with the force ``Δv m / 0.05`` (``m`` the robot's mass) at 20, 45
@@ -26,7 +26,9 @@ and onset, the largest Δv that any stepping strategy captures on the LIP of the
 NAO's sole (toe 0.10 m, heel 0.05 m, half-width 0.044 m), NAO's step bounds
 (:data:`~biped_balance.control.gait.footsteps.NAO_GAIT`: ±0.08 m, ankle separation 0.088-0.16 m, no
 cross-over) and its shortest single support (0.25 s), unlimited steps, from the DCM of the walk's ZMP
-preview plan at the onset.
+preview plan at the onset.  Another robot's walk (``WalkSpec.robot``, :mod:`biped_balance.mujoco.walk_robot`)
+is pushed the same way with its own mass, single support, sole, step bounds and control period
+(:func:`run` with its model; fixed timing only: the adaptive walk is NAO's).
 
 Δv is compared across robots as ``Δv / sqrt(g h)`` (:func:`~biped_balance.model.support.normalised_dv`)
 with ``h`` the walk's CoM height (``com_height`` of :class:`~biped_balance.mujoco.walk.WalkSpec`) for NAO and
@@ -133,6 +135,11 @@ class WalkPushSpec:
             raise ParameterError(f"adaptation must be one of {', '.join(ADAPTATIONS)} (got {self.adaptation!r})")
         if not isinstance(self.walk, WalkSpec):
             raise ParameterError(f"walk must be a WalkSpec (got {type(self.walk).__name__})")
+        if self.walk.robot is not None and self.adaptation != "none":
+            raise ParameterError(
+                f"adaptation must be none for robot {self.walk.walker.label} (the adaptive walk is NAO's) "
+                f"(got {self.adaptation!r})"
+            )
         steps = int(self.walk.steps)
         if isinstance(self.step, bool) or not isinstance(self.step, (int, np.integer)) or not 1 <= self.step <= steps:
             raise ParameterError(f"step must be an integer within [1, {steps}], the walk's steps (got {self.step!r})")
@@ -399,30 +406,30 @@ def lip_ceiling(spec: WalkPushSpec, direction: str, phase: float, *, steps: int 
         at the onset, m.
     """
     from biped_balance.control.gait.ceiling import push_ceiling
-    from biped_balance.control.gait.footsteps import NAO_GAIT, support_phases
+    from biped_balance.control.gait.footsteps import support_phases
     from biped_balance.control.gait.preview import preview_control
-    from biped_balance.model.nao import DCM_PERIOD, NAO_FOOT
     from biped_balance.mujoco.walk_spec import push_window
 
+    walker = spec.walk.walker  # NAO's: NAO_GAIT, NAO_FOOT, its 10 ms DCM period
+    period, foot, g = walker.period, walker.foot, walker.gait
     push = spec.push(direction, phase, 0.0)
     plan = spec.walk.plan()
     phases = support_phases(plan)
     singles = [i for i, kind in enumerate(phases.kinds) if kind == "single"]
     i = singles[spec.step - 1]
     _, _, unit = push_window(plan, push, 1e-3)
-    pattern = preview_control(plan, com_height=spec.walk.com_height, period=DCM_PERIOD)
+    pattern = preview_control(plan, com_height=spec.walk.com_height, period=period)
     omega = math.sqrt(G / spec.walk.com_height)
     single = float(phases.ends[i] - phases.starts[i])
     onset = float(phases.starts[i]) + phase * single
-    k = min(round(onset / DCM_PERIOD), pattern.com.shape[0] - 1)
+    k = min(round(onset / period), pattern.com.shape[0] - 1)
     stance = np.asarray(plan.positions[int(phases.feet[i, 0])], dtype=float)
     dcm = float((pattern.com[k] + pattern.com_velocity[k] / omega - stance) @ unit)
-    g = NAO_GAIT
     reach, advances = {
-        "forward": (NAO_FOOT.toe, (g.step_length, g.step_length)),
-        "backward": (NAO_FOOT.heel, (g.step_length_back, g.step_length_back)),
-        "outward": (NAO_FOOT.width / 2, (g.max_width, -g.min_width)),
-        "inward": (NAO_FOOT.width / 2, (-g.min_width, g.max_width)),
+        "forward": (foot.toe, (g.step_length, g.step_length)),
+        "backward": (foot.heel, (g.step_length_back, g.step_length_back)),
+        "outward": (foot.width / 2, (g.max_width, -g.min_width)),
+        "inward": (foot.width / 2, (-g.min_width, g.max_width)),
     }[direction]
     return push_ceiling(
         dcm=dcm,
@@ -484,7 +491,7 @@ def bisections(spec: WalkPushSpec) -> int:
     return max(0, math.ceil(math.log2(spec.dv_max / spec.tolerance) - 1e-9))
 
 
-def run(spec: WalkPushSpec, *, progress: bool = True) -> WalkPushResult:
+def run(spec: WalkPushSpec, *, progress: bool = True, model: Any | None = None) -> WalkPushResult:
     """Bisect the largest recovered Δv of each direction and phase (module docstring).
 
     Parameters
@@ -493,10 +500,21 @@ def run(spec: WalkPushSpec, *, progress: bool = True) -> WalkPushResult:
         What to compute.
     progress : bool, keyword-only
         Show a progress bar (one step per walk).
+    model : mujoco.MjModel or None, keyword-only
+        The walking model: NAO's :func:`~biped_balance.mujoco.walk.walk_model` by default (compiled
+        here); for another robot (``spec.walk.robot``) its
+        :func:`~biped_balance.mujoco.walk_robot.robot_walk` model, required (``hip_yaw=spec.walk.steered``).
+        The push's force is ``Δv m / duration`` with ``m`` this model's mass, its onsets fractions of
+        the robot's own single support.
 
     Returns
     -------
     WalkPushResult
+
+    Raises
+    ------
+    ParameterError
+        Another robot's study without its model.
 
     Notes
     -----
@@ -504,7 +522,10 @@ def run(spec: WalkPushSpec, *, progress: bool = True) -> WalkPushResult:
     ``KeyboardInterrupt`` propagates and nothing is returned.
     """
     start = time.perf_counter()
-    model = walk_model(hip_yaw=spec.walk.steered)
+    if model is None:
+        if spec.walk.robot is not None:
+            raise ParameterError(f"a push study of robot {spec.walk.walker.label} needs its model (robot_walk)")
+        model = walk_model(hip_yaw=spec.walk.steered)
     mass = robot_mass(model)
     per_limit = 1 + bisections(spec)
     from biped_balance.mujoco.walk_adapt import STANCE_COP
