@@ -24,6 +24,7 @@ from biped_balance.model.params import ParameterError
 from biped_balance.mujoco.engine import load_mujoco
 
 __all__ = [
+    "YAW_AXIS_TOLERANCE",
     "RobotImportError",
     "StandingModel",
     "collision_geoms",
