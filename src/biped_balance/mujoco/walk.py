@@ -47,7 +47,10 @@ with the swing, :func:`foot_yaws`; the torso's is the mean of the two) and
 correct each swing foot's heading target for the anchor foot's measured yaw
 slip (:func:`_steer`): the default walk's drift, 0.094 rad after 10 steps
 with HipYawPitch welded, is -0.016 rad steered.  The straight walk forward
-stays unsteered by default so that its result is unchanged.  Without the
+stays unsteered by default so that its result is unchanged.  Another robot
+(``spec.robot``) steers with its own hip yaw joints, one per leg
+(:func:`~biped_balance.mujoco.walk_robot.robot_walk` with ``hip_yaw=True``), on every walk by
+default; without them it walks straight forward only.  Without the
 feedback (``dcm_gain=0``) the servos' lag under NAO's torque limits lets the
 lateral sway overshoot and the robot falls within a few steps.
 Falls (:attr:`WalkResult.fell`): the torso below ``FALL_HEIGHT`` of its start
