@@ -32,7 +32,7 @@ def test_write_gives_json_and_markdown(tmp_path):
     assert sorted(p.name for p in paths) == ["walk_pushes.json", "walk_pushes.md"]
     data = json.loads((tmp_path / "out" / "walk_pushes.json").read_text())
     assert data["limits"][2]["fell"] is None and data["limits"][2]["bracketed"] is False
-    assert data["comparison"][1]["nao_phase"] == 0.7
+    assert data["comparison"][1]["robot_phase"] == 0.7
 
 
 def test_render_gives_the_lip_ceiling_beside_each_table():

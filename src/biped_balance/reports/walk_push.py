@@ -102,7 +102,7 @@ def render(result: WalkPushResult) -> str:
         atlas_n = f"{nlo:.3f}" if lo == hi else f"{nlo:.3f}-{nhi:.3f}"
         ratio = f"{rlo:.2f}" if lo == hi else f"{rlo:.2f}-{rhi:.2f}"
         lines.append(
-            f"| {row['direction']} | {_dv(row['nao_dv'], row['nao_bracketed'])} | {row['nao_normalised']:.3f} | "
+            f"| {row['direction']} | {_dv(row['robot_dv'], row['robot_bracketed'])} | {row['robot_normalised']:.3f} | "
             f"{atlas} | {atlas_n} | {ratio} | {_ceiling(row)} |"
         )
     return "\n".join(lines) + "\n"
@@ -152,7 +152,7 @@ def render_all(results: Sequence[WalkPushResult]) -> str:
             lines.append(
                 f"| {result.spec.protocol} | {result.spec.adaptation}{' + CoP' if result.spec.stance_cop else ''} | "
                 f"{row['direction']} | "
-                f"{_dv(row['nao_dv'], row['nao_bracketed'])} | {row['nao_normalised']:.3f} | {atlas_n} | {ratio} | "
+                f"{_dv(row['robot_dv'], row['robot_bracketed'])} | {row['robot_normalised']:.3f} | {atlas_n} | {ratio} | "
                 f"{_ceiling(row)} |"
             )
     text = "\n".join(lines) + "\n"

@@ -52,11 +52,11 @@ def test_normalised_figures_and_the_comparison_with_atlas(small):
     atlas = {a.direction: a for a in ATLAS_ANCHORS}
     for row in rows:
         worst = small.worst(row["direction"])
-        assert row["nao_dv"] == worst.recovered
-        assert row["nao_normalised"] == pytest.approx(worst.recovered / math.sqrt(9.81 * h))
+        assert row["robot_dv"] == worst.recovered
+        assert row["robot_normalised"] == pytest.approx(worst.recovered / math.sqrt(9.81 * h))
         low, high = atlas[row["direction"]].normalised()
         assert row["atlas_normalised"] == [low, high]
-        assert row["ratio"] == pytest.approx([row["nao_normalised"] / high, row["nao_normalised"] / low])
+        assert row["ratio"] == pytest.approx([row["robot_normalised"] / high, row["robot_normalised"] / low])
     data = small.as_dict()
     assert data["spec"]["walk"]["steps"] == 2 and len(data["limits"]) == 2
     assert data["elapsed_s"] > 0 and data["timing"].startswith("fixed")

@@ -284,14 +284,15 @@ class WalkPushResult:
         return min((lim for lim in self.limits if lim.direction == direction), key=lambda lim: lim.recovered)
 
     def comparison(self) -> list[dict[str, Any]]:
-        """Per direction: NAO's worst-phase limit and Atlas's figure, both as Δv/√(gh), and their ratio.
+        """Per direction: the robot's worst-phase limit and Atlas's figure, both as Δv/√(gh), and their ratio.
 
         Returns
         -------
         list of dict
-            ``direction``, ``nao_dv`` (m/s), ``nao_normalised``, ``atlas_dv`` (m/s, low and high),
-            ``atlas_normalised`` (low, high), ``ratio`` (NAO's normalised over Atlas's, against
-            Atlas's high and low figures: ``[nao/high, nao/low]``), ``ceiling_dv`` (the smallest LIP
+            ``direction``, ``robot_dv`` (m/s; the walked robot's, NAO's on defaults), ``robot_phase``,
+            ``robot_bracketed``, ``robot_normalised``, ``atlas_dv`` (m/s, low and high),
+            ``atlas_normalised`` (low, high), ``ratio`` (the robot's normalised over Atlas's, against
+            Atlas's high and low figures: ``[robot/high, robot/low]``), ``ceiling_dv`` (the smallest LIP
             ceiling over the phases, m/s: what a robot passing every phase could at best pass),
             ``ceiling_phase``, ``ceiling_normalised`` and ``atlas_possible`` (whether that ceiling
             beats Atlas's high figure).
@@ -306,18 +307,18 @@ class WalkPushResult:
         for direction in self.spec.directions:
             worst, (dv_low, dv_high) = self.worst(direction), atlas[direction]
             lim_c, ceiling = min(((lim, c) for lim, c in ceilings if lim.direction == direction), key=lambda x: x[1].dv)
-            nao = self.normalised(worst.recovered)
+            mine = self.normalised(worst.recovered)
             low, high = (float(v) for v in normalised_dv([dv_low, dv_high], com_height=ATLAS_COM_HEIGHT))
             rows.append(
                 {
                     "direction": direction,
-                    "nao_dv": worst.recovered,
-                    "nao_phase": worst.phase,
-                    "nao_bracketed": worst.bracketed,
-                    "nao_normalised": nao,
+                    "robot_dv": worst.recovered,
+                    "robot_phase": worst.phase,
+                    "robot_bracketed": worst.bracketed,
+                    "robot_normalised": mine,
                     "atlas_dv": [dv_low, dv_high],
                     "atlas_normalised": [low, high],
-                    "ratio": [nao / high, nao / low],
+                    "ratio": [mine / high, mine / low],
                     "ceiling_dv": ceiling.dv,
                     "ceiling_phase": lim_c.phase,
                     "ceiling_normalised": self.normalised(ceiling.dv),
