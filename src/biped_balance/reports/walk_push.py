@@ -152,7 +152,8 @@ def render_all(results: Sequence[WalkPushResult]) -> str:
             lines.append(
                 f"| {result.spec.protocol} | {result.spec.adaptation}{' + CoP' if result.spec.stance_cop else ''} | "
                 f"{row['direction']} | "
-                f"{_dv(row['robot_dv'], row['robot_bracketed'])} | {row['robot_normalised']:.3f} | {atlas_n} | {ratio} | "
+                f"{_dv(row['robot_dv'], row['robot_bracketed'])} | {row['robot_normalised']:.3f} | "
+                f"{atlas_n} | {ratio} | "
                 f"{_ceiling(row)} |"
             )
     text = "\n".join(lines) + "\n"
