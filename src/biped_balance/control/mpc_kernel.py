@@ -44,7 +44,8 @@ from biped_balance.control.dual_qp import (
     prepare_qp,
 )
 from biped_balance.control.mpc import MPC, linear_contact_rows
-from biped_balance.model.dynamics import FloatArray
+from biped_balance.control.mpc_bound import SLACK, TERMS, bound_scales, contact_bound_table
+from biped_balance.model.dynamics import FloatArray, param_vector
 from biped_balance.model.vector_math import exp_neg_terms, sincos_terms
 
 __all__ = [
@@ -55,6 +56,7 @@ __all__ = [
     "mpc_dual_qp",
     "mpc_kernel_data",
     "mpc_step_terms",
+    "wrench_tanh_terms",
 ]
 
 LAW_CODE = 2
@@ -88,8 +90,11 @@ _N_U, _N_ROWS, _HORIZON, _NU, _CC, _DELAY, _N_CONTACT, _N_PAIRS = range(8)
     _O_CXC,
     _O_LOC,
     _O_HIC,
-) = range(8, 33)
-_HEADER = 33
+    _O_BINV,
+    _O_BTAB,
+    _O_BPAR,
+) = range(8, 36)
+_HEADER = 36
 # _O_CONST block: cop_offset, fz0, friction limit, sole height, foot mass, foot com x, torque limits (2)
 _N_SCALARS = 8
 
@@ -152,6 +157,8 @@ def mpc_kernel_data(mpc: MPC) -> FloatArray:
     contact = np.flatnonzero((mpc.kind <= 1) & (mpc.stage < s.contact_correction))
     # the row bounds for the unconstrained check with the corrected contact rows left out (checked after
     # their correction): no bound, so that the check of every row runs as one vector loop
+    params = param_vector(mpc.params)
+    scales = bound_scales(float(np.max(mpc.u_max)))
     lower_plain, upper_plain = mpc.lower.copy(), mpc.upper.copy()
     lower_plain[contact], upper_plain[contact] = -np.inf, np.inf
     # the contact rows of one (stage k, predicted state j) pair share its state, torques and wrench
@@ -198,7 +205,25 @@ def mpc_kernel_data(mpc: MPC) -> FloatArray:
         np.ascontiguousarray((mpc.G @ mpc.unconstrained + mpc.Gx)[contact].T),
         mpc.lower[contact],
         mpc.upper[contact],
+        # the contact bound (control.mpc_bound): the box scales' inverses and alpha (1 + slack), its table per
+        # level, and the parameter vector it holds for
+        np.concatenate([1.0 / scales, [float(params[12]) * (1.0 + SLACK)]]),
+        contact_bound_table(
+            params.tolist(),
+            (mpc.foot.sole_height, mpc.foot.mass, mpc.foot.com_x),
+            cop_row.tolist(),
+            float(cop_offset),
+            fx_row.tolist(),
+            float(fz0),
+            float(mpc.friction_limit),
+            scales,
+            wrench_tanh_terms,
+            _LEVELS,
+        ),
+        params,
     ]
+    if TERMS != _TERMS:
+        raise AssertionError("mpc_bound.TERMS and the step's _TERMS differ")
     header = np.zeros(_HEADER)
     header[[_N_U, _N_ROWS, _HORIZON, _NU, _CC, _DELAY, _N_CONTACT, _N_PAIRS]] = (
         n,
@@ -218,6 +243,9 @@ def mpc_kernel_data(mpc: MPC) -> FloatArray:
 
 
 _PLAN = 5  # where the previous plan starts in a memory row
+_LEVELS = 40  # the contact bound's box levels (control.mpc_bound), kept here: the kernel's cache keys on this source
+_TERMS = 9  # its terms per level and kind (mpc_bound.TERMS)
+_TAU_ERR = 2.0**-47  # the computed tanh(alpha w) is at most alpha |w| (1 + 5u) + 2**-48 (control.mpc_bound)
 
 
 def memory_terms(n: int) -> int:
@@ -313,7 +341,8 @@ def mpc_step_terms(M: Any, p: Any, y1: float, y2: float, y3: float, y4: float, m
             guess[i] = mem[_PLAN + nu + i]
         for i in range(nu):
             guess[n - nu + i] = mem[_PLAN + n - nu + i]
-    lo_c, hi_c = _contact_shift(M, p, x_0, x_1, x_2, x_3, guess, ncon, n, nu, sc, inputs)
+    # the predicted states along the guess (the contact correction's, shared with its bound)
+    xw = _predicted(M, x_0, x_1, x_2, x_3, guess, nu, inputs)
     fails = 0  # moves outside the torque box (a count: a loop without an exit vectorises)
     for i in range(n):
         fails += 0 if abs(U[i]) <= umax[i] else 1
@@ -327,15 +356,21 @@ def mpc_step_terms(M: Any, p: Any, y1: float, y2: float, y3: float, y4: float, m
         for r in range(rows):
             v = CX[r] * x_0 + CX[rows + r] * x_1 + CX[2 * rows + r] * x_2 + CX[3 * rows + r] * x_3
             fails += 0 if (v <= HIM[r]) & (v >= LOM[r]) else 1
-        CXC = _block(M, _O_CXC, 4 * ncon)  # CX's and the bounds' entries of the corrected rows, copied in order
-        LOC = _block(M, _O_LOC, ncon)
-        HIC = _block(M, _O_HIC, ncon)
-        for c in range(ncon):
-            v = CXC[c] * x_0 + CXC[ncon + c] * x_1 + CXC[2 * ncon + c] * x_2 + CXC[3 * ncon + c] * x_3  # as above
-            fails += 0 if (v - hi_c[c] <= HIC[c]) & (v - lo_c[c] >= LOC[c]) else 1
-        ok = fails == 0
+    skip = False
+    if fails == 0:
+        # the contact rows against the worst shift within the proven bound (control.mpc_bound): where they all
+        # pass, so would they with the computed shifts, which are then needed for nothing
+        lo_b = np.empty(ncon)
+        hi_b = np.empty(ncon)
+        if _contact_bound(M, p, xw, guess, ncon, nu, inputs, lo_b, hi_b):
+            skip = _contact_fails(M, x_0, x_1, x_2, x_3, lo_b, hi_b, ncon) == 0
     status = 0
-    if not ok:
+    if not skip:
+        lo_c, hi_c = _shift_terms(M, p, xw, guess, ncon, nu, sc, inputs)
+        if ok:
+            fails += _contact_fails(M, x_0, x_1, x_2, x_3, lo_c, hi_c, ncon)
+            ok = fails == 0
+    if not skip and not ok:
         cidx = _block(M, _O_CIDX, 6 * ncon).reshape((ncon, 6))
         shift = _times_state(_block(M, _O_GX, rows * 4), x_0, x_1, x_2, x_3, rows)
         base_lo = _block(M, _O_LO, rows) - shift  # the uncorrected bounds
@@ -478,6 +513,104 @@ def _corrected(
     return lower, upper
 
 
+def _contact_fails(M: Any, x_0: float, x_1: float, x_2: float, x_3: float, lo: Any, hi: Any, ncon: int) -> int:
+    """How many corrected contact rows the unconstrained optimum violates with the shifts ``lo``, ``hi``.
+
+    The rows' values ``(G unc + Gx) x0`` from the copies packed in contact order (contiguous: the loop
+    vectorises); a row passes where ``v - hi <= upper`` and ``v - lo >= lower``.  The step runs this same
+    code with the computed shifts and with the bound's worst ones (``lo = B``, ``hi = -B``).
+    """
+    CXC = _block(M, _O_CXC, 4 * ncon)  # CX's and the bounds' entries of the corrected rows, copied in order
+    LOC = _block(M, _O_LOC, ncon)
+    HIC = _block(M, _O_HIC, ncon)
+    fails = 0
+    for c in range(ncon):
+        v = CXC[c] * x_0 + CXC[ncon + c] * x_1 + CXC[2 * ncon + c] * x_2 + CXC[3 * ncon + c] * x_3
+        fails += 0 if (v - hi[c] <= HIC[c]) & (v - lo[c] >= LOC[c]) else 1
+    return fails
+
+
+def _contact_bound(M: Any, p: Any, xw: Any, guess: Any, ncon: int, nu: int, inputs: Any, lo: Any, hi: Any) -> bool:
+    """The proven bound ``B_c >= |shift_c|`` of each corrected contact row into ``lo`` (``B``) and ``hi`` (``-B``).
+
+    :mod:`biped_balance.control.mpc_bound` derives it: ``Z_i``, the largest magnitude of each of
+    ``(q1, q2, w1, w2)`` over the predicted states ``xw`` (:func:`_predicted`) and of each torque over the
+    guess's corrected stages, picks the level ``k`` whose box holds them all (``max_i Z_i / s_i <= 2**-k``),
+    and per kind (CoP, friction) ``R = c + sum_i Z_i D_i + sum_j tau_j D_Tj`` from that level's table
+    (``tau_j = min(1, alpha' Z_wj + 2**-47)`` bounds the computed ``tanh(alpha w_j)``); ``B_c = R scale_c``.
+    False (nothing written) where the member's parameters are not the table's or the states leave level 0's box.
+    """
+    par = _block(M, _O_BPAR, 16)
+    same = 0
+    for i in range(16):
+        same += 1 if p[i] == par[i] else 0
+    if same != 16:
+        return False
+    binv = _block(M, _O_BINV, 7)
+    last = 0
+    top = 0
+    m = int(M[_N_PAIRS])
+    pairs = _block(M, _O_PAIRS, 2 * m)
+    for a in range(m):
+        top = max(top, int(pairs[2 * a]))
+        last = max(last, int(pairs[2 * a + 1]))
+    z0, z1, z2, z3 = 0.0, 0.0, 0.0, 0.0
+    for j in range(last + 1):
+        z0 = max(z0, abs(xw[4 * j]))
+        z1 = max(z1, abs(xw[4 * j + 1]))
+        z2 = max(z2, abs(xw[4 * j + 2]))
+        z3 = max(z3, abs(xw[4 * j + 3]))
+    z4, z5 = 0.0, 0.0
+    for col in range(nu):
+        za = 0.0
+        for k in range(top + 1):
+            za = max(za, abs(guess[k * nu + col]))
+        if int(inputs[col]) == 0:
+            z4 = za
+        else:
+            z5 = za
+    t = max(max(max(z0 * binv[0], z1 * binv[1]), max(z2 * binv[2], z3 * binv[3])), max(z4 * binv[4], z5 * binv[5]))
+    if not t <= 1.0:  # outside level 0's box, or NaN
+        return False
+    if t == 0.0:
+        level = _LEVELS - 1
+    else:
+        level = min(max(-math.frexp(t)[1], 0), _LEVELS - 1)  # t < 2**e, so t <= 2**-level
+    tab = _block(M, _O_BTAB, _LEVELS * 2 * _TERMS)
+    tau1 = min(1.0, binv[6] * z2 + _TAU_ERR)
+    tau2 = min(1.0, binv[6] * z3 + _TAU_ERR)
+    o = level * 2 * _TERMS
+    r_cop = (
+        tab[o]
+        + tab[o + 1] * z0
+        + tab[o + 2] * z1
+        + tab[o + 3] * z2
+        + tab[o + 4] * z3
+        + tab[o + 5] * z4
+        + tab[o + 6] * z5
+        + tab[o + 7] * tau1
+        + tab[o + 8] * tau2
+    )
+    o += _TERMS
+    r_fric = (
+        tab[o]
+        + tab[o + 1] * z0
+        + tab[o + 2] * z1
+        + tab[o + 3] * z2
+        + tab[o + 4] * z3
+        + tab[o + 5] * z4
+        + tab[o + 6] * z5
+        + tab[o + 7] * tau1
+        + tab[o + 8] * tau2
+    )
+    cidx = _block(M, _O_CIDX, 6 * ncon)
+    for c in range(ncon):
+        b = cidx[6 * c + 4] * (r_cop if cidx[6 * c + 1] == 0.0 else r_fric)
+        lo[c] = b
+        hi[c] = -b
+    return True
+
+
 def _contact_shift(
     M: Any,
     p: Any,
@@ -494,19 +627,22 @@ def _contact_shift(
 ) -> Any:
     """The corrections (lower, upper) of the corrected contact rows along ``guess`` (as ``MPC._contact_residual``).
 
-    In three loops: each distinct (stage, predicted state) pair's state (by
-    the prediction recursion) and torques, then their wrenches (:func:`contact_wrench_terms`: one ``sin,
-    cos`` per angle, no libm call; half the time of ``accel_terms`` and
-    ``foot_wrench_terms``), then the rows.
+    :func:`_predicted`, then :func:`_shift_terms`.
     """
-    # the blocks indexed flat (row-major): a reshape costs about 15 ns, as much as a stage of the recursion
-    cidx = _block(M, _O_CIDX, 6 * ncon)
-    crow = _block(M, _O_CROW, 12)
+    xw = _predicted(M, x_0, x_1, x_2, x_3, guess, nu, inputs)
+    return _shift_terms(M, p, xw, guess, ncon, nu, sc, inputs)
+
+
+def _predicted(M: Any, x_0: float, x_1: float, x_2: float, x_3: float, guess: Any, nu: int, inputs: Any) -> Any:
+    """The predicted states along ``guess`` up to the last the contact pairs read, in an allocation with room after.
+
+    Flat ``(last + 1, 4)`` states (state ``j`` at ``4 j ... 4 j + 3``), then ``3 m`` floats for
+    :func:`_shift_terms`'s residuals (one allocation, about 35 ns each).
+    """
     Ad = _block(M, _O_AD, 16)
     Bt = _block(M, _O_BDT, 8)
     m = int(M[_N_PAIRS])
     pairs = _block(M, _O_PAIRS, 2 * m)
-    cop_offset, fz0, flim = sc[0], sc[1], sc[2]
     # the predicted states x_j along guess by the model's recursion x_j = Ad x_j-1 + Bd u_j-1 (the rows'
     # Phi_j x0 + Gamma_j U in 24 products a stage instead of 4 j nu)
     last = 0
@@ -534,6 +670,30 @@ def _contact_shift(
         t3 = Ad[12] * s0 + Ad[13] * s1 + Ad[14] * s2 + Ad[15] * s3 + Bt[6] * u1 + Bt[7] * u2
         s0, s1, s2, s3 = t0, t1, t2, t3
         xs[4 * j], xs[4 * j + 1], xs[4 * j + 2], xs[4 * j + 3] = s0, s1, s2, s3
+    return xw
+
+
+def _shift_terms(M: Any, p: Any, xw: Any, guess: Any, ncon: int, nu: int, sc: Any, inputs: Any) -> Any:
+    """The corrections (lower, upper) from the predicted states ``xw`` (:func:`_predicted`).
+
+    Each distinct (stage, predicted state) pair's state and torques, then their wrenches
+    (:func:`contact_wrench_terms`: one ``sin, cos`` per angle, no libm call; half the time of ``accel_terms``
+    and ``foot_wrench_terms``), then the rows.
+    """
+    # the blocks indexed flat (row-major): a reshape costs about 15 ns, as much as a stage of the recursion
+    cidx = _block(M, _O_CIDX, 6 * ncon)
+    crow = _block(M, _O_CROW, 12)
+    m = int(M[_N_PAIRS])
+    pairs = _block(M, _O_PAIRS, 2 * m)
+    cop_offset, fz0, flim = sc[0], sc[1], sc[2]
+    last = (xw.size - 3 * m) // 4 - 1
+    c1, c2 = -1, -1
+    for col in range(nu):
+        if int(inputs[col]) == 0:
+            c1 = col
+        else:
+            c2 = col
+    xs = xw
     e = np.empty((6, m))  # per pair: x (4), u (2)
     for a in range(m):
         o = 4 * int(pairs[2 * a + 1])
@@ -622,10 +782,60 @@ def contact_wrench_terms(
     Fx, Fz, cop : float
         Ground reaction force on the feet, N, and the CoP x-coordinate, m.
     """
-    m1, m2, l1, lc1, lc2, J1, J2 = p[0], p[1], p[2], p[4], p[5], p[6], p[7]
-    cf1, cf2, v1, v2, alpha, g, Ja1, Ja2 = p[8], p[9], p[10], p[11], p[12], p[13], p[14], p[15]
+    alpha = p[12]
     s1, c1 = sincos_terms(q1)
     s2, c2 = sincos_terms(q2)
+    z1, z2 = alpha * w1, alpha * w2
+    e1 = exp_neg_terms(-2.0 * abs(z1))
+    e2 = exp_neg_terms(-2.0 * abs(z2))
+    t1 = math.copysign((1.0 - e1) / (1.0 + e1), z1)
+    t2 = math.copysign((1.0 - e2) / (1.0 + e2), z2)
+    return wrench_tanh_terms(s1, c1, s2, c2, w1, w2, t1, t2, u1, u2, p, sole_height, foot_mass, foot_x)
+
+
+def wrench_tanh_terms(
+    s1: Any,
+    c1: Any,
+    s2: Any,
+    c2: Any,
+    w1: Any,
+    w2: Any,
+    t1: Any,
+    t2: Any,
+    u1: Any,
+    u2: Any,
+    p: Any,
+    sole_height: Any,
+    foot_mass: Any,
+    foot_x: Any,
+) -> tuple[Any, Any, Any]:
+    """:func:`contact_wrench_terms` from the angles' ``sin, cos`` and the friction's ``tanh(alpha w)``: arithmetic.
+
+    Only ``+ - * /`` and the operands' own methods: the contact bound (:mod:`biped_balance.control.mpc_bound`)
+    evaluates this very function in interval arithmetic with derivatives and float error bounds.
+
+    Parameters
+    ----------
+    s1, c1, s2, c2 : float
+        ``sin, cos`` of the leg and hip angles.
+    w1, w2 : float
+        Joint velocities, rad/s.
+    t1, t2 : float
+        ``tanh(alpha w1)``, ``tanh(alpha w2)`` (the Coulomb friction's smoothing).
+    u1, u2 : float
+        Ankle and hip motor torques, N·m.
+    p : sequence of float
+        The 16 model parameters (:func:`~biped_balance.model.dynamics.param_vector` order).
+    sole_height, foot_mass, foot_x : float
+        As :func:`contact_wrench_terms`.
+
+    Returns
+    -------
+    Fx, Fz, cop : float
+        As :func:`contact_wrench_terms`.
+    """
+    m1, m2, l1, lc1, lc2, J1, J2 = p[0], p[1], p[2], p[4], p[5], p[6], p[7]
+    cf1, cf2, v1, v2, g, Ja1, Ja2 = p[8], p[9], p[10], p[11], p[13], p[14], p[15]
     s12 = s1 * c2 + c1 * s2
     c12 = c1 * c2 - s1 * s2
     coupling = m2 * l1 * lc2 * c2
@@ -637,11 +847,6 @@ def contact_wrench_terms(
     tg = g * m2 * lc2 * s12
     b1 = -hs * (2.0 * w1 * w2 + w2 * w2) - g * (m1 * lc1 + m2 * l1) * s1 - tg
     b2 = hs * w1 * w1 - tg
-    z1, z2 = alpha * w1, alpha * w2
-    e1 = exp_neg_terms(-2.0 * abs(z1))
-    e2 = exp_neg_terms(-2.0 * abs(z2))
-    t1 = math.copysign((1.0 - e1) / (1.0 + e1), z1)
-    t2 = math.copysign((1.0 - e2) / (1.0 + e2), z2)
     r1 = u1 - cf1 * t1 - v1 * w1 - b1
     r2 = u2 - cf2 * t2 - v2 * w2 - b2
     det = M11 * M22 - M12 * M12
