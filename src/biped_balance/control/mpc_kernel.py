@@ -782,15 +782,37 @@ def contact_wrench_terms(
     Fx, Fz, cop : float
         Ground reaction force on the feet, N, and the CoP x-coordinate, m.
     """
-    alpha = p[12]
+    m1, m2, l1, lc1, lc2, J1, J2 = p[0], p[1], p[2], p[4], p[5], p[6], p[7]
+    cf1, cf2, v1, v2, alpha, g, Ja1, Ja2 = p[8], p[9], p[10], p[11], p[12], p[13], p[14], p[15]
     s1, c1 = sincos_terms(q1)
     s2, c2 = sincos_terms(q2)
+    s12 = s1 * c2 + c1 * s2
+    c12 = c1 * c2 - s1 * s2
+    coupling = m2 * l1 * lc2 * c2
+    trunk = J2 + m2 * lc2 * lc2
+    M12 = trunk + coupling
+    M11 = J1 + m1 * lc1 * lc1 + trunk + m2 * l1 * l1 + 2.0 * coupling + Ja1
+    M22 = trunk + Ja2
+    hs = m2 * l1 * lc2 * s2
+    tg = g * m2 * lc2 * s12
+    b1 = -hs * (2.0 * w1 * w2 + w2 * w2) - g * (m1 * lc1 + m2 * l1) * s1 - tg
+    b2 = hs * w1 * w1 - tg
     z1, z2 = alpha * w1, alpha * w2
     e1 = exp_neg_terms(-2.0 * abs(z1))
     e2 = exp_neg_terms(-2.0 * abs(z2))
     t1 = math.copysign((1.0 - e1) / (1.0 + e1), z1)
     t2 = math.copysign((1.0 - e2) / (1.0 + e2), z2)
-    return wrench_tanh_terms(s1, c1, s2, c2, w1, w2, t1, t2, u1, u2, p, sole_height, foot_mass, foot_x)
+    r1 = u1 - cf1 * t1 - v1 * w1 - b1
+    r2 = u2 - cf2 * t2 - v2 * w2 - b2
+    det = M11 * M22 - M12 * M12
+    a1 = (M22 * r1 - M12 * r2) / det
+    a2 = (M11 * r2 - M12 * r1) / det
+    w12, a12 = w1 + w2, a1 + a2
+    leg_x, leg_z = c1 * a1 - s1 * w1 * w1, -s1 * a1 - c1 * w1 * w1
+    fx = m1 * lc1 * leg_x + m2 * (l1 * leg_x + lc2 * (c12 * a12 - s12 * w12 * w12))
+    fz = m1 * lc1 * leg_z + m2 * (l1 * leg_z + lc2 * (-s12 * a12 - c12 * w12 * w12)) + (m1 + m2 + foot_mass) * g
+    tau_net = u1 - cf1 * t1 - v1 * w1 - Ja1 * a1
+    return fx, fz, (-sole_height * fx + foot_mass * g * foot_x - tau_net) / fz
 
 
 def wrench_tanh_terms(
@@ -811,8 +833,12 @@ def wrench_tanh_terms(
 ) -> tuple[Any, Any, Any]:
     """:func:`contact_wrench_terms` from the angles' ``sin, cos`` and the friction's ``tanh(alpha w)``: arithmetic.
 
-    Only ``+ - * /`` and the operands' own methods: the contact bound (:mod:`biped_balance.control.mpc_bound`)
-    evaluates this very function in interval arithmetic with derivatives and float error bounds.
+    The statements of :func:`contact_wrench_terms` after its ``sin, cos`` and ``tanh``, the same text
+    (``tests/control/test_mpc_kernel.py`` compares the sources, and the compiled results bit for bit):
+    only ``+ - * /``, so that the contact bound (:mod:`biped_balance.control.mpc_bound`) evaluates the
+    step's very operations in interval arithmetic with derivatives and float error bounds.  The step
+    itself keeps :func:`contact_wrench_terms` whole: calling this from it (both inlined) changed the
+    compiled roundings of the wrench loop by an ulp.
 
     Parameters
     ----------

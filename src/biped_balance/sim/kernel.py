@@ -102,7 +102,6 @@ _JITABLE = (
     _mpc_kernel._contact_bound,
     _mpc_kernel._contact_fails,
     _mpc_kernel.contact_wrench_terms,
-    _mpc_kernel.wrench_tanh_terms,
     sincos_terms,
     exp_neg_terms,
     _mpc_kernel._corrected,
@@ -711,8 +710,7 @@ def compiled() -> Compiled:
     _dual_qp._compiled()  # the dual solver's helpers, which its solve calls through module globals
     for fn in _JITABLE:
         # the contact wrench inlined into its caller's loop (numba IR): a call per pair keeps the loop scalar
-        inline = fn is _mpc_kernel.contact_wrench_terms or fn is _mpc_kernel.wrench_tanh_terms
-        register_jitable(inline="always")(fn) if inline else register_jitable(fn)
+        register_jitable(inline="always")(fn) if fn is _mpc_kernel.contact_wrench_terms else register_jitable(fn)
     previous = numba.config.CACHE_DIR  # type: ignore[attr-defined]
     # CACHE_DIR is read when a cached dispatcher is created; restored right after.
     numba.config.CACHE_DIR = _cache_dir()  # type: ignore[attr-defined]
