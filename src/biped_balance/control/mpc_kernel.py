@@ -216,7 +216,7 @@ def mpc_kernel_data(mpc: MPC) -> FloatArray:
             fx_row.tolist(),
             float(fz0),
             float(mpc.friction_limit),
-            scales,
+            scales.tolist(),
             wrench_tanh_terms,
             _LEVELS,
         ),
