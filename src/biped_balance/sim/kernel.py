@@ -806,8 +806,18 @@ def _run_chunks(
     us = np.zeros((nb, n, 2) if record else (1, 1, 2))
     size = nb if chunk is None else max(int(chunk), 1)
     kernel = compiled().kernel
+    # the MPC's members dealt to the blocks in turn: neighbouring members (pushes, grid points) carry alike work,
+    # so contiguous blocks left the threads unequal MPC work (about 10 and 12 ms on the benchmark's batch of 32).
+    # Each member's arithmetic is its lane's alone, so the results are the same; the noise is keyed on the
+    # member's index, so noisy runs keep the order.
+    deal = law == 2 and imp_vec[0] == 0.0 and imp_vec[1] == 0.0 and imp_vec[2] == 0.0
     for lo in range(0, nb, size):
-        sl = slice(lo, min(lo + size, nb))
+        k = min(lo + size, nb) - lo
+        blocks = -(-k // _LANES)
+        sl: slice | NDArray[np.intp] = slice(lo, lo + k)
+        if deal and blocks > 1:
+            sl = lo + np.argsort(np.arange(k) % blocks, kind="stable")
+        outs = [a[sl] for a in (ev, evt, ret, peak, bad)] + [a[sl] if record else a for a in (xs, us)]
         kernel(
             CONST[sl],
             P[sl],
@@ -824,14 +834,11 @@ def _run_chunks(
             law,
             G[sl],
             MD,
-            ev[sl],
-            evt[sl],
-            ret[sl],
-            peak[sl],
-            bad[sl],
-            xs[sl] if record else xs,
-            us[sl] if record else us,
+            *outs,
         )
+        if not isinstance(sl, slice):  # fancy indexing copied: back into the members' rows
+            for a, o in zip((ev, evt, ret, peak, bad, xs, us)[: 7 if record else 5], outs, strict=False):
+                a[sl] = o
     return ev, evt, ret, peak, xs, us, bad
 
 
