@@ -205,9 +205,9 @@ def mpc_kernel_data(mpc: MPC) -> FloatArray:
         np.ascontiguousarray((mpc.G @ mpc.unconstrained + mpc.Gx)[contact].T),
         mpc.lower[contact],
         mpc.upper[contact],
-        # the contact bound (control.mpc_bound): the box scales' inverses and alpha (1 + slack), its table per
-        # level, and the parameter vector it holds for
-        np.concatenate([1.0 / scales, [float(params[12]) * (1.0 + SLACK)]]),
+        # the contact bound (control.mpc_bound): the box scales' inverses, alpha (1 + slack) and the pairs' last
+        # stage and predicted state; its table per level; the parameter vector it holds for
+        np.concatenate([1.0 / scales, [float(params[12]) * (1.0 + SLACK), pairs[:, 0].max(), pairs[:, 1].max()]]),
         contact_bound_table(
             params.tolist(),
             (mpc.foot.sole_height, mpc.foot.mass, mpc.foot.com_x),
@@ -360,10 +360,9 @@ def mpc_step_terms(M: Any, p: Any, y1: float, y2: float, y3: float, y4: float, m
     if fails == 0:
         # the contact rows against the worst shift within the proven bound (control.mpc_bound): where they all
         # pass, so would they with the computed shifts, which are then needed for nothing
-        lo_b = np.empty(ncon)
-        hi_b = np.empty(ncon)
-        if _contact_bound(M, p, xw, guess, ncon, nu, inputs, lo_b, hi_b):
-            skip = _contact_fails(M, x_0, x_1, x_2, x_3, lo_b, hi_b, ncon) == 0
+        bound = np.empty(2 * ncon)  # B, then -B (one allocation, about 35 ns)
+        if _contact_bound(M, p, xw, guess, ncon, nu, inputs, bound[:ncon], bound[ncon:]):
+            skip = _contact_fails(M, x_0, x_1, x_2, x_3, bound[:ncon], bound[ncon:], ncon) == 0
     status = 0
     if not skip:
         lo_c, hi_c = _shift_terms(M, p, xw, guess, ncon, nu, sc, inputs)
@@ -546,14 +545,8 @@ def _contact_bound(M: Any, p: Any, xw: Any, guess: Any, ncon: int, nu: int, inpu
         same += 1 if p[i] == par[i] else 0
     if same != 16:
         return False
-    binv = _block(M, _O_BINV, 7)
-    last = 0
-    top = 0
-    m = int(M[_N_PAIRS])
-    pairs = _block(M, _O_PAIRS, 2 * m)
-    for a in range(m):
-        top = max(top, int(pairs[2 * a]))
-        last = max(last, int(pairs[2 * a + 1]))
+    binv = _block(M, _O_BINV, 9)
+    top, last = int(binv[7]), int(binv[8])  # the pairs' last stage and last predicted state
     z0, z1, z2, z3 = 0.0, 0.0, 0.0, 0.0
     for j in range(last + 1):
         z0 = max(z0, abs(xw[4 * j]))
@@ -642,12 +635,9 @@ def _predicted(M: Any, x_0: float, x_1: float, x_2: float, x_3: float, guess: An
     Ad = _block(M, _O_AD, 16)
     Bt = _block(M, _O_BDT, 8)
     m = int(M[_N_PAIRS])
-    pairs = _block(M, _O_PAIRS, 2 * m)
     # the predicted states x_j along guess by the model's recursion x_j = Ad x_j-1 + Bd u_j-1 (the rows'
-    # Phi_j x0 + Gamma_j U in 24 products a stage instead of 4 j nu)
-    last = 0
-    for a in range(m):
-        last = max(last, int(pairs[2 * a + 1]))
+    # Phi_j x0 + Gamma_j U in 24 products a stage instead of 4 j nu), up to the pairs' last
+    last = int(M[int(M[_O_BINV]) + 8])
     # the input columns of the ankle and hip torques in a stage's moves (-1: not an input, zero torque)
     c1, c2 = -1, -1
     for col in range(nu):
