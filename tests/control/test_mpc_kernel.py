@@ -306,6 +306,7 @@ def test_contact_bound_bounds_every_correction_and_the_skip_is_the_full_step(mpc
         assert out[have, 1].max() <= 1.0  # |shift_c| <= B_c
         assert (out[skip, 3] == 0).all() and (out[skip, 4] == 0).all()  # skipped: no QP in the full check either
         assert out[:, 5].sum() == 0  # and the very move
+        assert_array_equal(out[:, 3] == 0, out[:, 4] == 0)  # no QP exactly where the full check passes
         rates.append(skip.sum() / (out[:, 4] == 0).sum())
     # near upright, and along the trajectories without a delay (with one, most of these pushes topple NAO)
     assert rates[1] > 0.5 and (mpc.settings.delay != 0 or rates[0] > 0.6)
@@ -373,3 +374,26 @@ def test_contact_bound_holds_at_random_states_of_every_level():
         bound = T[:, 0] + np.sum(T[:, 1:7] * a, axis=1) + np.sum(T[:, 7:9] * tau, axis=1)
         assert np.all(out[:, kind] <= bound)
         assert np.median(out[:, kind] / bound) > 1e-3  # and not vacuous
+
+
+def test_norm_weights_prove_the_rows_and_moves_pass(mpc):
+    # where sum a_i |x_i| <= 1 every plain row at the unconstrained optimum and every move is within its bound,
+    # as the step's loops compute them (the step then skips those loops); random states around that edge
+    from biped_balance.control import mpc_kernel as mk
+
+    M = mpc_kernel_data(mpc)
+    rows, n = int(M[mk._N_ROWS]), int(M[mk._N_U])
+    a = mk._block(M, mk._O_BINV, 13)[9:13]
+    CX = mk._block(M, mk._O_CX, 4 * rows).reshape(4, rows)
+    LOM, HIM = mk._block(M, mk._O_LOM, rows), mk._block(M, mk._O_HIM, rows)
+    UNC, umax = mk._block(M, mk._O_UNC, 4 * n).reshape(4, n), mk._block(M, mk._O_UMAX, n)
+    rng = np.random.default_rng(9)
+    X = rng.normal(size=(20000, 4)) * rng.uniform(0.0, 0.6, (20000, 1))
+    X /= (np.abs(X) @ a)[:, None] * rng.uniform(0.98, 1.02, (20000, 1))  # sums spread around 1
+    small = np.abs(X) @ a <= 1.0
+    assert 0.2 < small.mean() < 0.8
+    V = X[small] @ CX
+    U = X[small] @ UNC
+    assert np.all((V <= HIM) & (V >= LOM)) and np.all(np.abs(U) <= umax)
+    # the margin is used: some rows come within 1 % of a bound
+    assert np.max(np.abs(V[:, np.isfinite(HIM)]) / np.minimum(HIM, -LOM)[np.isfinite(HIM)]) > 0.99

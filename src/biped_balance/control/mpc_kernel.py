@@ -207,7 +207,15 @@ def mpc_kernel_data(mpc: MPC) -> FloatArray:
         mpc.upper[contact],
         # the contact bound (control.mpc_bound): the box scales' inverses, alpha (1 + slack) and the pairs' last
         # stage and predicted state; its table per level; the parameter vector it holds for
-        np.concatenate([1.0 / scales, [float(params[12]) * (1.0 + SLACK), pairs[:, 0].max(), pairs[:, 1].max()]]),
+        np.concatenate(
+            [
+                1.0 / scales,
+                [float(params[12]) * (1.0 + SLACK), pairs[:, 0].max(), pairs[:, 1].max()],
+                _norm_weights(
+                    mpc.G @ mpc.unconstrained + mpc.Gx, lower_plain, upper_plain, mpc.unconstrained, mpc.u_max
+                ),
+            ]
+        ),
         contact_bound_table(
             params.tolist(),
             (mpc.foot.sole_height, mpc.foot.mass, mpc.foot.com_x),
@@ -240,6 +248,28 @@ def mpc_kernel_data(mpc: MPC) -> FloatArray:
         header[_O_AD + i] = offset
         offset += np.asarray(block).size
     return np.concatenate([header, *(np.ravel(np.asarray(b, dtype=np.float64)) for b in blocks)])
+
+
+def _norm_weights(
+    CX: FloatArray, lower: FloatArray, upper: FloatArray, UNC: FloatArray, umax: FloatArray
+) -> FloatArray:
+    """Weights ``a`` (4,) with ``sum_i a_i |x_i| <= 1`` proving that every row and move at ``x0`` passes its check.
+
+    Row ``r``'s value ``v_r = CX_r x0`` is at most ``sum_i |CX_ri| |x_i|`` and its margin is
+    ``m_r = min(upper_r, -lower_r)`` (infinite for the corrected contact rows' plain bounds); with
+    ``a_i = max_r |CX_ri| / m_r`` (moves alike: ``|U_i| <= umax_i``), ``sum_i a_i |x_i| <= 1`` gives
+    ``|v_r| <= m_r``.  The float evaluations of ``v_r`` (4 products, ``gamma_4`` relative to
+    ``sum_i |CX_ri| |x_i|``) and of the test (likewise) are covered by ``a`` times ``1 + 1e-9``: a computed
+    test ``<= 1`` means each computed ``|v_r| < m_r``, so the step's row loop and box loop would count no
+    failure.  A row whose bounds do not hold 0 (``m_r <= 0``) makes the weights infinite (the test never
+    passes; ``inf * 0`` is NaN, which fails it too).
+    """
+    with np.errstate(divide="ignore", invalid="ignore"):
+        margin = np.minimum(upper, -lower)
+        a = np.max(np.abs(CX) / np.where(margin > 0, margin, 0.0)[:, None], axis=0)
+        b = np.max(np.abs(UNC) / np.where(umax > 0, umax, 0.0)[:, None], axis=0)
+    w = np.maximum(a, b) * (1.0 + SLACK)
+    return np.where(np.isnan(w), np.inf, w)
 
 
 _PLAN = 5  # where the previous plan starts in a memory row
@@ -344,10 +374,15 @@ def mpc_step_terms(M: Any, p: Any, y1: float, y2: float, y3: float, y4: float, m
     # the predicted states along the guess (the contact correction's, shared with its bound)
     xw = _predicted(M, x_0, x_1, x_2, x_3, guess, nu, inputs)
     fails = 0  # moves outside the torque box (a count: a loop without an exit vectorises)
-    for i in range(n):
-        fails += 0 if abs(U[i]) <= umax[i] else 1
+    # near upright a norm settles both checks below: every row and move is at most a_i |x_i| summed times its
+    # margin (see _norm_weights), so where that sum is at most 1 each passes, and the loops would count nothing
+    nw_ = _block(M, _O_BINV, 13)
+    small = nw_[9] * abs(x_0) + nw_[10] * abs(x_1) + nw_[11] * abs(x_2) + nw_[12] * abs(x_3) <= 1.0
+    if not small:
+        for i in range(n):
+            fails += 0 if abs(U[i]) <= umax[i] else 1
     ok = fails == 0
-    if ok:  # the rows at the unconstrained optimum: (G unc + Gx) x0 less the contact shift within the bounds
+    if ok and not small:  # the rows at the unconstrained optimum: (G unc + Gx) x0 against the bounds
         CX = _block(M, _O_CX, 4 * rows)  # (4, rows), indexed flat (no reshape)
         LOM = _block(M, _O_LOM, rows)
         HIM = _block(M, _O_HIM, rows)
