@@ -9,7 +9,9 @@ linearisation) into one flat array, and :func:`mpc_step_terms` makes one
 control step of one trajectory from it: the delay prediction, the input
 guess (the previous plan shifted, or the clipped unconstrained optimum), the
 row bounds with the nonlinear contact correction along the guess, the
-unconstrained shortcut and, where a row binds, the QP solved by the dual
+unconstrained shortcut (near upright settled by a norm test, and the contact
+rows by a proven bound on their correction, :mod:`biped_balance.control.mpc_bound`,
+so that most steps without a QP compute no correction) and, where a row binds, the QP solved by the dual
 active-set method of :mod:`biped_balance.control.dual_qp`, warm-started from
 the trajectory's last active set.  The step keeps its memory (previous move,
 previous plan, active set) in a per-trajectory float row (:func:`memory_size`).
@@ -148,7 +150,11 @@ def mpc_kernel_data(mpc: MPC) -> FloatArray:
         and the dual solver's rows as forms of the prediction for its violation
         scan (:func:`~biped_balance.control.dual_qp.prediction_layout`), then the corrected contact rows' part of the
         fourth-last block and of the row bounds, in their order (4, contact),
-        (contact,) twice.
+        (contact,) twice; then the contact bound's block (13: the box scales'
+        inverses (6), ``alpha (1 + slack)``, the pairs' last stage and predicted
+        state, the norm test's weights (4), :func:`_norm_weights`), its table
+        (levels, 2, 9; :func:`~biped_balance.control.mpc_bound.contact_bound_table`)
+        and the parameter vector it holds for (16).
     """
     s = mpc.settings
     n, rows, nu = mpc.u_max.size, mpc.G.shape[0], mpc.inputs.size
