@@ -22,8 +22,11 @@ a rational function ``f(sin q1, cos q1, sin q2, cos q2, w1, w2, T1, T2, u1, u2)`
 ``sin, cos`` and of the friction's ``T_j = tanh(alpha w_j)``, which the step computes
 (:func:`~biped_balance.control.mpc_kernel.contact_wrench_terms`) with polynomial ``sin, cos`` and
 ``exp`` (:mod:`biped_balance.model.vector_math`).  Treat the computed ``T_j`` as variables of their own:
-``|T_j| <= min(1, alpha |w_j| (1 + 5u) + 2**-48)`` (``u = 2**-53``; the ``exp`` polynomial's error is
-below ``2**-50`` relative on ``[-40, 0]``, and ``(1 - e) / (1 + e)`` has slope at most 2 in ``e``).
+``|T_j| <= min(1, alpha |w_j| (1 + 5u) + 2**-48)`` (``u = 2**-53``): ``exp_neg_terms`` is within 4 ulp of
+libm's ``exp`` on ``[-40, 0]`` (``tests/model/test_vector_math.py``; fdlibm-style reduction and a degree-13
+Taylor polynomial, remainder below ``6e-18`` relative), so within ``1.25 * 2**-50`` relative of ``exp``;
+``(1 - e) / (1 + e)`` has slope at most 2 in ``e`` and ``tanh(y / 2) <= y / 2``, so with the three roundings
+``|T_j| <= alpha |w_j| (1 + 5u) + 3.25 * 2**-50``, and ``|T_j| <= 1`` (a rounded ratio of ``1 - e <= 1 + e``).
 With ``F(z, T)`` the exact (real) function and ``L`` the linear row (``F(0, 0) = L(0)`` up to the
 rounding of the packed constants, enclosed as ``r0``), the mean value theorem on the segment from 0 to
 ``(z, T)``, inside the box, gives
@@ -33,8 +36,9 @@ rounding of the packed constants, enclosed as ``r0``), the mean value theorem on
 The maxima over the box are enclosed by evaluating ``wrench_tanh_terms`` itself in interval
 arithmetic (outward rounded, :class:`_Bound`) with forward derivatives.  The same evaluation
 carries a running bound on the step's float error (every ``+ - * /`` rounded to nearest, any
-fused multiply-add no worse; ``sin, cos`` within ``2**-50`` of the true values: fdlibm's polynomials
-are within ``2**-58``, the reduction and the evaluation within a few ulp), added to ``r0`` with the
+fused multiply-add no worse; ``sin, cos`` within ``2**-49`` of the true values: fdlibm's polynomials
+are within ``2**-58``, the reduction and the evaluation within a few ulp, tested within 4 ulp of
+libm's), added to ``r0`` with the
 rounding of the linear rows' sums (``gamma_7 (sum |row_i| |z_i| + |offset|)``).  The tables keep,
 per level, the constant and the 8 coefficients for the CoP rows and for the friction rows
 (``w1`` and ``mu`` times ``Fz``'s), all times ``1 + 1e-9``: that slack covers the few further
@@ -67,7 +71,7 @@ TERMS = 9
 """Per level and kind: the constant, the 6 coefficients of ``Z_i`` and the 2 of ``tau_j``."""
 
 _U = 2.0**-53
-_SINCOS_ERR = 2.0**-50  # |sincos_terms(x) - (sin x, cos x)| for |x| <= pi/2 (tested against libm)
+_SINCOS_ERR = 2.0**-49  # |sincos_terms(x) - (sin x, cos x)| for |x| <= pi/2 (5 ulp of 1 at most: tested 4 of libm)
 _TANH_ERR = 2.0**-47  # tau_j = fl(alpha' Z_j) + this >= alpha |w_j| (1 + 5u) + 2**-48
 
 
