@@ -247,7 +247,14 @@ def contact_bound_table(
         The 16 model parameters (:func:`~biped_balance.model.dynamics.param_vector` order).
     foot : (sole height, foot mass, foot CoM x)
         As the step's packed scalars.
-    cop_row, cop_offset, fx_row, fz0 : as :func:`~biped_balance.control.mpc.linear_contact_rows`
+    cop_row : sequence of float
+        The CoP's linear row (6,), m per unit (:func:`~biped_balance.control.mpc.linear_contact_rows`).
+    cop_offset : float
+        The CoP at ``x = 0, u = 0``, m.
+    fx_row : sequence of float
+        The horizontal force's linear row (6,), N per unit.
+    fz0 : float
+        The static normal force, N.
     friction_limit : float
         The friction cone's ``mu`` (the widening's factor).
     scales : sequence of float
