@@ -9,7 +9,9 @@ linearisation) into one flat array, and :func:`mpc_step_terms` makes one
 control step of one trajectory from it: the delay prediction, the input
 guess (the previous plan shifted, or the clipped unconstrained optimum), the
 row bounds with the nonlinear contact correction along the guess, the
-unconstrained shortcut and, where a row binds, the QP solved by the dual
+unconstrained shortcut (near upright settled by a norm test, and the contact
+rows by a proven bound on their correction, :mod:`biped_balance.control.mpc_bound`,
+so that most steps without a QP compute no correction) and, where a row binds, the QP solved by the dual
 active-set method of :mod:`biped_balance.control.dual_qp`, warm-started from
 the trajectory's last active set.  The step keeps its memory (previous move,
 previous plan, active set) in a per-trajectory float row (:func:`memory_size`).
@@ -44,7 +46,8 @@ from biped_balance.control.dual_qp import (
     prepare_qp,
 )
 from biped_balance.control.mpc import MPC, linear_contact_rows
-from biped_balance.model.dynamics import FloatArray
+from biped_balance.control.mpc_bound import SLACK, TERMS, bound_scales, contact_bound_table
+from biped_balance.model.dynamics import FloatArray, param_vector
 from biped_balance.model.vector_math import exp_neg_terms, sincos_terms
 
 __all__ = [
@@ -55,6 +58,7 @@ __all__ = [
     "mpc_dual_qp",
     "mpc_kernel_data",
     "mpc_step_terms",
+    "wrench_tanh_terms",
 ]
 
 LAW_CODE = 2
@@ -88,8 +92,11 @@ _N_U, _N_ROWS, _HORIZON, _NU, _CC, _DELAY, _N_CONTACT, _N_PAIRS = range(8)
     _O_CXC,
     _O_LOC,
     _O_HIC,
-) = range(8, 33)
-_HEADER = 33
+    _O_BINV,
+    _O_BTAB,
+    _O_BPAR,
+) = range(8, 36)
+_HEADER = 36
 # _O_CONST block: cop_offset, fz0, friction limit, sole height, foot mass, foot com x, torque limits (2)
 _N_SCALARS = 8
 
@@ -143,7 +150,11 @@ def mpc_kernel_data(mpc: MPC) -> FloatArray:
         and the dual solver's rows as forms of the prediction for its violation
         scan (:func:`~biped_balance.control.dual_qp.prediction_layout`), then the corrected contact rows' part of the
         fourth-last block and of the row bounds, in their order (4, contact),
-        (contact,) twice.
+        (contact,) twice; then the contact bound's block (13: the box scales'
+        inverses (6), ``alpha (1 + slack)``, the pairs' last stage and predicted
+        state, the norm test's weights (4), :func:`_norm_weights`), its table
+        (levels, 2, 9; :func:`~biped_balance.control.mpc_bound.contact_bound_table`)
+        and the parameter vector it holds for (16).
     """
     s = mpc.settings
     n, rows, nu = mpc.u_max.size, mpc.G.shape[0], mpc.inputs.size
@@ -152,6 +163,8 @@ def mpc_kernel_data(mpc: MPC) -> FloatArray:
     contact = np.flatnonzero((mpc.kind <= 1) & (mpc.stage < s.contact_correction))
     # the row bounds for the unconstrained check with the corrected contact rows left out (checked after
     # their correction): no bound, so that the check of every row runs as one vector loop
+    params = param_vector(mpc.params)
+    scales = bound_scales(float(np.max(mpc.u_max)))
     lower_plain, upper_plain = mpc.lower.copy(), mpc.upper.copy()
     lower_plain[contact], upper_plain[contact] = -np.inf, np.inf
     # the contact rows of one (stage k, predicted state j) pair share its state, torques and wrench
@@ -198,7 +211,33 @@ def mpc_kernel_data(mpc: MPC) -> FloatArray:
         np.ascontiguousarray((mpc.G @ mpc.unconstrained + mpc.Gx)[contact].T),
         mpc.lower[contact],
         mpc.upper[contact],
+        # the contact bound (control.mpc_bound): the box scales' inverses, alpha (1 + slack) and the pairs' last
+        # stage and predicted state; its table per level; the parameter vector it holds for
+        np.concatenate(
+            [
+                1.0 / scales,
+                [float(params[12]) * (1.0 + SLACK), pairs[:, 0].max(), pairs[:, 1].max()],
+                _norm_weights(
+                    mpc.G @ mpc.unconstrained + mpc.Gx, lower_plain, upper_plain, mpc.unconstrained, mpc.u_max
+                ),
+            ]
+        ),
+        contact_bound_table(
+            params.tolist(),
+            (mpc.foot.sole_height, mpc.foot.mass, mpc.foot.com_x),
+            cop_row.tolist(),
+            float(cop_offset),
+            fx_row.tolist(),
+            float(fz0),
+            float(mpc.friction_limit),
+            scales.tolist(),
+            wrench_tanh_terms,
+            _LEVELS,
+        ),
+        params,
     ]
+    if TERMS != _TERMS:
+        raise AssertionError("mpc_bound.TERMS and the step's _TERMS differ")
     header = np.zeros(_HEADER)
     header[[_N_U, _N_ROWS, _HORIZON, _NU, _CC, _DELAY, _N_CONTACT, _N_PAIRS]] = (
         n,
@@ -217,7 +256,32 @@ def mpc_kernel_data(mpc: MPC) -> FloatArray:
     return np.concatenate([header, *(np.ravel(np.asarray(b, dtype=np.float64)) for b in blocks)])
 
 
+def _norm_weights(
+    CX: FloatArray, lower: FloatArray, upper: FloatArray, UNC: FloatArray, umax: FloatArray
+) -> FloatArray:
+    """Weights ``a`` (4,) with ``sum_i a_i |x_i| <= 1`` proving that every row and move at ``x0`` passes its check.
+
+    Row ``r``'s value ``v_r = CX_r x0`` is at most ``sum_i |CX_ri| |x_i|`` and its margin is
+    ``m_r = min(upper_r, -lower_r)`` (infinite for the corrected contact rows' plain bounds); with
+    ``a_i = max_r |CX_ri| / m_r`` (moves alike: ``|U_i| <= umax_i``), ``sum_i a_i |x_i| <= 1`` gives
+    ``|v_r| <= m_r``.  The float evaluations of ``v_r`` (4 products, ``gamma_4`` relative to
+    ``sum_i |CX_ri| |x_i|``) and of the test (likewise) are covered by ``a`` times ``1 + 1e-9``: a computed
+    test ``<= 1`` means each computed ``|v_r| < m_r``, so the step's row loop and box loop would count no
+    failure.  A row whose bounds do not hold 0 (``m_r <= 0``) makes the weights infinite (the test never
+    passes; ``inf * 0`` is NaN, which fails it too).
+    """
+    with np.errstate(divide="ignore", invalid="ignore"):
+        margin = np.minimum(upper, -lower)
+        a = np.max(np.abs(CX) / np.where(margin > 0, margin, 0.0)[:, None], axis=0)
+        b = np.max(np.abs(UNC) / np.where(umax > 0, umax, 0.0)[:, None], axis=0)
+    w = np.maximum(a, b) * (1.0 + SLACK)
+    return np.where(np.isnan(w), np.inf, w)
+
+
 _PLAN = 5  # where the previous plan starts in a memory row
+_LEVELS = 40  # the contact bound's box levels (control.mpc_bound), kept here: the kernel's cache keys on this source
+_TERMS = 9  # its terms per level and kind (mpc_bound.TERMS)
+_TAU_ERR = 2.0**-47  # the computed tanh(alpha w) is at most alpha |w| (1 + 5u) + 2**-48 (control.mpc_bound)
 
 
 def memory_terms(n: int) -> int:
@@ -313,12 +377,18 @@ def mpc_step_terms(M: Any, p: Any, y1: float, y2: float, y3: float, y4: float, m
             guess[i] = mem[_PLAN + nu + i]
         for i in range(nu):
             guess[n - nu + i] = mem[_PLAN + n - nu + i]
-    lo_c, hi_c = _contact_shift(M, p, x_0, x_1, x_2, x_3, guess, ncon, n, nu, sc, inputs)
+    # the predicted states along the guess (the contact correction's, shared with its bound)
+    xw = _predicted(M, x_0, x_1, x_2, x_3, guess, nu, inputs)
     fails = 0  # moves outside the torque box (a count: a loop without an exit vectorises)
-    for i in range(n):
-        fails += 0 if abs(U[i]) <= umax[i] else 1
+    # near upright a norm settles both checks below: every row and move is at most a_i |x_i| summed times its
+    # margin (see _norm_weights), so where that sum is at most 1 each passes, and the loops would count nothing
+    nw_ = _block(M, _O_BINV, 13)
+    small = nw_[9] * abs(x_0) + nw_[10] * abs(x_1) + nw_[11] * abs(x_2) + nw_[12] * abs(x_3) <= 1.0
+    if not small:
+        for i in range(n):
+            fails += 0 if abs(U[i]) <= umax[i] else 1
     ok = fails == 0
-    if ok:  # the rows at the unconstrained optimum: (G unc + Gx) x0 less the contact shift within the bounds
+    if ok and not small:  # the rows at the unconstrained optimum: (G unc + Gx) x0 against the bounds
         CX = _block(M, _O_CX, 4 * rows)  # (4, rows), indexed flat (no reshape)
         LOM = _block(M, _O_LOM, rows)
         HIM = _block(M, _O_HIM, rows)
@@ -327,15 +397,20 @@ def mpc_step_terms(M: Any, p: Any, y1: float, y2: float, y3: float, y4: float, m
         for r in range(rows):
             v = CX[r] * x_0 + CX[rows + r] * x_1 + CX[2 * rows + r] * x_2 + CX[3 * rows + r] * x_3
             fails += 0 if (v <= HIM[r]) & (v >= LOM[r]) else 1
-        CXC = _block(M, _O_CXC, 4 * ncon)  # CX's and the bounds' entries of the corrected rows, copied in order
-        LOC = _block(M, _O_LOC, ncon)
-        HIC = _block(M, _O_HIC, ncon)
-        for c in range(ncon):
-            v = CXC[c] * x_0 + CXC[ncon + c] * x_1 + CXC[2 * ncon + c] * x_2 + CXC[3 * ncon + c] * x_3  # as above
-            fails += 0 if (v - hi_c[c] <= HIC[c]) & (v - lo_c[c] >= LOC[c]) else 1
-        ok = fails == 0
+    skip = False
+    if fails == 0:
+        # the contact rows against the worst shift within the proven bound (control.mpc_bound): where they all
+        # pass, so would they with the computed shifts, which are then needed for nothing
+        bound = np.empty(2 * ncon)  # B, then -B (one allocation, about 35 ns)
+        if _contact_bound(M, p, xw, guess, ncon, nu, inputs, bound[:ncon], bound[ncon:]):
+            skip = _contact_fails(M, x_0, x_1, x_2, x_3, bound[:ncon], bound[ncon:], ncon) == 0
     status = 0
-    if not ok:
+    if not skip:
+        lo_c, hi_c = _shift_terms(M, p, xw, guess, ncon, nu, sc, inputs)
+        if ok:
+            fails += _contact_fails(M, x_0, x_1, x_2, x_3, lo_c, hi_c, ncon)
+            ok = fails == 0
+    if not skip and not ok:
         cidx = _block(M, _O_CIDX, 6 * ncon).reshape((ncon, 6))
         shift = _times_state(_block(M, _O_GX, rows * 4), x_0, x_1, x_2, x_3, rows)
         base_lo = _block(M, _O_LO, rows) - shift  # the uncorrected bounds
@@ -478,6 +553,98 @@ def _corrected(
     return lower, upper
 
 
+def _contact_fails(M: Any, x_0: float, x_1: float, x_2: float, x_3: float, lo: Any, hi: Any, ncon: int) -> int:
+    """How many corrected contact rows the unconstrained optimum violates with the shifts ``lo``, ``hi``.
+
+    The rows' values ``(G unc + Gx) x0`` from the copies packed in contact order (contiguous: the loop
+    vectorises); a row passes where ``v - hi <= upper`` and ``v - lo >= lower``.  The step runs this same
+    code with the computed shifts and with the bound's worst ones (``lo = B``, ``hi = -B``).
+    """
+    CXC = _block(M, _O_CXC, 4 * ncon)  # CX's and the bounds' entries of the corrected rows, copied in order
+    LOC = _block(M, _O_LOC, ncon)
+    HIC = _block(M, _O_HIC, ncon)
+    fails = 0
+    for c in range(ncon):
+        v = CXC[c] * x_0 + CXC[ncon + c] * x_1 + CXC[2 * ncon + c] * x_2 + CXC[3 * ncon + c] * x_3
+        fails += 0 if (v - hi[c] <= HIC[c]) & (v - lo[c] >= LOC[c]) else 1
+    return fails
+
+
+def _contact_bound(M: Any, p: Any, xw: Any, guess: Any, ncon: int, nu: int, inputs: Any, lo: Any, hi: Any) -> bool:
+    """The proven bound ``B_c >= |shift_c|`` of each corrected contact row into ``lo`` (``B``) and ``hi`` (``-B``).
+
+    :mod:`biped_balance.control.mpc_bound` derives it: ``Z_i``, the largest magnitude of each of
+    ``(q1, q2, w1, w2)`` over the predicted states ``xw`` (:func:`_predicted`) and of each torque over the
+    guess's corrected stages, picks the level ``k`` whose box holds them all (``max_i Z_i / s_i <= 2**-k``),
+    and per kind (CoP, friction) ``R = c + sum_i Z_i D_i + sum_j tau_j D_Tj`` from that level's table
+    (``tau_j = min(1, alpha' Z_wj + 2**-47)`` bounds the computed ``tanh(alpha w_j)``); ``B_c = R scale_c``.
+    False (nothing written) where the member's parameters are not the table's or the states leave level 0's box.
+    """
+    par = _block(M, _O_BPAR, 16)
+    same = 0
+    for i in range(16):
+        same += 1 if p[i] == par[i] else 0
+    if same != 16:
+        return False
+    binv = _block(M, _O_BINV, 9)
+    top, last = int(binv[7]), int(binv[8])  # the pairs' last stage and last predicted state
+    z0, z1, z2, z3 = 0.0, 0.0, 0.0, 0.0
+    for j in range(last + 1):
+        z0 = max(z0, abs(xw[4 * j]))
+        z1 = max(z1, abs(xw[4 * j + 1]))
+        z2 = max(z2, abs(xw[4 * j + 2]))
+        z3 = max(z3, abs(xw[4 * j + 3]))
+    z4, z5 = 0.0, 0.0
+    for col in range(nu):
+        za = 0.0
+        for k in range(top + 1):
+            za = max(za, abs(guess[k * nu + col]))
+        if int(inputs[col]) == 0:
+            z4 = za
+        else:
+            z5 = za
+    t = max(max(max(z0 * binv[0], z1 * binv[1]), max(z2 * binv[2], z3 * binv[3])), max(z4 * binv[4], z5 * binv[5]))
+    if not t <= 1.0:  # outside level 0's box, or NaN
+        return False
+    if t == 0.0:
+        level = _LEVELS - 1
+    else:
+        level = min(max(-math.frexp(t)[1], 0), _LEVELS - 1)  # t < 2**e, so t <= 2**-level
+    tab = _block(M, _O_BTAB, _LEVELS * 2 * _TERMS)
+    tau1 = min(1.0, binv[6] * z2 + _TAU_ERR)
+    tau2 = min(1.0, binv[6] * z3 + _TAU_ERR)
+    o = level * 2 * _TERMS
+    r_cop = (
+        tab[o]
+        + tab[o + 1] * z0
+        + tab[o + 2] * z1
+        + tab[o + 3] * z2
+        + tab[o + 4] * z3
+        + tab[o + 5] * z4
+        + tab[o + 6] * z5
+        + tab[o + 7] * tau1
+        + tab[o + 8] * tau2
+    )
+    o += _TERMS
+    r_fric = (
+        tab[o]
+        + tab[o + 1] * z0
+        + tab[o + 2] * z1
+        + tab[o + 3] * z2
+        + tab[o + 4] * z3
+        + tab[o + 5] * z4
+        + tab[o + 6] * z5
+        + tab[o + 7] * tau1
+        + tab[o + 8] * tau2
+    )
+    cidx = _block(M, _O_CIDX, 6 * ncon)
+    for c in range(ncon):
+        b = cidx[6 * c + 4] * (r_cop if cidx[6 * c + 1] == 0.0 else r_fric)
+        lo[c] = b
+        hi[c] = -b
+    return True
+
+
 def _contact_shift(
     M: Any,
     p: Any,
@@ -494,24 +661,24 @@ def _contact_shift(
 ) -> Any:
     """The corrections (lower, upper) of the corrected contact rows along ``guess`` (as ``MPC._contact_residual``).
 
-    In three loops: each distinct (stage, predicted state) pair's state (by
-    the prediction recursion) and torques, then their wrenches (:func:`contact_wrench_terms`: one ``sin,
-    cos`` per angle, no libm call; half the time of ``accel_terms`` and
-    ``foot_wrench_terms``), then the rows.
+    :func:`_predicted`, then :func:`_shift_terms`.
     """
-    # the blocks indexed flat (row-major): a reshape costs about 15 ns, as much as a stage of the recursion
-    cidx = _block(M, _O_CIDX, 6 * ncon)
-    crow = _block(M, _O_CROW, 12)
+    xw = _predicted(M, x_0, x_1, x_2, x_3, guess, nu, inputs)
+    return _shift_terms(M, p, xw, guess, ncon, nu, sc, inputs)
+
+
+def _predicted(M: Any, x_0: float, x_1: float, x_2: float, x_3: float, guess: Any, nu: int, inputs: Any) -> Any:
+    """The predicted states along ``guess`` up to the last the contact pairs read, in an allocation with room after.
+
+    Flat ``(last + 1, 4)`` states (state ``j`` at ``4 j ... 4 j + 3``), then ``3 m`` floats for
+    :func:`_shift_terms`'s residuals (one allocation, about 35 ns each).
+    """
     Ad = _block(M, _O_AD, 16)
     Bt = _block(M, _O_BDT, 8)
     m = int(M[_N_PAIRS])
-    pairs = _block(M, _O_PAIRS, 2 * m)
-    cop_offset, fz0, flim = sc[0], sc[1], sc[2]
     # the predicted states x_j along guess by the model's recursion x_j = Ad x_j-1 + Bd u_j-1 (the rows'
-    # Phi_j x0 + Gamma_j U in 24 products a stage instead of 4 j nu)
-    last = 0
-    for a in range(m):
-        last = max(last, int(pairs[2 * a + 1]))
+    # Phi_j x0 + Gamma_j U in 24 products a stage instead of 4 j nu), up to the pairs' last
+    last = int(M[int(M[_O_BINV]) + 8])
     # the input columns of the ankle and hip torques in a stage's moves (-1: not an input, zero torque)
     c1, c2 = -1, -1
     for col in range(nu):
@@ -534,6 +701,30 @@ def _contact_shift(
         t3 = Ad[12] * s0 + Ad[13] * s1 + Ad[14] * s2 + Ad[15] * s3 + Bt[6] * u1 + Bt[7] * u2
         s0, s1, s2, s3 = t0, t1, t2, t3
         xs[4 * j], xs[4 * j + 1], xs[4 * j + 2], xs[4 * j + 3] = s0, s1, s2, s3
+    return xw
+
+
+def _shift_terms(M: Any, p: Any, xw: Any, guess: Any, ncon: int, nu: int, sc: Any, inputs: Any) -> Any:
+    """The corrections (lower, upper) from the predicted states ``xw`` (:func:`_predicted`).
+
+    Each distinct (stage, predicted state) pair's state and torques, then their wrenches
+    (:func:`contact_wrench_terms`: one ``sin, cos`` per angle, no libm call; half the time of ``accel_terms``
+    and ``foot_wrench_terms``), then the rows.
+    """
+    # the blocks indexed flat (row-major): a reshape costs about 15 ns, as much as a stage of the recursion
+    cidx = _block(M, _O_CIDX, 6 * ncon)
+    crow = _block(M, _O_CROW, 12)
+    m = int(M[_N_PAIRS])
+    pairs = _block(M, _O_PAIRS, 2 * m)
+    cop_offset, fz0, flim = sc[0], sc[1], sc[2]
+    last = (xw.size - 3 * m) // 4 - 1
+    c1, c2 = -1, -1
+    for col in range(nu):
+        if int(inputs[col]) == 0:
+            c1 = col
+        else:
+            c2 = col
+    xs = xw
     e = np.empty((6, m))  # per pair: x (4), u (2)
     for a in range(m):
         o = 4 * int(pairs[2 * a + 1])
@@ -642,6 +833,77 @@ def contact_wrench_terms(
     e2 = exp_neg_terms(-2.0 * abs(z2))
     t1 = math.copysign((1.0 - e1) / (1.0 + e1), z1)
     t2 = math.copysign((1.0 - e2) / (1.0 + e2), z2)
+    r1 = u1 - cf1 * t1 - v1 * w1 - b1
+    r2 = u2 - cf2 * t2 - v2 * w2 - b2
+    det = M11 * M22 - M12 * M12
+    a1 = (M22 * r1 - M12 * r2) / det
+    a2 = (M11 * r2 - M12 * r1) / det
+    w12, a12 = w1 + w2, a1 + a2
+    leg_x, leg_z = c1 * a1 - s1 * w1 * w1, -s1 * a1 - c1 * w1 * w1
+    fx = m1 * lc1 * leg_x + m2 * (l1 * leg_x + lc2 * (c12 * a12 - s12 * w12 * w12))
+    fz = m1 * lc1 * leg_z + m2 * (l1 * leg_z + lc2 * (-s12 * a12 - c12 * w12 * w12)) + (m1 + m2 + foot_mass) * g
+    tau_net = u1 - cf1 * t1 - v1 * w1 - Ja1 * a1
+    return fx, fz, (-sole_height * fx + foot_mass * g * foot_x - tau_net) / fz
+
+
+def wrench_tanh_terms(
+    s1: Any,
+    c1: Any,
+    s2: Any,
+    c2: Any,
+    w1: Any,
+    w2: Any,
+    t1: Any,
+    t2: Any,
+    u1: Any,
+    u2: Any,
+    p: Any,
+    sole_height: Any,
+    foot_mass: Any,
+    foot_x: Any,
+) -> tuple[Any, Any, Any]:
+    """:func:`contact_wrench_terms` from the angles' ``sin, cos`` and the friction's ``tanh(alpha w)``: arithmetic.
+
+    The statements of :func:`contact_wrench_terms` after its ``sin, cos`` and ``tanh``, the same text
+    (``tests/control/test_mpc_kernel.py`` compares the sources, and the compiled results bit for bit):
+    only ``+ - * /``, so that the contact bound (:mod:`biped_balance.control.mpc_bound`) evaluates the
+    step's very operations in interval arithmetic with derivatives and float error bounds.  The step
+    itself keeps :func:`contact_wrench_terms` whole: calling this from it (both inlined) changed the
+    compiled roundings of the wrench loop by an ulp.
+
+    Parameters
+    ----------
+    s1, c1, s2, c2 : float
+        ``sin, cos`` of the leg and hip angles.
+    w1, w2 : float
+        Joint velocities, rad/s.
+    t1, t2 : float
+        ``tanh(alpha w1)``, ``tanh(alpha w2)`` (the Coulomb friction's smoothing).
+    u1, u2 : float
+        Ankle and hip motor torques, N·m.
+    p : sequence of float
+        The 16 model parameters (:func:`~biped_balance.model.dynamics.param_vector` order).
+    sole_height, foot_mass, foot_x : float
+        As :func:`contact_wrench_terms`.
+
+    Returns
+    -------
+    Fx, Fz, cop : float
+        As :func:`contact_wrench_terms`.
+    """
+    m1, m2, l1, lc1, lc2, J1, J2 = p[0], p[1], p[2], p[4], p[5], p[6], p[7]
+    cf1, cf2, v1, v2, g, Ja1, Ja2 = p[8], p[9], p[10], p[11], p[13], p[14], p[15]
+    s12 = s1 * c2 + c1 * s2
+    c12 = c1 * c2 - s1 * s2
+    coupling = m2 * l1 * lc2 * c2
+    trunk = J2 + m2 * lc2 * lc2
+    M12 = trunk + coupling
+    M11 = J1 + m1 * lc1 * lc1 + trunk + m2 * l1 * l1 + 2.0 * coupling + Ja1
+    M22 = trunk + Ja2
+    hs = m2 * l1 * lc2 * s2
+    tg = g * m2 * lc2 * s12
+    b1 = -hs * (2.0 * w1 * w2 + w2 * w2) - g * (m1 * lc1 + m2 * l1) * s1 - tg
+    b2 = hs * w1 * w1 - tg
     r1 = u1 - cf1 * t1 - v1 * w1 - b1
     r2 = u2 - cf2 * t2 - v2 * w2 - b2
     det = M11 * M22 - M12 * M12
