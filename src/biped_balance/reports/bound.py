@@ -184,12 +184,12 @@ def run(
         raise ParameterError(f"jobs must be 1 or 2 (got {jobs})")
     hs = heights if heights else (params.l1 + params.lc2,)
     start = time.perf_counter()
-    bar = tqdm(total=len(modes) * len(hs) * 2, desc="bound", unit="search", disable=not progress)
-    if jobs == 1:
-        records = _searches(params, tuple((m, d) for m in modes for d in DIRECTIONS), hs, s, bar)
-    else:
-        records = _in_processes(params, modes, hs, s, bar)
-    bar.close()
+    # closed before an interrupt reaches the command line, whose message is then the last line
+    with tqdm(total=len(modes) * len(hs) * 2, desc="bound", unit="search", disable=not progress) as bar:
+        if jobs == 1:
+            records = _searches(params, tuple((m, d) for m in modes for d in DIRECTIONS), hs, s, bar)
+        else:
+            records = _in_processes(params, modes, hs, s, bar)
     return BoundResult(
         params=params,
         settings=s,

@@ -125,3 +125,38 @@ def test_a_fixed_push_stops_at_max_iter_where_ipopt_would_and_a_maximisation_may
     # The public calls: a fixed push stops at max_iter (4), a maximisation only at twice that.
     assert small.solve(2.0, v).iterations == 4
     assert small.maximize(v, upper=10.0).iterations == 8
+
+
+def test_a_ctrl_c_inside_the_iteration_callback_ends_the_solve_quietly(capfd, monkeypatch) -> None:
+    # The interrupt is sent from inside the watch, so _interruptible's handler raises in the callback's
+    # own Python code, as a real Ctrl-C sometimes does (CI, 2026-12-22: CasADi printed the callback's
+    # traceback and the search went on to the next solve); the callback stops IPOPT instead.
+    import os
+    import signal
+
+    nao = preset("nao")
+    v = unit_push_velocity(nao, "ankle", nao.l1 + nao.lc2)
+    problem = RecoveryProblem(nao, "ankle", OcpSettings(horizon=1.0, dt=0.02, substeps=2, jit=False, max_iter=50))
+    watch = problem.watch
+    calls: list[int] = []
+    real = type(watch)._eval
+
+    def interrupted(self, arg):
+        calls.append(1)
+        if len(calls) == 3:
+            os.kill(os.getpid(), signal.SIGINT)
+            for _ in range(1000):  # Python code for the handler to land in
+                np.asarray(arg[0]).ravel()
+        return real(self, arg)
+
+    monkeypatch.setattr(type(watch), "_eval", interrupted)
+    capfd.readouterr()
+    with pytest.raises(KeyboardInterrupt):
+        problem.solve(2.0, v)
+    err = capfd.readouterr().err
+    assert len(calls) == 3, "the solve stopped at the interrupted iteration"
+    assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
+    # without an interrupt noted, an error in the callback still reaches CasADi (which reports it)
+    monkeypatch.setattr(type(watch), "_eval", lambda self, arg: 1 / 0)
+    problem.solve(2.0, v)
+    assert "ZeroDivisionError" in capfd.readouterr().err

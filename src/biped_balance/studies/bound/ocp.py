@@ -63,10 +63,10 @@ def _interruptible(solver: Any, **args: Any) -> Any:
         signal.getsignal(signal.SIGINT) is not signal.default_int_handler
     ):
         return solver(**args)  # signals are the main thread's; a custom handler is the caller's
-    hit: list[int] = []
+    _INTERRUPTS.clear()
 
     def note(signum: int, frame: Any) -> None:
-        hit.append(signum)
+        _INTERRUPTS.append(signum)
         raise KeyboardInterrupt
 
     signal.signal(signal.SIGINT, note)
@@ -74,9 +74,14 @@ def _interruptible(solver: Any, **args: Any) -> Any:
         sol = solver(**args)
     finally:
         signal.signal(signal.SIGINT, signal.default_int_handler)
-    if hit:
+    if _INTERRUPTS:
+        _INTERRUPTS.clear()
         raise KeyboardInterrupt
     return sol
+
+
+_INTERRUPTS: list[int] = []
+"""The Ctrl-Cs noted during the running :func:`_interruptible` solve (the main thread's only)."""
 
 
 def _watch(ca: Any, nx: int, ng: int) -> Any:
@@ -130,6 +135,17 @@ def _watch(ca: Any, nx: int, ng: int) -> Any:
             return ca.Sparsity.dense(n, 1) if n else ca.Sparsity(0, 0)
 
         def eval(self, arg: list[Any]) -> list[Any]:
+            # A Ctrl-C landing in this callback (raised by _interruptible's handler, or wrapped by CasADi's
+            # DM.__array__ as a SystemError) would be printed by CasADi with its traceback: stop IPOPT
+            # here instead; _interruptible raises the interrupt once the solve has returned.
+            try:
+                return self._eval(arg)
+            except BaseException:
+                if _INTERRUPTS:
+                    return [1]
+                raise
+
+        def _eval(self, arg: list[Any]) -> list[Any]:
             x, g, lam_g = (np.asarray(arg[i]).ravel() for i in (0, 2, 4))
             lbx, ubx, lbg, ubg = self.bounds  # type: ignore[misc]
             violation = max(
