@@ -196,63 +196,76 @@ def _skip_check():
 
     compiled()
 
-    @numba.njit(fastmath={"contract"}, error_model="numpy")
-    def check(M, p, X, starts, mem, out):  # type: ignore[no-untyped-def]
+    # compiled as compiled().mpc is (no fastmath), so that the unconstrained move is the step's to the bit
+    @numba.njit
+    def bound_row(M, p, X, t, mem, out):  # type: ignore[no-untyped-def]
+        # row t of out from the memory before the step: the bound's verdict, the full check, the unconstrained move
         n, nu, ncon, rows = int(M[mk._N_U]), int(M[mk._NU]), int(M[mk._N_CONTACT]), int(M[mk._N_ROWS])
         sc, inputs = mk._block(M, mk._O_CONST, mk._N_SCALARS), mk._block(M, mk._O_INPUTS, nu)
         umax = mk._block(M, mk._O_UMAX, n)
         CX, LOM, HIM = mk._block(M, mk._O_CX, 4 * rows), mk._block(M, mk._O_LOM, rows), mk._block(M, mk._O_HIM, rows)
-        for t in range(X.shape[0]):
-            if starts[t]:
-                mem[:] = 0.0
-            y1, y2, y3, y4 = X[t, 0], X[t, 1], X[t, 2], X[t, 3]
-            x_0, x_1, x_2, x_3 = y1, y2, y3, y4
-            if int(M[mk._DELAY]) != 0:  # the step's delay prediction, as mpc_step_terms makes it
-                Ad, Bt = mk._block(M, mk._O_AD, 16), mk._block(M, mk._O_BDT, 8)
-                v1, v2 = mem[1], mem[2]
-                x_0 = Ad[0] * y1 + Ad[1] * y2 + Ad[2] * y3 + Ad[3] * y4 + Bt[0] * v1 + Bt[1] * v2
-                x_1 = Ad[4] * y1 + Ad[5] * y2 + Ad[6] * y3 + Ad[7] * y4 + Bt[2] * v1 + Bt[3] * v2
-                x_2 = Ad[8] * y1 + Ad[9] * y2 + Ad[10] * y3 + Ad[11] * y4 + Bt[4] * v1 + Bt[5] * v2
-                x_3 = Ad[12] * y1 + Ad[13] * y2 + Ad[14] * y3 + Ad[15] * y4 + Bt[6] * v1 + Bt[7] * v2
-            U = mk._times_state(mk._block(M, mk._O_UNC, n * 4), x_0, x_1, x_2, x_3, n)
-            guess = np.empty(n)
-            if mem[0] == 0.0:
-                for i in range(n):
-                    guess[i] = min(max(U[i], -umax[i]), umax[i])
-            else:
-                for i in range(n - nu):
-                    guess[i] = mem[mk._PLAN + nu + i]
-                for i in range(nu):
-                    guess[n - nu + i] = mem[mk._PLAN + n - nu + i]
-            xw = mk._predicted(M, x_0, x_1, x_2, x_3, guess, nu, inputs)
-            lo_b, hi_b = np.empty(ncon), np.empty(ncon)
-            have = mk._contact_bound(M, p, xw, guess, ncon, nu, inputs, lo_b, hi_b)
-            lo, hi = mk._contact_shift(M, p, x_0, x_1, x_2, x_3, guess, ncon, n, nu, sc, inputs)
-            worst = 0.0
-            if have:
-                for c in range(ncon):
-                    worst = max(worst, max(abs(lo[c]), abs(hi[c])) / lo_b[c])
-            fails = 0
+        y1, y2, y3, y4 = X[t, 0], X[t, 1], X[t, 2], X[t, 3]
+        x_0, x_1, x_2, x_3 = y1, y2, y3, y4
+        if int(M[mk._DELAY]) != 0:  # the step's delay prediction, as mpc_step_terms makes it
+            Ad, Bt = mk._block(M, mk._O_AD, 16), mk._block(M, mk._O_BDT, 8)
+            v1, v2 = mem[1], mem[2]
+            x_0 = Ad[0] * y1 + Ad[1] * y2 + Ad[2] * y3 + Ad[3] * y4 + Bt[0] * v1 + Bt[1] * v2
+            x_1 = Ad[4] * y1 + Ad[5] * y2 + Ad[6] * y3 + Ad[7] * y4 + Bt[2] * v1 + Bt[3] * v2
+            x_2 = Ad[8] * y1 + Ad[9] * y2 + Ad[10] * y3 + Ad[11] * y4 + Bt[4] * v1 + Bt[5] * v2
+            x_3 = Ad[12] * y1 + Ad[13] * y2 + Ad[14] * y3 + Ad[15] * y4 + Bt[6] * v1 + Bt[7] * v2
+        U = mk._times_state(mk._block(M, mk._O_UNC, n * 4), x_0, x_1, x_2, x_3, n)
+        guess = np.empty(n)
+        if mem[0] == 0.0:
             for i in range(n):
-                fails += 0 if abs(U[i]) <= umax[i] else 1
-            for r in range(rows):
-                v = CX[r] * x_0 + CX[rows + r] * x_1 + CX[2 * rows + r] * x_2 + CX[3 * rows + r] * x_3
-                fails += 0 if (v <= HIM[r]) & (v >= LOM[r]) else 1
-            skip = have and fails == 0 and mk._contact_fails(M, x_0, x_1, x_2, x_3, lo_b, hi_b, ncon) == 0
-            full = fails + mk._contact_fails(M, x_0, x_1, x_2, x_3, lo, hi, ncon)
-            u_0, u_1, st = mk.mpc_step_terms(M, p, y1, y2, y3, y4, mem)
-            U0, U1 = 0.0, 0.0
-            for col in range(nu):
-                if int(inputs[col]) == 0:
-                    U0 = U[col]
-                else:
-                    U1 = U[col]
-            out[t, 0] = 1.0 if have else 0.0
-            out[t, 1] = worst
-            out[t, 2] = 1.0 if skip else 0.0
-            out[t, 3] = full
-            out[t, 4] = st
-            out[t, 5] = 1.0 if skip and (u_0 != U0 or u_1 != U1) else 0.0
+                guess[i] = min(max(U[i], -umax[i]), umax[i])
+        else:
+            for i in range(n - nu):
+                guess[i] = mem[mk._PLAN + nu + i]
+            for i in range(nu):
+                guess[n - nu + i] = mem[mk._PLAN + n - nu + i]
+        xw = mk._predicted(M, x_0, x_1, x_2, x_3, guess, nu, inputs)
+        lo_b, hi_b = np.empty(ncon), np.empty(ncon)
+        have = mk._contact_bound(M, p, xw, guess, ncon, nu, inputs, lo_b, hi_b)
+        lo, hi = mk._contact_shift(M, p, x_0, x_1, x_2, x_3, guess, ncon, n, nu, sc, inputs)
+        worst = 0.0
+        if have:
+            for c in range(ncon):
+                worst = max(worst, max(abs(lo[c]), abs(hi[c])) / lo_b[c])
+        fails = 0
+        for i in range(n):
+            fails += 0 if abs(U[i]) <= umax[i] else 1
+        for r in range(rows):
+            v = CX[r] * x_0 + CX[rows + r] * x_1 + CX[2 * rows + r] * x_2 + CX[3 * rows + r] * x_3
+            fails += 0 if (v <= HIM[r]) & (v >= LOM[r]) else 1
+        skip = have and fails == 0 and mk._contact_fails(M, x_0, x_1, x_2, x_3, lo_b, hi_b, ncon) == 0
+        full = fails + mk._contact_fails(M, x_0, x_1, x_2, x_3, lo, hi, ncon)
+        U0, U1 = 0.0, 0.0
+        for col in range(nu):
+            if int(inputs[col]) == 0:
+                U0 = U[col]
+            else:
+                U1 = U[col]
+        out[t, 0] = 1.0 if have else 0.0
+        out[t, 1] = worst
+        out[t, 2] = 1.0 if skip else 0.0
+        out[t, 3] = full
+        out[t, 6], out[t, 7] = U0, U1
+
+    # the step itself through the MPC's compiled rows (compiled once for the whole suite: calling
+    # mpc_step_terms from here compiled it again, 26 s of this test)
+    step = compiled().mpc
+
+    def check(M, p, X, starts, mem, out):  # type: ignore[no-untyped-def]
+        res = np.zeros((len(X), 8))
+        memory, move, status = mem.reshape(1, -1), np.zeros((1, 2)), np.zeros(1, dtype=np.int64)
+        for t in range(len(X)):
+            if starts[t]:
+                memory[:] = 0.0
+            bound_row(M, p, X, t, memory[0], res)
+            step(M, p, X[t : t + 1], memory, move, status)
+            res[t, 4] = status[0]
+            res[t, 5] = 1.0 if res[t, 2] == 1.0 and (move[0, 0] != res[t, 6] or move[0, 1] != res[t, 7]) else 0.0
+        out[:] = res[:, :6]
 
     return check
 
