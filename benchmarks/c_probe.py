@@ -307,6 +307,18 @@ def kernel_final_states(x0: np.ndarray, chunk: int = 1000) -> np.ndarray:
     return out
 
 
+def cpu_info() -> dict:
+    """CPU model and vector extensions (Linux /proc/cpuinfo; empty elsewhere)."""
+    try:
+        text = Path("/proc/cpuinfo").read_text()
+    except OSError:
+        return {}
+    fields = dict(line.split(":", 1) for line in text.splitlines() if ":" in line)
+    fields = {key.strip(): value.strip() for key, value in fields.items()}
+    flags = set(fields.get("flags", "").split())
+    return {"model": fields.get("model name", ""), "avx2": "avx2" in flags, "avx512f": "avx512f" in flags}
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="batch 1000, 2 rounds (smoke test)")
@@ -380,6 +392,7 @@ def main() -> int:
             "platform": platform.platform(),
             "processor": platform.processor() or platform.machine(),
             "cores": os.cpu_count(),
+            "cpu": cpu_info(),
             "load_before": list(load_before),
             "load_after": list(load_after),
         },
