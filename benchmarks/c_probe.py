@@ -256,19 +256,33 @@ void probe(int nb, const double *CONST, double dt, int n_steps, double band, dou
 """
 
 
-def build(workdir: Path) -> tuple[ctypes.CDLL, dict]:
-    """Compile the probe into a shared library; gcc's vectorisation report tells whether the lane loop vectorised."""
+def build(workdir: Path, compiler: str = "cc") -> tuple[ctypes.CDLL, dict]:
+    """Compile the probe into a shared library; the compiler's vectorisation report tells whether the lane loop
+    vectorised.  With clang (LLVM, numba's own backend) the report is ``-Rpass=loop-vectorize``'s and, where no
+    OpenMP runtime links, the lanes' ``omp simd`` alone (``-fopenmp-simd``: one thread)."""
     src = workdir / "probe.c"
     lib = workdir / "probe.so"
     src.write_text(_c_source())
-    cc = shutil.which("cc") or "cc"
-    cmd = [cc, *FLAGS, "-fopt-info-vec-optimized", "-o", str(lib), str(src), "-lm"]
-    done = subprocess.run(cmd, capture_output=True, text=True, check=True)
-    report = [line.split("/")[-1] for line in (done.stdout + done.stderr).splitlines() if "vectorized" in line]
+    cc = shutil.which(compiler) or compiler
+    version = subprocess.run([cc, "--version"], capture_output=True, text=True, check=True).stdout.splitlines()[0]
+    clang = "clang" in version
+    flags = list(FLAGS)
+    report_flag = "-Rpass=loop-vectorize" if clang else "-fopt-info-vec-optimized"
+    cmd = [cc, *flags, report_flag, "-o", str(lib), str(src), "-lm"]
+    done = subprocess.run(cmd, capture_output=True, text=True)
+    if done.returncode != 0 and clang:  # no libomp: the lanes' simd pragma only, one thread
+        flags[flags.index("-fopenmp")] = "-fopenmp-simd"
+        if THREADS != 1:
+            sys.exit(f"{compiler}: no OpenMP runtime links, so the C runs one thread: run with NUMBA_NUM_THREADS=1")
+        cmd = [cc, *flags, report_flag, "-o", str(lib), str(src), "-lm"]
+        done = subprocess.run(cmd, capture_output=True, text=True)
+    if done.returncode != 0:
+        sys.exit(f"{compiler} failed: {done.stderr.strip()[-2000:]}")
+    lines = (done.stdout + done.stderr).splitlines()
+    report = [line.split("/")[-1] for line in lines if "vectorized" in line]
     # the lane loop: gcc names it by its first statement, a few lines below the pragma
     pragma = src.read_text().splitlines().index("#pragma omp simd") + 1
     lane_lines = {f"probe.c:{line}:" for line in range(pragma, pragma + 6)}
-    version = subprocess.run([cc, "--version"], capture_output=True, text=True, check=True).stdout.splitlines()[0]
     dll = ctypes.CDLL(str(lib))
     dbl = np.ctypeslib.ndpointer(np.float64, flags="C_CONTIGUOUS")
     dll.probe.argtypes = [ctypes.c_int, dbl, ctypes.c_double, ctypes.c_int, ctypes.c_double]
@@ -276,10 +290,12 @@ def build(workdir: Path) -> tuple[ctypes.CDLL, dict]:
     dll.probe.restype = None
     info = {
         "compiler": version,
-        "flags": [*FLAGS, "-lm"],
+        "flags": [*flags, "-lm"],
         "vectorised_loops": report,
         "lane_loop_vectorised": any(
-            "loop vectorized" in line and ":".join(line.split(":")[:2]) + ":" in lane_lines for line in report
+            any(w in line for w in ("loop vectorized", "vectorized loop"))
+            and ":".join(line.split(":")[:2]) + ":" in lane_lines
+            for line in report
         ),
     }
     return dll, info
@@ -324,6 +340,7 @@ def main() -> int:
     ap.add_argument("--quick", action="store_true", help="batch 1000, 2 rounds (smoke test)")
     ap.add_argument("--rounds", type=int, default=None, help="interleaved rounds (default 4; quick 2)")
     ap.add_argument("--out", default=str(Path(__file__).with_name("c_probe.json")))
+    ap.add_argument("--cc", default="cc", help="the C compiler (default cc: gcc here; clang: numba's LLVM backend)")
     args = ap.parse_args()
     n = 1000 if args.quick else 10_000
     rounds = args.rounds or (2 if args.quick else 4)
@@ -333,7 +350,7 @@ def main() -> int:
     const = np.ascontiguousarray(const)
     run_kernel(x0_batch(2))  # load the kernel's cached code
     with tempfile.TemporaryDirectory(prefix="c-probe-") as tmp:
-        dll, build_info = build(Path(tmp))
+        dll, build_info = build(Path(tmp), args.cc)
         run_c(dll, const[:32])  # start the OpenMP pool
         times: dict[str, list[float]] = {"kernel": [], "c": []}
         for _ in range(rounds):
@@ -369,7 +386,8 @@ def main() -> int:
     best = {name: min(ts) for name, ts in times.items()}
     ratio = best["c"] / best["kernel"]  # kernel speed / C speed
     print(f"{'row':44s} {'best wall (s)':>13s} {'all rounds (s)':>30s} {'M steps/s':>10s}")
-    for name, label in (("kernel", "batch kernel (numba), metrics only"), ("c", "C probe (gcc, omp simd)")):
+    compiler = "clang" if "clang" in build_info["compiler"] else "gcc"
+    for name, label in (("kernel", "batch kernel (numba), metrics only"), ("c", f"C probe ({compiler}, omp simd)")):
         rounds_s = " ".join(f"{t:.3f}" for t in times[name])
         print(f"{label + f', batch {n}':44s} {best[name]:13.3f} {rounds_s:>30s} {n * STEPS / best[name] / 1e6:10.2f}")
     print(f"kernel / C speed (best against best): {ratio:.3f}  (goal >= 0.9)")
