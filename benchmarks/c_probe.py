@@ -258,8 +258,8 @@ void probe(int nb, const double *CONST, double dt, int n_steps, double band, dou
 
 def build(workdir: Path, compiler: str = "cc") -> tuple[ctypes.CDLL, dict]:
     """Compile the probe into a shared library; the compiler's vectorisation report tells whether the lane loop
-    vectorised.  With clang (LLVM, the compiler family numba uses) the report is ``-Rpass=loop-vectorize``'s and, where no
-    OpenMP runtime links, the lanes' ``omp simd`` alone (``-fopenmp-simd``: one thread)."""
+    vectorised.  With clang (LLVM, the compiler family numba uses) the report is ``-Rpass=loop-vectorize``'s
+    and, where no OpenMP runtime links, the lanes' ``omp simd`` alone (``-fopenmp-simd``: one thread)."""
     src = workdir / "probe.c"
     lib = workdir / "probe.so"
     src.write_text(_c_source())
@@ -340,7 +340,9 @@ def main() -> int:
     ap.add_argument("--quick", action="store_true", help="batch 1000, 2 rounds (smoke test)")
     ap.add_argument("--rounds", type=int, default=None, help="interleaved rounds (default 4; quick 2)")
     ap.add_argument("--out", default=str(Path(__file__).with_name("c_probe.json")))
-    ap.add_argument("--cc", default="cc", help="the C compiler (default cc: gcc here; clang: LLVM, the compiler family numba uses)")
+    ap.add_argument(
+        "--cc", default="cc", help="the C compiler (default cc: gcc here; clang: LLVM, the compiler family numba uses)"
+    )
     args = ap.parse_args()
     n = 1000 if args.quick else 10_000
     rounds = args.rounds or (2 if args.quick else 4)
