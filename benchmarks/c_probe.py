@@ -40,34 +40,19 @@ from pathlib import Path
 
 import numba
 import numpy as np
+from run import CONTROLLER, DT, HORIZON, PARAMS, STEPS, x0_batch  # the row timed: benchmarks/run.py's
 
-import biped_balance as bb
-from biped_balance.control.strategies import strategy_controller
 from biped_balance.io.files import write_json
 from biped_balance.model import vector_math as vm
 from biped_balance.model.events import Event, FailureCriteria
 from biped_balance.sim import kernel
 
-HORIZON = 10.0
-DT = 1e-3
-STEPS = round(HORIZON / DT)
-PARAMS = bb.preset("nao")
-CONTROLLER = strategy_controller("combined", PARAMS)
 CRITERIA = FailureCriteria(foot=None, joint_range=None)  # run_batch's default: divergence only
 BAND = 0.01  # run_batch's default return band, rad
 THREADS = numba.config.NUMBA_NUM_THREADS  # type: ignore[attr-defined]
 # -fno-trapping-math lets gcc if-convert the lane loop (its selects and comparisons) and so vectorise it;
 # it changes no result (no floating-point exception is ever inspected).
 FLAGS = ["-O3", "-march=native", "-fno-trapping-math", "-fopenmp", "-shared", "-fPIC"]
-
-
-def x0_batch(n: int, seed: int = 0) -> np.ndarray:
-    # as benchmarks/run.py
-    rng = np.random.default_rng(seed)
-    x0 = np.zeros((n, 4))
-    x0[:, 0] = rng.uniform(-0.02, 0.02, n)
-    x0[:, 1] = rng.uniform(-0.02, 0.02, n)
-    return x0
 
 
 def _c_source() -> str:

@@ -51,6 +51,10 @@ __all__ = ["MAXIMIZE_ITER_FACTOR", "OcpSolution", "RecoveryProblem", "casadi"]
 MAXIMIZE_ITER_FACTOR = 2
 
 
+_INTERRUPTS: list[int] = []
+"""The Ctrl-Cs noted during the running :func:`_interruptible` solve (the main thread's only)."""
+
+
 def _interruptible(solver: Any, **args: Any) -> Any:
     """``solver(**args)``, with a Ctrl-C during it raised as KeyboardInterrupt once IPOPT has returned.
 
@@ -78,10 +82,6 @@ def _interruptible(solver: Any, **args: Any) -> Any:
         _INTERRUPTS.clear()
         raise KeyboardInterrupt
     return sol
-
-
-_INTERRUPTS: list[int] = []
-"""The Ctrl-Cs noted during the running :func:`_interruptible` solve (the main thread's only)."""
 
 
 def _watch(ca: Any, nx: int, ng: int) -> Any:
