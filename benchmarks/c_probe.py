@@ -248,7 +248,10 @@ def build(workdir: Path, compiler: str = "cc") -> tuple[ctypes.CDLL, dict]:
     src = workdir / "probe.c"
     lib = workdir / "probe.so"
     src.write_text(_c_source())
-    cc = shutil.which(compiler) or compiler
+    cc = shutil.which(compiler)
+    if cc is None:
+        print(f"c_probe.py: error: --cc: no compiler named {compiler!r} on PATH", file=sys.stderr)
+        sys.exit(2)
     version = subprocess.run([cc, "--version"], capture_output=True, text=True, check=True).stdout.splitlines()[0]
     clang = "clang" in version
     flags = list(FLAGS)
